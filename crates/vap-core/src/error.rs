@@ -1,0 +1,62 @@
+//! The one error type of the core.
+
+use crate::Real;
+
+/// Everything that can go wrong in the numerical core.
+///
+/// Messages say what is wrong, then the offending value last.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CoreError {
+    /// The basis order must be at least 1.
+    #[error("basis order must be at least 1, got {0}")]
+    OrderTooSmall(usize),
+    /// The basis order is beyond what the core evaluates stably.
+    #[error("basis order must be at most {max}, got {order}")]
+    OrderTooLarge { order: usize, max: usize },
+    /// Fewer samples than basis functions: the fit is underdetermined.
+    #[error("order {order} needs at least {needed} samples (order + 1), got {samples}")]
+    TooFewSamples {
+        order: usize,
+        needed: usize,
+        samples: usize,
+    },
+    /// δ must be a positive finite number.
+    #[error("delta must be positive and finite, got {0}")]
+    InvalidDelta(Real),
+    /// A value that must be finite was NaN or infinite.
+    #[error("{what} must be finite: sample {index} is {value}")]
+    NonFinite {
+        what: &'static str,
+        index: usize,
+        value: Real,
+    },
+    /// Timestamps must strictly increase.
+    #[error("time must strictly increase: sample {index} has t = {value} after {previous}")]
+    TimeNotIncreasing {
+        index: usize,
+        previous: Real,
+        value: Real,
+    },
+    /// Normalised time must lie in [0, 1].
+    #[error("normalised time must lie in [0, 1]: sample {index} is {value}")]
+    TimeOutOfRange { index: usize, value: Real },
+    /// A demonstration needs at least two samples and one dimension.
+    #[error("a demonstration needs at least 2 samples and 1 dimension, got {samples} samples × {dims} dims")]
+    EmptyDemonstration { samples: usize, dims: usize },
+    /// Two inputs that must agree in size do not.
+    #[error("size mismatch: {what}: expected {expected}, got {got}")]
+    SizeMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// Curvature needs at least two dimensions.
+    #[error("curvature needs at least 2 dimensions, got {0}")]
+    CurvatureNeedsTwoDims(usize),
+    /// A factorisation or solver failed (e.g. an exactly singular basis).
+    #[error("numerical failure: {0}")]
+    Numerical(&'static str),
+}
+
+/// `Result` with [`CoreError`].
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;

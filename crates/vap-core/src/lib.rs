@@ -1,0 +1,15 @@
+//! # vap-core
+//!
+//! Virtual Attention Points (VAP) trajectory encoding: pure numerics, no UI, no I/O.
+//!
+//! A demonstration F (d × m) is encoded as n+1 points P = [σ, p₁ … pₙ₋₁, ζ] of a basis
+//! A ((n+1) × m), F ≈ P·A. See `SPEC.md` for the method.
+
+pub mod demo;
+mod error;
+
+pub use demo::Demonstration;
+pub use error::{CoreError, Result};
+
+/// The one floating-point type of the core.
+pub type Real = f64;
