@@ -1,7 +1,6 @@
 //! Demonstrations: timestamps and positions (SPEC §1).
 
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 use crate::{CoreError, Real, Result};
 
@@ -10,7 +9,7 @@ use crate::{CoreError, Real, Result};
 ///
 /// Construct with [`Demonstration::new`], which checks every invariant the numerics rely on,
 /// so every other function can take a `&Demonstration` without re-checking.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Demonstration {
     name: String,
     dims: Vec<String>,
