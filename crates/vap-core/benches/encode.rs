@@ -1,1 +1,82 @@
-fn main() {}
+//! Encoding speed (issue 2 targets): m = 1000, n = 30, d = 2 at fixed δ and automatic δ;
+//! m = 5000, d = 76, n = 30 (a JIGSAWS trial); and a sweep over m = 10³…10⁶.
+
+// Bench inputs are constants: a failure here is a bug in the bench, not user data.
+#![allow(clippy::expect_used)]
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::DMatrix;
+use std::hint::black_box;
+use vap_core::basis::Basis;
+use vap_core::delta::{DeltaSearch, search_delta};
+use vap_core::encode::{Encoder, Endpoints};
+
+/// A sharp-turn trajectory: two minimum-jerk reaches at right angles plus a little wobble.
+fn demo(d: usize, m: usize) -> (Vec<f64>, DMatrix<f64>) {
+    let t: Vec<f64> = (0..m).map(|j| j as f64 / (m - 1) as f64).collect();
+    let mj = |s: f64| {
+        let s = s.clamp(0.0, 1.0);
+        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+    };
+    let f = DMatrix::from_fn(d, m, |c, j| {
+        let s = t[j];
+        let a = mj(2.0 * s);
+        let b = mj(2.0 * s - 1.0);
+        let phase = c as f64 * 0.7;
+        match c % 2 {
+            0 => a + 0.3 * b + 0.01 * (40.0 * s + phase).sin(),
+            _ => 0.2 * a + b + 0.01 * (37.0 * s + phase).cos(),
+        }
+    });
+    (t, f)
+}
+
+fn benches(c: &mut Criterion) {
+    let (t, f) = demo(2, 1000);
+    let basis = Basis::nbernstein(30, 100.0).expect("valid basis");
+    let mut enc = Encoder::new();
+    c.bench_function("encode m=1000 n=30 d=2 fixed delta", |b| {
+        b.iter(|| {
+            enc.encode(&basis, Endpoints::Pinned, black_box(&t), black_box(&f))
+                .expect("encodes")
+        });
+    });
+    c.bench_function("basis eval m=1000 n=30", |b| {
+        b.iter(|| basis.columns(black_box(&t)).expect("evaluates"));
+    });
+    c.bench_function("encode m=1000 n=30 d=2 auto delta", |b| {
+        b.iter(|| {
+            search_delta(
+                &mut enc,
+                30,
+                Endpoints::Pinned,
+                black_box(&t),
+                black_box(&f),
+                &DeltaSearch::default(),
+            )
+            .expect("searches")
+        });
+    });
+    let (t76, f76) = demo(76, 5000);
+    c.bench_function("encode m=5000 n=30 d=76 fixed delta", |b| {
+        b.iter(|| {
+            enc.encode(&basis, Endpoints::Pinned, black_box(&t76), black_box(&f76))
+                .expect("encodes")
+        });
+    });
+    let mut group = c.benchmark_group("sweep m (n=30 d=2 fixed delta)");
+    group.sample_size(10);
+    for &m in &[1_000usize, 10_000, 100_000, 1_000_000] {
+        let (t, f) = demo(2, m);
+        group.throughput(Throughput::Elements(m as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(m), &m, |b, _| {
+            b.iter(|| {
+                enc.encode(&basis, Endpoints::Pinned, &t, &f)
+                    .expect("encodes")
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(encode_benches, benches);
+criterion_main!(encode_benches);

@@ -41,7 +41,9 @@ pub enum CoreError {
     #[error("normalised time must lie in [0, 1]: sample {index} is {value}")]
     TimeOutOfRange { index: usize, value: Real },
     /// A demonstration needs at least two samples and one dimension.
-    #[error("a demonstration needs at least 2 samples and 1 dimension, got {samples} samples × {dims} dims")]
+    #[error(
+        "a demonstration needs at least 2 samples and 1 dimension, got {samples} samples × {dims} dims"
+    )]
     EmptyDemonstration { samples: usize, dims: usize },
     /// Two inputs that must agree in size do not.
     #[error("size mismatch: {what}: expected {expected}, got {got}")]

@@ -5,10 +5,18 @@
 //! A demonstration F (d × m) is encoded as n+1 points P = [σ, p₁ … pₙ₋₁, ζ] of a basis
 //! A ((n+1) × m), F ≈ P·A. See `SPEC.md` for the method.
 
+pub mod basis;
+pub mod delta;
 pub mod demo;
+pub mod encode;
 mod error;
+pub mod geometry;
+pub mod linalg;
+pub mod manipulability;
 
+pub use basis::{Basis, BasisKind};
 pub use demo::Demonstration;
+pub use encode::{Encoder, Encoding, Endpoints, ErrorMeasures};
 pub use error::{CoreError, Result};
 
 /// The one floating-point type of the core.

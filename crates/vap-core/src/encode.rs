@@ -1,0 +1,454 @@
+//! Encoding and decoding (SPEC §3–4): F ≈ P·A.
+//!
+//! F is d × m (column j = sample j at normalised time t_j), A is the (n+1) × m basis matrix and
+//! P = [σ, p₁ … pₙ₋₁, ζ] is d × (n+1). Two ways to find P:
+//!
+//! - [`Endpoints::Pinned`] (default): σ = F(t₁), ζ = F(t_m) exactly; the inner points minimise
+//!   ‖F − σa₀ − ζaₙ − P_in·A_in‖_F.
+//! - [`Endpoints::Paper`]: P = F·A⁺ (eq. 4), then σ and ζ overwritten by the end samples.
+//!
+//! Either way one Householder QR of the m × k design matrix serves all d dims (they are the
+//! right-hand sides). The data is shifted by σ first: the Bernstein family sums to one, so the
+//! shift moves every point by σ exactly and keeps large offsets (1e9) from eating digits.
+//!
+//! The power basis has no endpoint interpolation; it is always fitted by plain least squares
+//! (both modes), which is all the manipulability comparison needs.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::basis::{Basis, BasisKind};
+use crate::linalg::{LsWorkspace, solve_least_squares};
+use crate::{CoreError, Demonstration, Real, Result};
+
+/// How the end points σ and ζ are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Endpoints {
+    /// σ and ζ are the first and last samples; the inner points are fitted around them.
+    #[default]
+    Pinned,
+    /// The paper's eq. 4: fit all points, then overwrite σ and ζ by the end samples.
+    Paper,
+}
+
+impl Endpoints {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Pinned => "pinned",
+            Self::Paper => "paper",
+        }
+    }
+}
+
+/// The three error measures of E = F − P·A (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ErrorMeasures {
+    /// ‖E‖_F.
+    pub l2: Real,
+    /// sqrt(mean_j ‖E_{:,j}‖²).
+    pub rmse: Real,
+    /// max_j ‖E_{:,j}‖.
+    pub max: Real,
+}
+
+impl ErrorMeasures {
+    /// The measures of a d × m error matrix (column j = error at sample j).
+    pub fn of(residual: &DMatrix<Real>) -> Self {
+        let m = residual.ncols().max(1) as Real;
+        let mut sum = 0.0;
+        let mut max: Real = 0.0;
+        for col in residual.column_iter() {
+            let sq = col.norm_squared();
+            sum += sq;
+            max = max.max(sq);
+        }
+        Self {
+            l2: sum.sqrt(),
+            rmse: (sum / m).sqrt(),
+            max: max.sqrt(),
+        }
+    }
+}
+
+/// An encoding: the basis, how the endpoints were chosen, and the points P (d × (n+1)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Encoding {
+    basis: Basis,
+    endpoints: Endpoints,
+    points: DMatrix<Real>,
+    error: ErrorMeasures,
+}
+
+/// Positions and their time derivatives on a grid, each d × m′.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoded {
+    /// P·A(t′).
+    pub positions: DMatrix<Real>,
+    /// d/dτ in units per second (τ the real time).
+    pub velocity: DMatrix<Real>,
+    /// d²/dτ² in units per second².
+    pub acceleration: DMatrix<Real>,
+}
+
+impl Encoding {
+    /// An encoding from given points (e.g. after the user dragged a VAP); `error` is whatever the
+    /// caller measured (see [`Encoding::error_against`]).
+    pub fn from_points(
+        basis: Basis,
+        endpoints: Endpoints,
+        points: DMatrix<Real>,
+        error: ErrorMeasures,
+    ) -> Result<Self> {
+        if points.ncols() != basis.len() {
+            return Err(CoreError::SizeMismatch {
+                what: "points vs basis functions",
+                expected: basis.len(),
+                got: points.ncols(),
+            });
+        }
+        check_finite("point", &points)?;
+        Ok(Self {
+            basis,
+            endpoints,
+            points,
+            error,
+        })
+    }
+
+    /// The basis (with δ).
+    pub fn basis(&self) -> &Basis {
+        &self.basis
+    }
+
+    /// How the end points were chosen.
+    pub fn endpoints(&self) -> Endpoints {
+        self.endpoints
+    }
+
+    /// P, d × (n+1): column 0 is σ, column n is ζ, the others are the VAPs.
+    pub fn points(&self) -> &DMatrix<Real> {
+        &self.points
+    }
+
+    /// The error measures on the samples it was fitted to.
+    pub fn error(&self) -> ErrorMeasures {
+        self.error
+    }
+
+    /// The source σ.
+    pub fn source(&self) -> Vec<Real> {
+        self.points.column(0).iter().copied().collect()
+    }
+
+    /// The sink ζ.
+    pub fn sink(&self) -> Vec<Real> {
+        self.points
+            .column(self.points.ncols() - 1)
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    /// The curve P·A(t′) on any normalised grid t′ ⊂ [0, 1], d × m′.
+    pub fn decode(&self, t_norm: &[Real]) -> Result<DMatrix<Real>> {
+        let cols = self.basis.columns(t_norm)?;
+        Ok(&self.points * cols.transpose())
+    }
+
+    /// Positions, velocities and accelerations on a normalised grid; derivatives are in real time
+    /// for a movement lasting `duration_secs` (d/dτ = (1/T)·d/dt).
+    pub fn decode_with_derivatives(&self, t_norm: &[Real], duration_secs: Real) -> Result<Decoded> {
+        if !(duration_secs.is_finite() && duration_secs > 0.0) {
+            return Err(CoreError::NonFinite {
+                what: "duration",
+                index: 0,
+                value: duration_secs,
+            });
+        }
+        let v = self.basis.eval_with_derivatives(t_norm)?;
+        let inv = 1.0 / duration_secs;
+        let d1 =
+            v.d1.ok_or(CoreError::Numerical("missing first derivative"))?;
+        let d2 =
+            v.d2.ok_or(CoreError::Numerical("missing second derivative"))?;
+        Ok(Decoded {
+            positions: &self.points * v.values.transpose(),
+            velocity: (&self.points * d1.transpose()) * inv,
+            acceleration: (&self.points * d2.transpose()) * (inv * inv),
+        })
+    }
+
+    /// The error measures of this encoding against samples `f` (d × m) at `t_norm`.
+    pub fn error_against(&self, t_norm: &[Real], f: &DMatrix<Real>) -> Result<ErrorMeasures> {
+        if f.nrows() != self.points.nrows() {
+            return Err(CoreError::SizeMismatch {
+                what: "dims of samples vs points",
+                expected: self.points.nrows(),
+                got: f.nrows(),
+            });
+        }
+        if f.ncols() != t_norm.len() {
+            return Err(CoreError::SizeMismatch {
+                what: "samples vs timestamps",
+                expected: t_norm.len(),
+                got: f.ncols(),
+            });
+        }
+        let recon = self.decode(t_norm)?;
+        Ok(ErrorMeasures::of(&(f - recon)))
+    }
+}
+
+/// Reusable storage for repeated encodings of one demonstration (the δ search, live editing):
+/// after the first call, encoding at another δ of the same size allocates only the result.
+#[derive(Debug, Default, Clone)]
+pub struct Encoder {
+    /// Aᵀ, m × (n+1).
+    cols: DMatrix<Real>,
+    /// The design matrix handed to QR (overwritten by it).
+    design: DMatrix<Real>,
+    /// Right-hand sides, m × d (overwritten by QR).
+    rhs: DMatrix<Real>,
+    ws: LsWorkspace,
+}
+
+/// What one least-squares fit produced, before error measures.
+struct Fit {
+    /// P − σ·1ᵀ (Bernstein family) or P − σ·e₀ᵀ (power), d × (n+1).
+    points_shifted: DMatrix<Real>,
+    /// ‖F − P·A‖²_F for pinned and power fits; `None` when the endpoints were overwritten
+    /// afterwards (paper), so the residual must be measured.
+    residual_sq: Option<Real>,
+}
+
+impl Encoder {
+    /// A fresh encoder.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Encodes `f` (d × m, finite) at normalised times `t_norm` (m values in [0, 1]).
+    pub fn encode(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<Encoding> {
+        check_inputs(basis, t_norm, f)?;
+        let fit = self.fit(basis, endpoints, t_norm, f)?;
+        let error = self.measure(&fit.points_shifted, f);
+        let mut points = fit.points_shifted;
+        unshift(basis, &mut points, f);
+        if !(points.iter().all(|v| v.is_finite()) && error.l2.is_finite()) {
+            // Only reachable with values near f64::MAX, where differences overflow.
+            return Err(CoreError::Numerical(
+                "positions are too large to encode (differences overflow f64)",
+            ));
+        }
+        Ok(Encoding {
+            basis: basis.clone(),
+            endpoints,
+            points,
+            error,
+        })
+    }
+
+    /// ‖F − P·A‖_F of the encoding at this basis, without building the [`Encoding`]
+    /// (the objective of the δ search).
+    pub fn l2_error(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<Real> {
+        check_inputs(basis, t_norm, f)?;
+        let fit = self.fit(basis, endpoints, t_norm, f)?;
+        Ok(match fit.residual_sq {
+            Some(r) => r.max(0.0).sqrt(),
+            None => self.measure(&fit.points_shifted, f).l2,
+        })
+    }
+
+    fn fit(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<Fit> {
+        let (d, m) = f.shape();
+        let n = basis.order();
+        basis.columns_into(t_norm, &mut self.cols)?;
+        let power = matches!(basis.kind(), BasisKind::Power);
+        let pinned = endpoints == Endpoints::Pinned && !power;
+        // Right-hand sides: (F − σ)ᵀ, minus ζ′·aₙ when the sink is pinned.
+        resize(&mut self.rhs, m, d);
+        for c in 0..d {
+            let s = f[(c, 0)];
+            let sink = f[(c, m - 1)] - s;
+            let rhs = self.rhs.column_mut(c);
+            for (j, r) in rhs.into_iter().enumerate() {
+                let mut v = f[(c, j)] - s;
+                if pinned {
+                    v -= sink * self.cols[(j, n)];
+                }
+                *r = v;
+            }
+        }
+        let (first, k) = if pinned { (1, n - 1) } else { (0, n + 1) };
+        let mut shifted = DMatrix::zeros(d, n + 1);
+        if pinned {
+            for c in 0..d {
+                shifted[(c, n)] = f[(c, m - 1)] - f[(c, 0)];
+            }
+        }
+        if k == 0 {
+            // n = 1 pinned: no inner points, the residual is the right-hand side itself.
+            let r = self.rhs.norm_squared();
+            return Ok(Fit {
+                points_shifted: shifted,
+                residual_sq: Some(r),
+            });
+        }
+        resize(&mut self.design, m, k);
+        self.design
+            .as_mut_slice()
+            .copy_from_slice(&self.cols.as_slice()[first * m..(first + k) * m]);
+        let sol = solve_least_squares(&mut self.design, &mut self.rhs, &mut self.ws);
+        for c in 0..d {
+            for i in 0..k {
+                shifted[(c, first + i)] = sol.x[(i, c)];
+            }
+        }
+        if endpoints == Endpoints::Paper && !power {
+            for c in 0..d {
+                shifted[(c, 0)] = 0.0;
+                shifted[(c, n)] = f[(c, m - 1)] - f[(c, 0)];
+            }
+            return Ok(Fit {
+                points_shifted: shifted,
+                residual_sq: None,
+            });
+        }
+        Ok(Fit {
+            points_shifted: shifted,
+            residual_sq: Some(sol.residual_sq),
+        })
+    }
+
+    /// Error measures of the shifted points against the shifted data (uses the cached Aᵀ).
+    fn measure(&self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
+        let (d, m) = f.shape();
+        let mut sum = 0.0;
+        let mut max: Real = 0.0;
+        let k = points_shifted.ncols();
+        let mut e = vec![0.0; d];
+        for j in 0..m {
+            for (c, ec) in e.iter_mut().enumerate() {
+                let mut r = 0.0;
+                for i in 0..k {
+                    r += points_shifted[(c, i)] * self.cols[(j, i)];
+                }
+                *ec = (f[(c, j)] - f[(c, 0)]) - r;
+            }
+            let sq: Real = e.iter().map(|v| v * v).sum();
+            sum += sq;
+            max = max.max(sq);
+        }
+        ErrorMeasures {
+            l2: sum.sqrt(),
+            rmse: (sum / m as Real).sqrt(),
+            max: max.sqrt(),
+        }
+    }
+}
+
+/// Encodes a demonstration with a given basis (δ fixed). See [`crate::delta`] for automatic δ.
+///
+/// ```
+/// # use vap_core::{Demonstration, basis::Basis, encode::{encode, Endpoints}};
+/// # use nalgebra::DMatrix;
+/// // Bernstein reproduces a straight line exactly, and pinned mode keeps both ends.
+/// let f = DMatrix::from_fn(2, 50, |c, j| (c + 1) as f64 * j as f64);
+/// let demo = Demonstration::uniform("line", vec!["x".into(), "y".into()], 10.0, f)?;
+/// let enc = encode(&demo, &Basis::bernstein(6)?, Endpoints::Pinned)?;
+/// assert!(enc.error().max < 1e-9);
+/// assert_eq!(enc.sink(), vec![49.0, 98.0]);
+/// # Ok::<(), vap_core::CoreError>(())
+/// ```
+pub fn encode(demo: &Demonstration, basis: &Basis, endpoints: Endpoints) -> Result<Encoding> {
+    Encoder::new().encode(basis, endpoints, &demo.t_norm(), demo.positions())
+}
+
+fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {
+    if mat.shape() != (rows, cols) {
+        *mat = DMatrix::zeros(rows, cols);
+    }
+}
+
+/// Adds the shift back: σ to every point (Bernstein family), or to p₀ only (power).
+fn unshift(basis: &Basis, points: &mut DMatrix<Real>, f: &DMatrix<Real>) {
+    let power = matches!(basis.kind(), BasisKind::Power);
+    for c in 0..f.nrows() {
+        let s = f[(c, 0)];
+        if power {
+            points[(c, 0)] += s;
+        } else {
+            for i in 0..points.ncols() {
+                points[(c, i)] += s;
+            }
+        }
+    }
+    // The ends are the samples themselves, bit for bit (x − s + s may round).
+    if !power {
+        let last = points.ncols() - 1;
+        for c in 0..f.nrows() {
+            points[(c, 0)] = f[(c, 0)];
+            if points.ncols() > 1 {
+                points[(c, last)] = f[(c, f.ncols() - 1)];
+            }
+        }
+    }
+}
+
+fn check_inputs(basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
+    let (d, m) = f.shape();
+    if d == 0 || m < 2 {
+        return Err(CoreError::EmptyDemonstration {
+            samples: m,
+            dims: d,
+        });
+    }
+    if t_norm.len() != m {
+        return Err(CoreError::SizeMismatch {
+            what: "timestamps vs samples",
+            expected: m,
+            got: t_norm.len(),
+        });
+    }
+    if m < basis.len() {
+        return Err(CoreError::TooFewSamples {
+            order: basis.order(),
+            needed: basis.len(),
+            samples: m,
+        });
+    }
+    check_finite("position", f)
+}
+
+fn check_finite(what: &'static str, f: &DMatrix<Real>) -> Result<()> {
+    for (j, col) in f.column_iter().enumerate() {
+        if let Some(&v) = col.iter().find(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what,
+                index: j,
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}

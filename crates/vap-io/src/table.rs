@@ -1,0 +1,739 @@
+//! CSV/TSV tables with a header (SPEC §11).
+//!
+//! ```text
+//! t,x,y
+//! 0.00,0.10,2.5
+//! 0.01,0.12,2.4
+//! ```
+//!
+//! - **Delimiter**: sniffed from the header line — the most frequent of tab, comma and semicolon
+//!   outside quotes (ties: tab, then comma); a header with none of them is one column.
+//! - **Header**: required. Fields may be quoted (`"x, mm"`) and are trimmed. Names must be
+//!   non-empty and distinct. A first line of numbers is refused ([`IoError::MissingHeader`]).
+//! - **Time column**: named `t`, `time` or `timestamp` in any case, optionally with a unit of
+//!   seconds or milliseconds: `time_s`, `t_ms`, `time (s)`, `Time [ms]`, `timestamp_sec`.
+//!   Milliseconds are converted to seconds. Times must strictly increase. Without a time column
+//!   the caller must give a sample rate ([`TableOptions::sample_rate_hz`]), which is otherwise
+//!   ignored.
+//! - **Dims**: every other column, named by the header, in file order.
+//! - **Text**: UTF-8 with or without a byte-order mark, LF or CRLF line ends; blank lines (also
+//!   trailing ones) are skipped; numbers in Rust's syntax (`1.5`, `-2e-3`, `.5`); `nan` and
+//!   `inf` are refused.
+
+use nalgebra::DMatrix;
+use vap_core::Demonstration;
+
+use crate::error::{IoError, Result, display_name, snippet, too_large};
+use crate::limits::{MAX_COLUMNS, MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
+use crate::text::{decode_text, number_error, parse_f64};
+
+/// How to read a table.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TableOptions {
+    /// Sample rate in Hz for a table without a time column: sample j is at t = j / rate.
+    /// Ignored when the table has a time column.
+    pub sample_rate_hz: Option<f64>,
+}
+
+/// Reads a CSV/TSV table with a header into one demonstration named after the file's stem.
+///
+/// `source_name` is only used for the demonstration's name and in error messages. See the
+/// [module documentation](self) for the accepted layout; every error names the line (1-based)
+/// and, for a field, the column (the 1-based field number).
+///
+/// ```
+/// use vap_io::table::{TableOptions, read_table};
+/// let demo = read_table("pen.csv", b"time (s),x,y\n0,1,2\n0.5,3,4\n", &TableOptions::default())?;
+/// assert_eq!(demo.name(), "pen");
+/// assert_eq!(demo.dims(), ["x", "y"]);
+/// assert_eq!(demo.times_secs(), [0.0, 0.5]);
+/// assert_eq!(demo.positions()[(1, 1)], 4.0);
+/// # Ok::<(), vap_io::IoError>(())
+/// ```
+pub fn read_table(source_name: &str, bytes: &[u8], opts: &TableOptions) -> Result<Demonstration> {
+    let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
+    let name = || display_name(source_name);
+    let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(sniff_delimiter(header_line))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut record = csv::StringRecord::new();
+
+    // The header: the first non-blank record.
+    let header_at = loop {
+        if !read_record(source_name, &mut reader, &mut record)? {
+            return Err(IoError::Empty {
+                source_name: name(),
+            });
+        }
+        if !is_blank(&record) {
+            break record_line(&record);
+        }
+    };
+    let layout = Layout::from_header(source_name, &record, header_at, opts)?;
+    let columns = layout.columns;
+    let d = layout.dims.len();
+
+    let mut times = Vec::new();
+    let mut data = Vec::new();
+    let mut previous: Option<f64> = None;
+    while read_record(source_name, &mut reader, &mut record)? {
+        if is_blank(&record) {
+            continue;
+        }
+        let line = record_line(&record);
+        if record.len() != columns {
+            return Err(IoError::WrongFieldCount {
+                source_name: name(),
+                line,
+                expected: columns,
+                got: record.len(),
+            });
+        }
+        if times.len() >= MAX_ROWS {
+            return Err(too_large(source_name, "data rows", MAX_ROWS, None));
+        }
+        if data.len() + d > MAX_VALUES {
+            return Err(too_large(source_name, "numbers (rows × dims)", MAX_VALUES, None));
+        }
+        for (index, field) in record.iter().enumerate() {
+            let column = index + 1;
+            let value = parse_f64(field)
+                .map_err(|problem| number_error(source_name, line, column, field, problem))?;
+            match layout.time {
+                Some((time_index, scale)) if time_index == index => {
+                    let t = value * scale;
+                    if let Some(previous) = previous.filter(|&p| t <= p) {
+                        return Err(IoError::TimeNotIncreasing {
+                            source_name: name(),
+                            line,
+                            column,
+                            previous,
+                            value: t,
+                        });
+                    }
+                    previous = Some(t);
+                    times.push(t);
+                }
+                _ => data.push(value),
+            }
+        }
+    }
+
+    let rows = data.len() / d;
+    match rows {
+        0 => {
+            return Err(IoError::NoDataRows {
+                source_name: name(),
+                line: header_at,
+            });
+        }
+        1 => {
+            return Err(IoError::TooFewRows {
+                source_name: name(),
+                got: 1,
+            });
+        }
+        _ => {}
+    }
+    // Sample-major data is exactly the column-major storage of the d × m matrix.
+    let positions = DMatrix::from_vec(d, rows, data);
+    let demo_name = crate::file_stem(source_name);
+    let demo = match (layout.time, opts.sample_rate_hz) {
+        (Some(_), _) => Demonstration::new(demo_name, layout.dims, times, positions),
+        (None, Some(rate)) => Demonstration::uniform(demo_name, layout.dims, rate, positions),
+        // Layout::from_header refuses a table with neither.
+        (None, None) => {
+            return Err(IoError::NoTimeColumn {
+                source_name: name(),
+                found: String::new(),
+            });
+        }
+    };
+    demo.map_err(|source| IoError::Core {
+        source_name: name(),
+        source,
+    })
+}
+
+/// Writes a demonstration as CSV: a header `t,<dims…>` and one row per sample, every number in
+/// Rust's shortest round-trip form (`{:?}`), so [`read_table`] reads it back bit for bit.
+///
+/// Dim names are quoted where they hold a comma, a quote or a line break. Names with leading
+/// or trailing spaces lose them on reading (fields are trimmed), and a dim itself named like a
+/// time column makes the file ambiguous to read back.
+pub fn write_table(demo: &Demonstration) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::from("t");
+    for dim in demo.dims() {
+        out.push(',');
+        if dim.contains([',', '"', '\n', '\r']) {
+            out.push('"');
+            out.push_str(&dim.replace('"', "\"\""));
+            out.push('"');
+        } else {
+            out.push_str(dim);
+        }
+    }
+    out.push('\n');
+    for (t, column) in demo.times_secs().iter().zip(demo.positions().column_iter()) {
+        // Writing to a String cannot fail.
+        let _ = write!(out, "{t:?}");
+        for v in column.iter() {
+            let _ = write!(out, ",{v:?}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// What the header says: which column is time (and its scale to seconds), the dims' names.
+struct Layout {
+    columns: usize,
+    time: Option<(usize, f64)>,
+    dims: Vec<String>,
+}
+
+impl Layout {
+    fn from_header(
+        source_name: &str,
+        header: &csv::StringRecord,
+        line: usize,
+        opts: &TableOptions,
+    ) -> Result<Self> {
+        let name = || display_name(source_name);
+        let columns = header.len();
+        if columns > MAX_COLUMNS {
+            return Err(too_large(source_name, "columns", MAX_COLUMNS, Some(columns)));
+        }
+        if header.iter().all(|f| parse_f64(f).is_ok()) {
+            return Err(IoError::MissingHeader {
+                source_name: name(),
+                line,
+                value: snippet(header_line_text(header).as_str()),
+            });
+        }
+        let mut time: Option<(usize, f64)> = None;
+        let mut dims = Vec::with_capacity(columns);
+        for (index, field) in header.iter().enumerate() {
+            let column = index + 1;
+            if field.is_empty() {
+                return Err(IoError::EmptyColumnName {
+                    source_name: name(),
+                    line,
+                    column,
+                });
+            }
+            if header.iter().take(index).any(|f| f == field) {
+                return Err(IoError::DuplicateColumn {
+                    source_name: name(),
+                    line,
+                    column,
+                    name: snippet(field),
+                });
+            }
+            match (time_scale(field), time) {
+                (Some(_), Some((first, _))) => {
+                    return Err(IoError::AmbiguousTimeColumn {
+                        source_name: name(),
+                        line,
+                        first: snippet(header.get(first).unwrap_or("")),
+                        first_column: first + 1,
+                        second: snippet(field),
+                        second_column: column,
+                    });
+                }
+                (Some(scale), None) => time = Some((index, scale)),
+                (None, _) => dims.push(field.to_owned()),
+            }
+        }
+        if time.is_none() {
+            match opts.sample_rate_hz {
+                None => {
+                    let found = header
+                        .iter()
+                        .map(|f| format!("{:?}", snippet(f)))
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    return Err(IoError::NoTimeColumn {
+                        source_name: name(),
+                        found,
+                    });
+                }
+                Some(rate) if !(rate.is_finite() && rate > 0.0) => {
+                    return Err(IoError::InvalidSampleRate {
+                        source_name: name(),
+                        value: rate,
+                    });
+                }
+                Some(_) => {}
+            }
+        }
+        if dims.is_empty() {
+            return Err(IoError::NoDataColumns {
+                source_name: name(),
+                line,
+            });
+        }
+        Ok(Self {
+            columns,
+            time,
+            dims,
+        })
+    }
+}
+
+/// The header record joined back with commas, for a message.
+fn header_line_text(header: &csv::StringRecord) -> String {
+    header.iter().collect::<Vec<_>>().join(",")
+}
+
+/// For a time column's name, the factor from its unit to seconds; `None` for any other name.
+///
+/// `t`, `time`, `timestamp` (any case), bare or with a unit of seconds (`s`, `sec`, `secs`,
+/// `second`, `seconds`) or milliseconds (`ms`, `msec`) as `name_unit`, `name (unit)` or
+/// `name [unit]`.
+pub fn time_scale(column_name: &str) -> Option<f64> {
+    let lower = column_name.trim().to_ascii_lowercase();
+    let (base, unit) = split_unit(&lower);
+    if !matches!(base, "t" | "time" | "timestamp") {
+        return None;
+    }
+    match unit {
+        None | Some("s" | "sec" | "secs" | "second" | "seconds") => Some(1.0),
+        Some("ms" | "msec" | "msecs" | "millisecond" | "milliseconds") => Some(1e-3),
+        Some(_) => None,
+    }
+}
+
+/// `"time (s)"` → `("time", Some("s"))`, `"t_ms"` → `("t", Some("ms"))`, `"x"` → `("x", None)`.
+fn split_unit(name: &str) -> (&str, Option<&str>) {
+    for (open, close) in [('(', ')'), ('[', ']')] {
+        if let Some(inner) = name.strip_suffix(close)
+            && let Some((base, unit)) = inner.rsplit_once(open)
+        {
+            return (base.trim(), Some(unit.trim()));
+        }
+    }
+    match name.rsplit_once('_') {
+        Some((base, unit)) => (base, Some(unit)),
+        None => (name, None),
+    }
+}
+
+/// The most frequent of tab, comma and semicolon outside double quotes (ties: tab, comma,
+/// semicolon); comma when there is none.
+fn sniff_delimiter(header_line: &str) -> u8 {
+    let mut counts = [0usize; 3];
+    let mut quoted = false;
+    for b in header_line.bytes() {
+        match b {
+            b'"' => quoted = !quoted,
+            b'\t' if !quoted => counts[0] += 1,
+            b',' if !quoted => counts[1] += 1,
+            b';' if !quoted => counts[2] += 1,
+            _ => {}
+        }
+    }
+    let mut best = (b',', 0);
+    for (delimiter, count) in [b'\t', b',', b';'].into_iter().zip(counts) {
+        if count > best.1 {
+            best = (delimiter, count);
+        }
+    }
+    best.0
+}
+
+/// A record that is an empty or whitespace-only line.
+fn is_blank(record: &csv::StringRecord) -> bool {
+    record.len() == 0 || (record.len() == 1 && record.get(0).is_some_and(str::is_empty))
+}
+
+/// The 1-based line a record starts on.
+fn record_line(record: &csv::StringRecord) -> usize {
+    record
+        .position()
+        .map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX))
+}
+
+/// The next record into `record`; false at the end.
+fn read_record(
+    source_name: &str,
+    reader: &mut csv::Reader<&[u8]>,
+    record: &mut csv::StringRecord,
+) -> Result<bool> {
+    reader.read_record(record).map_err(|e| {
+        let line = e
+            .position()
+            .map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        IoError::MalformedTable {
+            source_name: display_name(source_name),
+            line,
+            message: e.to_string(),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn read(text: &str) -> Result<Demonstration> {
+        read_table("data.csv", text.as_bytes(), &TableOptions::default())
+    }
+
+    fn read_err(text: &str) -> IoError {
+        match read(text) {
+            Ok(demo) => panic!("expected an error for {text:?}, got {demo:?}"),
+            Err(e) => e,
+        }
+    }
+
+    fn name() -> String {
+        "data.csv".to_owned()
+    }
+
+    #[test]
+    fn reads_comma_table() {
+        let demo = read("t,x,y\n0,1,2\n0.5,3,4\n1,5,6\n").unwrap();
+        assert_eq!(demo.name(), "data");
+        assert_eq!(demo.dims(), ["x", "y"]);
+        assert_eq!(demo.times_secs(), [0.0, 0.5, 1.0]);
+        assert_eq!(demo.positions().shape(), (2, 3));
+        assert_eq!(demo.positions().column(2).as_slice(), [5.0, 6.0]);
+    }
+
+    #[test]
+    fn sniffs_tab_and_semicolon_and_handles_bom_crlf_quotes_blank_lines() {
+        let tsv = "\u{feff}Time\tpos x\tpos y\r\n0\t1\t2\r\n1\t3\t4\r\n\r\n\r\n";
+        let demo = read(tsv).unwrap();
+        assert_eq!(demo.dims(), ["pos x", "pos y"]);
+        assert_eq!(demo.positions().column(1).as_slice(), [3.0, 4.0]);
+
+        let semi = "\"timestamp\";\"x; mm\";\"y, mm\"\n0;1;2\n1;3;4\n  \n";
+        let demo = read(semi).unwrap();
+        assert_eq!(demo.dims(), ["x; mm", "y, mm"]);
+
+        let spaced = " t , x \n 0 , 1 \n 1 , 2 \n";
+        assert_eq!(read(spaced).unwrap().dims(), ["x"]);
+    }
+
+    #[test]
+    fn time_column_names_and_units() {
+        for (col, scale) in [
+            ("t", Some(1.0)),
+            ("T", Some(1.0)),
+            ("time", Some(1.0)),
+            ("TimeStamp", Some(1.0)),
+            ("time_s", Some(1.0)),
+            ("t_s", Some(1.0)),
+            ("time (s)", Some(1.0)),
+            ("Time [sec]", Some(1.0)),
+            ("t_ms", Some(1e-3)),
+            ("time (ms)", Some(1e-3)),
+            ("x", None),
+            ("time_x", None),
+            ("times", None),
+            ("tt", None),
+            ("time (min)", None),
+        ] {
+            assert_eq!(time_scale(col), scale, "{col:?}");
+        }
+        let demo = read("t_ms,x\n0,1\n500,2\n").unwrap();
+        assert_eq!(demo.times_secs(), [0.0, 0.5]);
+    }
+
+    #[test]
+    fn sample_rate_without_time_column() {
+        let opts = TableOptions {
+            sample_rate_hz: Some(4.0),
+        };
+        let demo = read_table("a/b/walk.tsv", b"x\ty\n1\t2\n3\t4\n5\t6\n", &opts).unwrap();
+        assert_eq!(demo.name(), "walk");
+        assert_eq!(demo.times_secs(), [0.0, 0.25, 0.5]);
+        // With a time column the rate is ignored.
+        let demo = read_table("d.csv", b"t,x\n0,1\n3,2\n", &opts).unwrap();
+        assert_eq!(demo.times_secs(), [0.0, 3.0]);
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let opts = TableOptions {
+                sample_rate_hz: Some(bad),
+            };
+            let err = read_table("d.csv", b"x\n1\n2\n", &opts).unwrap_err();
+            assert!(
+                matches!(err, IoError::InvalidSampleRate { .. }),
+                "{bad}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn no_time_column() {
+        let err = read_err("x,y\n1,2\n3,4\n");
+        assert_eq!(
+            err,
+            IoError::NoTimeColumn {
+                source_name: name(),
+                found: "\"x\", \"y\"".to_owned()
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "data.csv: line 1: no time column (name one t, time or timestamp, or give a sample rate); columns found: \"x\", \"y\""
+        );
+    }
+
+    #[test]
+    fn number_errors_name_line_and_column() {
+        let err = read_err("t,x,y\n0,1,2\n1,abc,3\n");
+        assert_eq!(
+            err,
+            IoError::NotANumber {
+                source_name: name(),
+                line: 3,
+                column: 2,
+                value: "abc".to_owned()
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "data.csv: line 3, column 2: not a number: \"abc\""
+        );
+        assert_eq!(
+            read_err("t,x\n\n0,1\n1,\n"),
+            IoError::MissingValue {
+                source_name: name(),
+                line: 4,
+                column: 2
+            }
+        );
+        assert_eq!(
+            read_err("t,x\n0,1\n1,NaN\n"),
+            IoError::NonFinite {
+                source_name: name(),
+                line: 3,
+                column: 2,
+                value: "NaN".to_owned()
+            }
+        );
+        assert_eq!(
+            read_err("t,x\n0,1\n1,-inf\n"),
+            IoError::NonFinite {
+                source_name: name(),
+                line: 3,
+                column: 2,
+                value: "-inf".to_owned()
+            }
+        );
+        assert_eq!(
+            read_err("t,x\n0,1e999\n1,2\n"),
+            IoError::OutOfRange {
+                source_name: name(),
+                line: 2,
+                column: 2,
+                value: "1e999".to_owned()
+            }
+        );
+    }
+
+    #[test]
+    fn wrong_field_count() {
+        let err = read_err("t,x,y\r\n0,1,2\r\n1,2\r\n");
+        assert_eq!(
+            err,
+            IoError::WrongFieldCount {
+                source_name: name(),
+                line: 3,
+                expected: 3,
+                got: 2
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "data.csv: line 3: expected 3 fields, got 2"
+        );
+    }
+
+    #[test]
+    fn time_not_increasing() {
+        let err = read_err("x,time\n1,0\n2,0.5\n3,0.5\n");
+        assert_eq!(
+            err,
+            IoError::TimeNotIncreasing {
+                source_name: name(),
+                line: 4,
+                column: 2,
+                previous: 0.5,
+                value: 0.5
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "data.csv: line 4, column 2: time must strictly increase: 0.5 after 0.5"
+        );
+    }
+
+    #[test]
+    fn header_errors() {
+        assert_eq!(
+            read_err("t,x,x\n0,1,2\n1,2,3\n"),
+            IoError::DuplicateColumn {
+                source_name: name(),
+                line: 1,
+                column: 3,
+                name: "x".to_owned()
+            }
+        );
+        assert_eq!(
+            read_err("\n\nt,,y\n0,1,2\n"),
+            IoError::EmptyColumnName {
+                source_name: name(),
+                line: 3,
+                column: 2
+            }
+        );
+        assert_eq!(
+            read_err("t,time\n0,1\n"),
+            IoError::AmbiguousTimeColumn {
+                source_name: name(),
+                line: 1,
+                first: "t".to_owned(),
+                first_column: 1,
+                second: "time".to_owned(),
+                second_column: 2
+            }
+        );
+        assert_eq!(
+            read_err("time\n0\n1\n"),
+            IoError::NoDataColumns {
+                source_name: name(),
+                line: 1
+            }
+        );
+        assert_eq!(
+            read_err("0,1,2\n1,2,3\n"),
+            IoError::MissingHeader {
+                source_name: name(),
+                line: 1,
+                value: "0,1,2".to_owned()
+            }
+        );
+    }
+
+    #[test]
+    fn header_only_and_too_few_rows_and_empty() {
+        assert_eq!(
+            read_err("t,x\n\n\n"),
+            IoError::NoDataRows {
+                source_name: name(),
+                line: 1
+            }
+        );
+        assert_eq!(
+            read_err("t,x\n0,1\n"),
+            IoError::TooFewRows {
+                source_name: name(),
+                got: 1
+            }
+        );
+        assert_eq!(
+            read_err(" \n\n"),
+            IoError::Empty {
+                source_name: name()
+            }
+        );
+        assert!(matches!(
+            read_table("data.csv", b"t,x\n0,\xff\n", &TableOptions::default()),
+            Err(IoError::InvalidUtf8 {
+                line: 2,
+                column: 3,
+                byte: 0xff,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn too_many_columns() {
+        let header: Vec<String> = (0..=MAX_COLUMNS).map(|i| format!("c{i}")).collect();
+        let text = format!("t,{}\n", header.join(","));
+        let err = read_err(&text);
+        assert_eq!(
+            err,
+            IoError::TooLarge {
+                source_name: name(),
+                what: "columns",
+                limit: MAX_COLUMNS as u64,
+                got: Some(MAX_COLUMNS as u64 + 2)
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "data.csv: too large: columns over the limit of {MAX_COLUMNS}: {}",
+                MAX_COLUMNS + 2
+            )
+        );
+    }
+
+    #[test]
+    fn write_then_read_with_quoted_dim_names() {
+        let demo = Demonstration::new(
+            "d",
+            vec!["a, b".to_owned(), "say \"hi\"".to_owned()],
+            vec![0.0, 1.0],
+            DMatrix::from_vec(2, 2, vec![1.0, 2.0, 3.0, 4.0]),
+        )
+        .unwrap();
+        let text = write_table(&demo);
+        let back = read_table("d.csv", text.as_bytes(), &TableOptions::default()).unwrap();
+        assert_eq!(back, demo);
+    }
+
+    fn finite_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<f64>().prop_filter("finite", |v| v.is_finite()),
+            Just(-0.0),
+            Just(f64::MIN_POSITIVE / 8.0),
+            Just(f64::MAX),
+            Just(-1e308),
+            Just(5e-324),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// write_table → read_table reproduces every bit of times and positions.
+        #[test]
+        fn csv_round_trip_is_bit_exact(
+            d in 1usize..4,
+            steps in proptest::collection::vec(1e-9f64..1e3, 1..40),
+            t0 in -1e6f64..1e6,
+            values in proptest::collection::vec(finite_f64(), 160),
+        ) {
+            let m = steps.len() + 1;
+            let mut times = vec![t0];
+            for s in &steps {
+                let next = times[times.len() - 1] + s;
+                prop_assume!(next > times[times.len() - 1]);
+                times.push(next);
+            }
+            let data: Vec<f64> = values.iter().copied().cycle().take(d * m).collect();
+            let dims = (0..d).map(|k| format!("q{k}")).collect();
+            let demo = Demonstration::new("r", dims, times, DMatrix::from_vec(d, m, data)).unwrap();
+            let text = write_table(&demo);
+            let back = read_table("r.csv", text.as_bytes(), &TableOptions::default()).unwrap();
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(back.times_secs()), bits(demo.times_secs()), "{}", text);
+            prop_assert_eq!(
+                bits(back.positions().as_slice()),
+                bits(demo.positions().as_slice()),
+                "{}", text
+            );
+        }
+    }
+}
