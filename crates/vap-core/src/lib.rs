@@ -5,6 +5,9 @@
 //! A demonstration F (d × m) is encoded as n+1 points P = [σ, p₁ … pₙ₋₁, ζ] of a basis
 //! A ((n+1) × m), F ≈ P·A. See `SPEC.md` for the method.
 
+// Tests compare floats exactly on purpose (endpoint values, reproducibility).
+#![cfg_attr(test, allow(clippy::float_cmp))]
+
 pub mod basis;
 pub mod delta;
 pub mod demo;
@@ -13,6 +16,7 @@ mod error;
 pub mod geometry;
 pub mod linalg;
 pub mod manipulability;
+pub mod synth;
 
 pub use basis::{Basis, BasisKind};
 pub use demo::Demonstration;
