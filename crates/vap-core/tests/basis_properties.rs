@@ -1,5 +1,6 @@
 //! Properties of the bases that every caller relies on (SPEC §2).
 #![allow(clippy::float_cmp)] // exact endpoint values are the property under test
+#![allow(clippy::unwrap_used)] // test helpers: a failure is a test failure
 
 use nalgebra::DMatrix;
 use proptest::prelude::*;

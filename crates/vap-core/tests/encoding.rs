@@ -1,5 +1,6 @@
 //! Encoding invariants (SPEC §3–4).
 #![allow(clippy::float_cmp)] // pinned endpoints must be bit-exact
+#![allow(clippy::unwrap_used)] // test helpers: a failure is a test failure
 
 use nalgebra::DMatrix;
 use proptest::prelude::*;
