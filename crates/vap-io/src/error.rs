@@ -34,9 +34,19 @@ impl fmt::Display for MatPos {
 
 /// Everything that can go wrong reading or writing VAP Studio files.
 ///
-/// `source_name` is whatever the caller named the input (a path, an uploaded file's name); it is
-/// shown first in every message. `line` and `column` are 1-based; in tables and JIGSAWS files the
-/// column is the field number, in JSON the character column.
+/// The fields mean the same in every variant:
+/// - `source_name`: whatever the caller named the input (a path, an uploaded file's name), with
+///   control characters replaced; shown first in every message;
+/// - `line`, `column`: 1-based; in tables and JIGSAWS files the column is the field number, in
+///   JSON the character column;
+/// - `value`, `name`, `first`, `second`: text from the file, at most 60 characters;
+/// - `at`: where in a `.mat` file ([`MatPos`]);
+/// - `what`, `problem`, `reason`, `detail`, `message`: what is wrong, in words;
+/// - `expected`/`got`, `limit`/`got`, `previous`/`value`: the numbers compared.
+///
+/// [`IoError::source_name`], [`IoError::line`] and [`IoError::column`] read the common ones.
+// The fields are documented once, above, rather than on each of the variants.
+#[allow(missing_docs)]
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IoError {
     // ----- any text file -----
@@ -237,7 +247,10 @@ pub enum IoError {
     },
     /// The `.mat` has the right variable but not the LASA layout.
     #[error("{source_name}: not a LASA file: {problem}")]
-    NotLasa { source_name: String, problem: String },
+    NotLasa {
+        source_name: String,
+        problem: String,
+    },
     /// One LASA demo does not have the expected layout.
     #[error("{source_name}: demo {demo}: {problem}")]
     LasaDemo {
@@ -267,7 +280,10 @@ pub enum IoError {
     },
     /// JSON, but not a VAP document.
     #[error("{source_name}: not a VAP document: {problem}")]
-    NotVapDocument { source_name: String, problem: String },
+    NotVapDocument {
+        source_name: String,
+        problem: String,
+    },
     /// A document of a version this build does not know.
     #[error(
         "{source_name}: document version {version} is newer than this VAP Studio supports ({supported}); update VAP Studio"
@@ -279,7 +295,10 @@ pub enum IoError {
     },
     /// A VAP document whose fields do not fit together.
     #[error("{source_name}: invalid VAP document: {problem}")]
-    InvalidDocument { source_name: String, problem: String },
+    InvalidDocument {
+        source_name: String,
+        problem: String,
+    },
 
     // ----- anything -----
     /// [`crate::load_any`] could tell neither from the name nor from the content what the file is.

@@ -207,7 +207,7 @@ pub fn read_jigsaws(
     let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
     let columns = sel.columns();
     let d = columns.len();
-    let mut selected = vec![false; COLUMNS];
+    let mut selected = [false; COLUMNS];
     for &c in &columns {
         if let Some(s) = selected.get_mut(c) {
             *s = true;
@@ -225,7 +225,12 @@ pub fn read_jigsaws(
             return Err(too_large(source_name, "data rows", MAX_ROWS, None));
         }
         if data.len() + d > MAX_VALUES {
-            return Err(too_large(source_name, "numbers (rows × dims)", MAX_VALUES, None));
+            return Err(too_large(
+                source_name,
+                "numbers (rows × dims)",
+                MAX_VALUES,
+                None,
+            ));
         }
         let mut got = 0usize;
         for (c, field) in fields.enumerate() {
@@ -299,10 +304,17 @@ mod tests {
 
     #[test]
     fn default_is_slave_right_position() {
-        let demo = read_jigsaws("k/Knot_Tying_B001.txt", file(3).as_bytes(), &JigsawsSelection::default())
-            .unwrap();
+        let demo = read_jigsaws(
+            "k/Knot_Tying_B001.txt",
+            file(3).as_bytes(),
+            &JigsawsSelection::default(),
+        )
+        .unwrap();
         assert_eq!(demo.name(), "Knot_Tying_B001");
-        assert_eq!(demo.dims(), ["slave_right_x", "slave_right_y", "slave_right_z"]);
+        assert_eq!(
+            demo.dims(),
+            ["slave_right_x", "slave_right_y", "slave_right_z"]
+        );
         assert_eq!(demo.sample_count(), 3);
         assert_eq!(demo.positions().column(2).as_slice(), [128.5, 129.0, 129.5]);
         assert_eq!(demo.times_secs()[0], 0.0);
@@ -326,7 +338,12 @@ mod tests {
         assert_eq!(sel.dim_names()[2], "master_right_wz");
         let sel = JigsawsSelection::new(Arm::SlaveRight, Group::LinearVelocity);
         assert_eq!(sel.columns(), [69, 70, 71]);
-        assert_eq!(JigsawsSelection::new(Arm::SlaveRight, Group::All).columns().len(), 19);
+        assert_eq!(
+            JigsawsSelection::new(Arm::SlaveRight, Group::All)
+                .columns()
+                .len(),
+            19
+        );
 
         let all = JigsawsSelection::all_columns();
         let demo = read_jigsaws("a.txt", text.as_bytes(), &all).unwrap();
@@ -371,12 +388,23 @@ mod tests {
         second[4] = "nan".to_owned();
         let text = format!("{}\n{}\n", frame(0), second.join(" "));
         let err = read_jigsaws("a.txt", text.as_bytes(), &JigsawsSelection::default()).unwrap_err();
-        assert!(matches!(err, IoError::NonFinite { line: 2, column: 5, .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                IoError::NonFinite {
+                    line: 2,
+                    column: 5,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     #[test]
     fn too_few_rows_and_empty() {
-        let err = read_jigsaws("a.txt", frame(0).as_bytes(), &JigsawsSelection::default()).unwrap_err();
+        let err =
+            read_jigsaws("a.txt", frame(0).as_bytes(), &JigsawsSelection::default()).unwrap_err();
         assert_eq!(
             err,
             IoError::TooFewRows {

@@ -61,16 +61,17 @@ pub fn read_table(source_name: &str, bytes: &[u8], opts: &TableOptions) -> Resul
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let mut record = csv::StringRecord::new();
+    let mut lines = LineTracker::new(text.as_bytes());
 
     // The header: the first non-blank record.
     let header_at = loop {
-        if !read_record(source_name, &mut reader, &mut record)? {
+        if !read_record(source_name, &mut reader, &mut record, &mut lines)? {
             return Err(IoError::Empty {
                 source_name: name(),
             });
         }
         if !is_blank(&record) {
-            break record_line(&record);
+            break lines.record_line(&record);
         }
     };
     let layout = Layout::from_header(source_name, &record, header_at, opts)?;
@@ -80,11 +81,11 @@ pub fn read_table(source_name: &str, bytes: &[u8], opts: &TableOptions) -> Resul
     let mut times = Vec::new();
     let mut data = Vec::new();
     let mut previous: Option<f64> = None;
-    while read_record(source_name, &mut reader, &mut record)? {
+    while read_record(source_name, &mut reader, &mut record, &mut lines)? {
         if is_blank(&record) {
             continue;
         }
-        let line = record_line(&record);
+        let line = lines.record_line(&record);
         if record.len() != columns {
             return Err(IoError::WrongFieldCount {
                 source_name: name(),
@@ -97,7 +98,12 @@ pub fn read_table(source_name: &str, bytes: &[u8], opts: &TableOptions) -> Resul
             return Err(too_large(source_name, "data rows", MAX_ROWS, None));
         }
         if data.len() + d > MAX_VALUES {
-            return Err(too_large(source_name, "numbers (rows × dims)", MAX_VALUES, None));
+            return Err(too_large(
+                source_name,
+                "numbers (rows × dims)",
+                MAX_VALUES,
+                None,
+            ));
         }
         for (index, field) in record.iter().enumerate() {
             let column = index + 1;
@@ -207,7 +213,12 @@ impl Layout {
         let name = || display_name(source_name);
         let columns = header.len();
         if columns > MAX_COLUMNS {
-            return Err(too_large(source_name, "columns", MAX_COLUMNS, Some(columns)));
+            return Err(too_large(
+                source_name,
+                "columns",
+                MAX_COLUMNS,
+                Some(columns),
+            ));
         }
         if header.iter().all(|f| parse_f64(f).is_ok()) {
             return Err(IoError::MissingHeader {
@@ -349,14 +360,54 @@ fn sniff_delimiter(header_line: &str) -> u8 {
 
 /// A record that is an empty or whitespace-only line.
 fn is_blank(record: &csv::StringRecord) -> bool {
-    record.len() == 0 || (record.len() == 1 && record.get(0).is_some_and(str::is_empty))
+    record.is_empty() || (record.len() == 1 && record.get(0).is_some_and(str::is_empty))
 }
 
-/// The 1-based line a record starts on.
-fn record_line(record: &csv::StringRecord) -> usize {
-    record
-        .position()
-        .map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX))
+/// Line numbers from byte offsets.
+///
+/// `csv::Position::line` is not usable for messages: in csv 1.4 it lags behind after blank
+/// lines and counts a CRLF record end late. Its byte offset is right, but points to where the
+/// reader started, before the line ends it skipped; so this skips them too and counts the
+/// newlines since the previous record (records come in order, so the whole file is scanned
+/// once).
+struct LineTracker<'a> {
+    text: &'a [u8],
+    pos: usize,
+    line: usize,
+}
+
+impl<'a> LineTracker<'a> {
+    fn new(text: &'a [u8]) -> Self {
+        Self {
+            text,
+            pos: 0,
+            line: 1,
+        }
+    }
+
+    /// The 1-based line of the first byte at or after `byte` that is not a line end.
+    fn line_at(&mut self, byte: usize) -> usize {
+        let rest = self.text.get(byte..).unwrap_or_default();
+        let start = byte
+            + rest
+                .iter()
+                .take_while(|&&b| b == b'\n' || b == b'\r')
+                .count();
+        if start >= self.pos {
+            let between = self.text.get(self.pos..start).unwrap_or_default();
+            self.line += between.iter().filter(|&&b| b == b'\n').count();
+            self.pos = start;
+        }
+        self.line
+    }
+
+    /// The 1-based line a record starts on.
+    fn record_line(&mut self, record: &csv::StringRecord) -> usize {
+        let byte = record
+            .position()
+            .map_or(0, |p| usize::try_from(p.byte()).unwrap_or(usize::MAX));
+        self.line_at(byte)
+    }
 }
 
 /// The next record into `record`; false at the end.
@@ -364,11 +415,12 @@ fn read_record(
     source_name: &str,
     reader: &mut csv::Reader<&[u8]>,
     record: &mut csv::StringRecord,
+    lines: &mut LineTracker<'_>,
 ) -> Result<bool> {
     reader.read_record(record).map_err(|e| {
-        let line = e
-            .position()
-            .map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        let line = e.position().map_or(0, |p| {
+            lines.line_at(usize::try_from(p.byte()).unwrap_or(usize::MAX))
+        });
         IoError::MalformedTable {
             source_name: display_name(source_name),
             line,
@@ -558,6 +610,20 @@ mod tests {
     }
 
     #[test]
+    fn line_numbers_survive_blank_lines_crlf_and_quoted_newlines() {
+        let err = read_err("\r\n\"t\",\"x\r\nmm\"\r\n\r\n0,1\r\n\r\n\r\n1,2\r\n2,x\r\n");
+        assert_eq!(
+            err,
+            IoError::NotANumber {
+                source_name: name(),
+                line: 9,
+                column: 2,
+                value: "x".to_owned()
+            }
+        );
+    }
+
+    #[test]
     fn time_not_increasing() {
         let err = read_err("x,time\n1,0\n2,0.5\n3,0.5\n");
         assert_eq!(
@@ -654,6 +720,57 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn utf16_binary_and_long_lines_refused() {
+        let utf16: Vec<u8> = "\u{feff}t,x\n0,1\n1,2\n"
+            .encode_utf16()
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        let err = read_table("w.csv", &utf16, &TableOptions::default()).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::Utf16 {
+                source_name: "w.csv".to_owned()
+            }
+        );
+        assert_eq!(err.to_string(), "w.csv: file is UTF-16; save it as UTF-8");
+        let err =
+            read_table("b.csv", b"t,x\n0,1\n\0\x01\x02", &TableOptions::default()).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::NotText {
+                source_name: "b.csv".to_owned(),
+                line: 3,
+                offset: 8
+            }
+        );
+        let long = format!("t,x\n0,{}\n", "1".repeat(crate::limits::MAX_LINE_BYTES));
+        assert_eq!(
+            read_err(&long),
+            IoError::TooLarge {
+                source_name: name(),
+                what: "line length in bytes",
+                limit: crate::limits::MAX_LINE_BYTES as u64,
+                got: Some(crate::limits::MAX_LINE_BYTES as u64 + 2)
+            }
+        );
+    }
+
+    #[test]
+    fn error_accessors() {
+        let err = read_err("t,x\n0,1\n1,abc\n");
+        assert_eq!(err.source_name(), "data.csv");
+        assert_eq!(err.line(), Some(3));
+        assert_eq!(err.column(), Some(2));
+        // A control character in the file name cannot break the one-line message.
+        let err = read_table("a\nb.csv", b"x\n1\n2\n", &TableOptions::default()).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("a\u{fffd}b.csv: line 1: no time column"),
+            "{err}"
+        );
     }
 
     #[test]

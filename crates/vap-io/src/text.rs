@@ -211,7 +211,10 @@ mod tests {
 
     #[test]
     fn utf16_detected_without_bom() {
-        let utf16: Vec<u8> = "t,x\n0,1\n".encode_utf16().flat_map(u16::to_le_bytes).collect();
+        let utf16: Vec<u8> = "t,x\n0,1\n"
+            .encode_utf16()
+            .flat_map(u16::to_le_bytes)
+            .collect();
         assert!(looks_like_utf16(&utf16));
         assert!(!looks_like_utf16(b"t,x\n0,1\n\0"));
     }

@@ -1,0 +1,768 @@
+//! The VAP document (SPEC §12): JSON that VAP Studio writes and reads back.
+//!
+//! ```json
+//! { "format": "vap-document", "version": 1, "name": "Sharpc demo 1", "dims": ["x", "y"],
+//!   "basis": { "kind": "nbernstein", "order": 20, "delta": 82.6 }, "endpoints": "pinned",
+//!   "points": [[x, y], ...],
+//!   "duration_secs": 3.56,
+//!   "trajectory": { "t": [...], "positions": [[x, y], ...] },
+//!   "clone": { "method": "cosine", "original_sink": [x, y], "loss": 0.0 },
+//!   "demonstration": { "t": [...], "positions": [[x, y], ...] } }
+//! ```
+//!
+//! These structs are the file format, deliberately independent of vap-core's types so the
+//! format changes only on purpose. The names above are fixed; fields this version does not
+//! know are kept in `extra` (at the top level and in every block) and written back, so a
+//! document round-trips through an older VAP Studio. `clone` is present for clones only;
+//! `demonstration` optionally carries the source samples so the editor can re-open a document
+//! with its data.
+//!
+//! f64 values round-trip bit for bit (serde_json's `float_roundtrip`); NaN and infinities cannot
+//! be written (JSON has none): [`to_json`] refuses them.
+//!
+//! **Versions.** [`CURRENT_VERSION`] is 1. Older versions keep loading (there are none yet);
+//! newer ones are refused with [`IoError::FutureVersion`], asking the user to update.
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use crate::error::{IoError, Result, display_name, too_large};
+use crate::limits::{MAX_DOCUMENT_BYTES, MAX_JSON_DEPTH};
+use crate::text::decode_text;
+
+/// The value of the `"format"` field.
+pub const FORMAT: &str = "vap-document";
+
+/// The document version this build writes, and the newest it reads.
+pub const CURRENT_VERSION: u32 = 1;
+
+/// A VAP document, as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VapDocument {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// The document version, [`CURRENT_VERSION`] when written by this build.
+    pub version: u32,
+    /// Display name, e.g. `"Sharpc demo 1"`.
+    pub name: String,
+    /// Names of the d dimensions.
+    pub dims: Vec<String>,
+    /// The basis of the encoding.
+    pub basis: BasisBlock,
+    /// How the end points are treated (e.g. `"pinned"`, `"paper"`).
+    pub endpoints: String,
+    /// The n + 1 points P, source first, sink last, each of d coordinates.
+    pub points: Vec<Vec<f64>>,
+    /// Duration of the trajectory in seconds.
+    pub duration_secs: f64,
+    /// The decoded trajectory, t in seconds.
+    pub trajectory: Trajectory,
+    /// For clones: how the clone was made.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clone: Option<CloneBlock>,
+    /// The demonstration the encoding came from, so the document re-opens with its data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demonstration: Option<Samples>,
+    /// Fields this version does not know, kept so that writing the document back keeps them.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// `"basis"`: which basis, its order n and its δ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasisBlock {
+    /// `"nbernstein"`, `"bernstein"`, `"power"`, …
+    pub kind: String,
+    /// The order n (n + 1 points).
+    pub order: usize,
+    /// δ of the N-Bernstein basis; `null` for bases without one.
+    pub delta: Option<f64>,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// `"trajectory"` (and `"demonstration"`): samples at times t in seconds.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Strictly increasing times in seconds.
+    pub t: Vec<f64>,
+    /// One position (d coordinates) per time.
+    pub positions: Vec<Vec<f64>>,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// The samples of a source demonstration: the same shape as a [`Trajectory`].
+pub type Samples = Trajectory;
+
+/// `"clone"`: how a clone was made from an original encoding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CloneBlock {
+    /// `"cosine"` or `"ramp"`.
+    pub method: String,
+    /// The sink of the original before it was moved.
+    pub original_sink: Vec<f64>,
+    /// The cloning loss.
+    pub loss: f64,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl Trajectory {
+    /// The samples as a checked demonstration (positions become the d × m matrix).
+    pub fn to_demonstration(
+        &self,
+        name: impl Into<String>,
+        dims: Vec<String>,
+    ) -> vap_core::Result<vap_core::Demonstration> {
+        let d = dims.len();
+        let m = self.t.len();
+        if let Some(bad) = self.positions.iter().find(|p| p.len() != d) {
+            return Err(vap_core::CoreError::SizeMismatch {
+                what: "coordinates of a position vs dimension names",
+                expected: d,
+                got: bad.len(),
+            });
+        }
+        if self.positions.len() != m {
+            return Err(vap_core::CoreError::SizeMismatch {
+                what: "positions vs timestamps",
+                expected: m,
+                got: self.positions.len(),
+            });
+        }
+        let data: Vec<f64> = self.positions.iter().flatten().copied().collect();
+        vap_core::Demonstration::new(
+            name,
+            dims,
+            self.t.clone(),
+            nalgebra::DMatrix::from_vec(d, m, data),
+        )
+    }
+
+    /// The samples of a demonstration.
+    pub fn from_demonstration(demo: &vap_core::Demonstration) -> Self {
+        Self {
+            t: demo.times_secs().to_vec(),
+            positions: demo
+                .positions()
+                .column_iter()
+                .map(|c| c.iter().copied().collect())
+                .collect(),
+            extra: Map::new(),
+        }
+    }
+}
+
+/// The document as pretty-printed JSON.
+///
+/// Refuses (with [`IoError::InvalidDocument`], the document's name as the source) a document that
+/// [`read_document`] would refuse: non-finite numbers — which JSON cannot hold and serde_json
+/// would silently write as `null` — and shapes that do not fit together.
+pub fn to_json(doc: &VapDocument) -> Result<String> {
+    validate(&doc.name, doc)?;
+    serde_json::to_string_pretty(doc).map_err(|e| IoError::InvalidDocument {
+        source_name: display_name(&doc.name),
+        problem: e.to_string(),
+    })
+}
+
+/// Reads and checks a VAP document.
+///
+/// In order: size ([`MAX_DOCUMENT_BYTES`]) and UTF-8; JSON syntax and nesting
+/// ([`MAX_JSON_DEPTH`]) → [`IoError::Json`] with line and column; `"format"` →
+/// [`IoError::NotVapDocument`]; `"version"` → [`IoError::FutureVersion`] for newer ones; field
+/// types → [`IoError::Json`]; shapes and values → [`IoError::InvalidDocument`].
+pub fn read_document(source_name: &str, bytes: &[u8]) -> Result<VapDocument> {
+    let name = || display_name(source_name);
+    let text = decode_text(source_name, bytes, MAX_DOCUMENT_BYTES)?;
+    check_depth(source_name, text)?;
+    if !text.trim_start().starts_with('{') {
+        return Err(IoError::NotVapDocument {
+            source_name: name(),
+            problem: "the top level is not a JSON object".to_owned(),
+        });
+    }
+
+    // First only the format and version, so that a document of another kind or a newer version
+    // gets that message, not one about a field it lacks.
+    #[derive(Deserialize)]
+    struct Head {
+        format: Option<Value>,
+        version: Option<Value>,
+    }
+    let head: Head = serde_json::from_str(text).map_err(|e| json_error(source_name, &e))?;
+    match &head.format {
+        Some(Value::String(f)) if f == FORMAT => {}
+        Some(other) => {
+            return Err(IoError::NotVapDocument {
+                source_name: name(),
+                problem: format!("\"format\" is {other}, expected \"{FORMAT}\""),
+            });
+        }
+        None => {
+            return Err(IoError::NotVapDocument {
+                source_name: name(),
+                problem: "no \"format\" field".to_owned(),
+            });
+        }
+    }
+    let version = match &head.version {
+        Some(Value::Number(n)) => n.as_u64(),
+        _ => None,
+    };
+    match version {
+        Some(v) if v > u64::from(CURRENT_VERSION) => {
+            return Err(IoError::FutureVersion {
+                source_name: name(),
+                version: v,
+                supported: CURRENT_VERSION,
+            });
+        }
+        Some(v) if v >= 1 => {}
+        _ => {
+            return Err(IoError::InvalidDocument {
+                source_name: name(),
+                problem: match &head.version {
+                    None => "no \"version\" field".to_owned(),
+                    Some(other) => format!("\"version\" must be a positive integer, got {other}"),
+                },
+            });
+        }
+    }
+
+    let doc: VapDocument = serde_json::from_str(text).map_err(|e| json_error(source_name, &e))?;
+    validate(source_name, &doc)?;
+    Ok(doc)
+}
+
+/// Checks that a document's fields fit together: what [`read_document`] and [`to_json`] require.
+///
+/// - `format` is [`FORMAT`], `version` in 1 ..= [`CURRENT_VERSION`];
+/// - at least one dim; `basis.order` ≥ 1; `basis.delta`, where given, positive and finite;
+/// - `points`: order + 1 of them, each of `dims.len()` finite coordinates;
+/// - `duration_secs` finite and > 0;
+/// - `trajectory` (and `demonstration`): as many positions as times, each of `dims.len()`
+///   finite coordinates, times finite and strictly increasing;
+/// - `clone`: `original_sink` of `dims.len()` finite coordinates, a finite `loss`.
+pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
+    let invalid = |problem: String| IoError::InvalidDocument {
+        source_name: display_name(source_name),
+        problem,
+    };
+    if doc.format != FORMAT {
+        return Err(IoError::NotVapDocument {
+            source_name: display_name(source_name),
+            problem: format!("\"format\" is {:?}, expected \"{FORMAT}\"", doc.format),
+        });
+    }
+    if doc.version > CURRENT_VERSION {
+        return Err(IoError::FutureVersion {
+            source_name: display_name(source_name),
+            version: u64::from(doc.version),
+            supported: CURRENT_VERSION,
+        });
+    }
+    if doc.version == 0 {
+        return Err(invalid(
+            "\"version\" must be a positive integer, got 0".to_owned(),
+        ));
+    }
+    let d = doc.dims.len();
+    if d == 0 {
+        return Err(invalid("\"dims\" is empty".to_owned()));
+    }
+    let order = doc.basis.order;
+    if order == 0 {
+        return Err(invalid(
+            "\"basis.order\" must be at least 1, got 0".to_owned(),
+        ));
+    }
+    if let Some(delta) = doc.basis.delta
+        && !(delta.is_finite() && delta > 0.0)
+    {
+        return Err(invalid(format!(
+            "\"basis.delta\" must be positive and finite, got {delta}"
+        )));
+    }
+    if doc.points.len() != order.saturating_add(1) {
+        return Err(invalid(format!(
+            "\"points\" must hold order + 1 = {} points, got {}",
+            order.saturating_add(1),
+            doc.points.len()
+        )));
+    }
+    check_rows("points", &doc.points, d).map_err(invalid)?;
+    if !(doc.duration_secs.is_finite() && doc.duration_secs > 0.0) {
+        return Err(invalid(format!(
+            "\"duration_secs\" must be positive and finite, got {}",
+            doc.duration_secs
+        )));
+    }
+    check_samples("trajectory", &doc.trajectory, d).map_err(invalid)?;
+    if let Some(demo) = &doc.demonstration {
+        check_samples("demonstration", demo, d).map_err(invalid)?;
+    }
+    if let Some(clone) = &doc.clone {
+        check_rows(
+            "clone.original_sink",
+            std::slice::from_ref(&clone.original_sink),
+            d,
+        )
+        .map_err(|p| invalid(p.replace("clone.original_sink[0]", "clone.original_sink")))?;
+        if !clone.loss.is_finite() {
+            return Err(invalid(format!(
+                "\"clone.loss\" must be finite, got {}",
+                clone.loss
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Each row has `d` finite values.
+fn check_rows(what: &str, rows: &[Vec<f64>], d: usize) -> std::result::Result<(), String> {
+    for (i, row) in rows.iter().enumerate() {
+        if row.len() != d {
+            return Err(format!(
+                "\"{what}[{i}]\" must hold {d} coordinates (one per dim), got {}",
+                row.len()
+            ));
+        }
+        if let Some((k, v)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("\"{what}[{i}][{k}]\" must be finite, got {v}"));
+        }
+    }
+    Ok(())
+}
+
+/// Times and positions agree in length; times finite and strictly increasing.
+fn check_samples(what: &str, samples: &Trajectory, d: usize) -> std::result::Result<(), String> {
+    if samples.t.len() != samples.positions.len() {
+        return Err(format!(
+            "\"{what}\" has {} times but {} positions",
+            samples.t.len(),
+            samples.positions.len()
+        ));
+    }
+    for (j, &t) in samples.t.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!("\"{what}.t[{j}]\" must be finite, got {t}"));
+        }
+        if let Some(&previous) = j.checked_sub(1).and_then(|p| samples.t.get(p))
+            && t <= previous
+        {
+            return Err(format!(
+                "\"{what}.t[{j}]\": time must strictly increase: {t} after {previous}"
+            ));
+        }
+    }
+    check_rows(&format!("{what}.positions"), &samples.positions, d)
+}
+
+/// A serde_json error with its line and column.
+fn json_error(source_name: &str, e: &serde_json::Error) -> IoError {
+    // serde_json appends " at line L column C" to its message; the fields carry them already.
+    let message = e.to_string();
+    let message = match message.rfind(" at line ") {
+        Some(cut) if e.line() > 0 => message.get(..cut).unwrap_or(&message).to_owned(),
+        _ => message,
+    };
+    IoError::Json {
+        source_name: display_name(source_name),
+        line: e.line(),
+        column: e.column(),
+        message,
+    }
+}
+
+/// Refuses JSON nested deeper than [`MAX_JSON_DEPTH`] before serde recurses into it.
+fn check_depth(source_name: &str, text: &str) -> Result<()> {
+    let mut depth = 0usize;
+    let mut in_string = false;
+    let mut escaped = false;
+    for b in text.bytes() {
+        if in_string {
+            match (escaped, b) {
+                (true, _) => escaped = false,
+                (false, b'\\') => escaped = true,
+                (false, b'"') => in_string = false,
+                _ => {}
+            }
+            continue;
+        }
+        match b {
+            b'"' => in_string = true,
+            b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_JSON_DEPTH {
+                    return Err(too_large(
+                        source_name,
+                        "JSON nesting depth",
+                        MAX_JSON_DEPTH,
+                        None,
+                    ));
+                }
+            }
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn doc() -> VapDocument {
+        VapDocument {
+            format: FORMAT.to_owned(),
+            version: CURRENT_VERSION,
+            name: "Sharpc demo 1".to_owned(),
+            dims: vec!["x".to_owned(), "y".to_owned()],
+            basis: BasisBlock {
+                kind: "nbernstein".to_owned(),
+                order: 2,
+                delta: Some(82.6),
+                extra: Map::new(),
+            },
+            endpoints: "pinned".to_owned(),
+            points: vec![vec![0.0, 1.0], vec![0.5, 0.5], vec![1.0, 0.0]],
+            duration_secs: 3.56,
+            trajectory: Trajectory {
+                t: vec![0.0, 1.78, 3.56],
+                positions: vec![vec![0.0, 1.0], vec![0.5, 0.5], vec![1.0, 0.0]],
+                extra: Map::new(),
+            },
+            clone: None,
+            demonstration: None,
+            extra: Map::new(),
+        }
+    }
+
+    fn read_str(text: &str) -> Result<VapDocument> {
+        read_document("d.json", text.as_bytes())
+    }
+
+    fn json_of(d: &VapDocument) -> Value {
+        serde_json::from_str(&to_json(d).unwrap()).unwrap()
+    }
+
+    fn with(edit: impl FnOnce(&mut Value)) -> String {
+        let mut v = json_of(&doc());
+        edit(&mut v);
+        v.to_string()
+    }
+
+    fn invalid(text: &str) -> String {
+        match read_str(text) {
+            Err(IoError::InvalidDocument { problem, .. }) => problem,
+            other => panic!("expected InvalidDocument, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn round_trip_and_spec_field_names() {
+        let mut d = doc();
+        d.clone = Some(CloneBlock {
+            method: "cosine".to_owned(),
+            original_sink: vec![1.0, 0.0],
+            loss: 0.0,
+            extra: Map::new(),
+        });
+        d.demonstration = Some(d.trajectory.clone());
+        let text = to_json(&d).unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        for key in [
+            "format",
+            "version",
+            "name",
+            "dims",
+            "basis",
+            "endpoints",
+            "points",
+            "duration_secs",
+            "trajectory",
+            "clone",
+            "demonstration",
+        ] {
+            assert!(v.get(key).is_some(), "{key} missing in {text}");
+        }
+        assert_eq!(v["basis"]["delta"], 82.6);
+        assert_eq!(v["clone"]["original_sink"], serde_json::json!([1.0, 0.0]));
+        assert_eq!(read_str(&text).unwrap(), d);
+        // Without clone and demonstration the fields are left out; delta null stays null.
+        let mut plain = doc();
+        plain.basis.delta = None;
+        let v = json_of(&plain);
+        assert!(v.get("clone").is_none() && v.get("demonstration").is_none());
+        assert_eq!(v["basis"]["delta"], Value::Null);
+        assert_eq!(read_str(&v.to_string()).unwrap(), plain);
+    }
+
+    #[test]
+    fn unknown_fields_survive_a_round_trip() {
+        let text = with(|v| {
+            v["future_field"] = serde_json::json!({"a": [1, 2.5, "x"]});
+            v["basis"]["knots"] = serde_json::json!([0.0, 1.0]);
+            v["trajectory"]["velocities"] = serde_json::json!([[0.0, 0.0]]);
+        });
+        let d = read_str(&text).unwrap();
+        assert_eq!(d.extra["future_field"]["a"][1], 2.5);
+        assert!(d.basis.extra.contains_key("knots"));
+        let again: Value = serde_json::from_str(&to_json(&d).unwrap()).unwrap();
+        let orig: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(again, orig);
+    }
+
+    #[test]
+    fn demonstration_samples_become_a_demonstration() {
+        let samples = doc().trajectory;
+        let demo = samples
+            .to_demonstration("d", vec!["x".to_owned(), "y".to_owned()])
+            .unwrap();
+        assert_eq!(demo.positions().column(1).as_slice(), [0.5, 0.5]);
+        assert_eq!(Trajectory::from_demonstration(&demo), samples);
+        assert!(samples.to_demonstration("d", vec!["x".to_owned()]).is_err());
+    }
+
+    #[test]
+    fn format_checked_first() {
+        let err = read_str(r#"{"format": "geojson", "version": 99}"#).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::NotVapDocument {
+                source_name: "d.json".to_owned(),
+                problem: "\"format\" is \"geojson\", expected \"vap-document\"".to_owned()
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "d.json: not a VAP document: \"format\" is \"geojson\", expected \"vap-document\""
+        );
+        assert!(matches!(
+            read_str(r#"{"name": "x"}"#),
+            Err(IoError::NotVapDocument { problem, .. }) if problem == "no \"format\" field"
+        ));
+        assert!(matches!(
+            read_str("[1, 2]"),
+            Err(IoError::NotVapDocument { .. })
+        ));
+    }
+
+    #[test]
+    fn future_version_refused_before_fields() {
+        let err = read_str(r#"{"format": "vap-document", "version": 7, "new": {}}"#).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::FutureVersion {
+                source_name: "d.json".to_owned(),
+                version: 7,
+                supported: 1
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "d.json: document version 7 is newer than this VAP Studio supports (1); update VAP Studio"
+        );
+        assert_eq!(
+            invalid(r#"{"format": "vap-document", "version": 0}"#),
+            "\"version\" must be a positive integer, got 0"
+        );
+        assert_eq!(
+            invalid(r#"{"format": "vap-document", "version": "1"}"#),
+            "\"version\" must be a positive integer, got \"1\""
+        );
+        assert_eq!(
+            invalid(r#"{"format": "vap-document"}"#),
+            "no \"version\" field"
+        );
+    }
+
+    #[test]
+    fn json_errors_have_line_and_column() {
+        let err = read_str("{\n  \"format\": \"vap-document\",\n  \"version\": 1,\n  oops\n}")
+            .unwrap_err();
+        assert!(
+            matches!(
+                &err,
+                IoError::Json {
+                    line: 4,
+                    column: 3,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        assert_eq!(
+            err.to_string(),
+            "d.json: line 4, column 3: key must be a string"
+        );
+        // A field of the wrong type.
+        let text = with(|v| v["basis"]["order"] = serde_json::json!("twenty"));
+        assert!(
+            matches!(read_str(&text), Err(IoError::Json { .. })),
+            "{text}"
+        );
+        let text = with(|v| {
+            v.as_object_mut().unwrap().remove("points");
+        });
+        match read_str(&text) {
+            Err(IoError::Json { message, .. }) => assert!(message.contains("points"), "{message}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn shapes_are_validated() {
+        assert_eq!(
+            invalid(&with(|v| v["points"].as_array_mut().unwrap().truncate(2))),
+            "\"points\" must hold order + 1 = 3 points, got 2"
+        );
+        assert_eq!(
+            invalid(&with(|v| v["points"][1] = serde_json::json!([1.0]))),
+            "\"points[1]\" must hold 2 coordinates (one per dim), got 1"
+        );
+        assert_eq!(
+            invalid(&with(
+                |v| v["trajectory"]["t"] = serde_json::json!([0.0, 2.0, 1.0])
+            )),
+            "\"trajectory.t[2]\": time must strictly increase: 1 after 2"
+        );
+        assert_eq!(
+            invalid(&with(
+                |v| v["trajectory"]["t"] = serde_json::json!([0.0, 1.0])
+            )),
+            "\"trajectory\" has 2 times but 3 positions"
+        );
+        assert_eq!(
+            invalid(&with(
+                |v| v["trajectory"]["positions"][2] = serde_json::json!([1.0, 2.0, 3.0])
+            )),
+            "\"trajectory.positions[2]\" must hold 2 coordinates (one per dim), got 3"
+        );
+        assert_eq!(
+            invalid(&with(|v| v["basis"]["delta"] = serde_json::json!(-1.0))),
+            "\"basis.delta\" must be positive and finite, got -1"
+        );
+        assert_eq!(
+            invalid(&with(|v| v["dims"] = serde_json::json!([]))),
+            "\"dims\" is empty"
+        );
+        assert_eq!(
+            invalid(&with(|v| v["duration_secs"] = serde_json::json!(0.0))),
+            "\"duration_secs\" must be positive and finite, got 0"
+        );
+        assert_eq!(
+            invalid(&with(
+                |v| v["clone"] =
+                    serde_json::json!({"method": "ramp", "original_sink": [1.0], "loss": 0.5})
+            )),
+            "\"clone.original_sink\" must hold 2 coordinates (one per dim), got 1"
+        );
+    }
+
+    #[test]
+    fn non_finite_refused_on_write() {
+        let mut d = doc();
+        d.points[1][0] = f64::NAN;
+        let err = to_json(&d).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::InvalidDocument {
+                source_name: "Sharpc demo 1".to_owned(),
+                problem: "\"points[1][0]\" must be finite, got NaN".to_owned()
+            }
+        );
+        let mut d = doc();
+        d.trajectory.positions[0][1] = f64::INFINITY;
+        assert!(to_json(&d).is_err());
+        let mut d = doc();
+        d.duration_secs = f64::NAN;
+        assert!(to_json(&d).is_err());
+    }
+
+    #[test]
+    fn nesting_and_size_limits() {
+        let deep = format!(
+            "{{\"format\": \"vap-document\", \"x\": {}{}}}",
+            "[".repeat(MAX_JSON_DEPTH),
+            "]".repeat(MAX_JSON_DEPTH)
+        );
+        let err = read_str(&deep).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::TooLarge {
+                source_name: "d.json".to_owned(),
+                what: "JSON nesting depth",
+                limit: MAX_JSON_DEPTH as u64,
+                got: None
+            }
+        );
+        // Brackets inside strings do not count.
+        let text = with(|v| v["note"] = Value::String("[[[[".repeat(100)));
+        assert!(read_str(&text).is_ok());
+    }
+
+    fn any_finite() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<f64>().prop_filter("finite", |v| v.is_finite()),
+            // Subnormals, signed zero and the extremes.
+            (1u64..(1 << 52)).prop_map(f64::from_bits),
+            Just(-0.0),
+            Just(0.0),
+            Just(1e308),
+            Just(-1e308),
+            Just(f64::MAX),
+            Just(f64::MIN_POSITIVE),
+            Just(5e-324),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        /// to_json → read_document reproduces every f64 bit for bit.
+        #[test]
+        fn f64_round_trip_is_bit_exact(
+            values in proptest::collection::vec(any_finite(), 6..40),
+            delta in any_finite(),
+            times in proptest::collection::vec(any_finite(), 1..20),
+        ) {
+            let mut d = doc();
+            let mut it = values.iter().copied().cycle();
+            d.basis.order = 2;
+            d.points = (0..3).map(|_| vec![it.next().unwrap(), it.next().unwrap()]).collect();
+            d.basis.delta = (delta > 0.0).then_some(delta);
+            let mut t = times.clone();
+            t.sort_by(f64::total_cmp);
+            t.dedup_by(|a, b| a <= b);
+            d.trajectory.positions = t.iter().map(|_| vec![it.next().unwrap(), it.next().unwrap()]).collect();
+            d.trajectory.t = t;
+            d.clone = Some(CloneBlock {
+                method: "cosine".to_owned(),
+                original_sink: vec![it.next().unwrap(), it.next().unwrap()],
+                loss: it.next().unwrap(),
+                extra: Map::new(),
+            });
+            let text = to_json(&d).unwrap();
+            let back = read_str(&text).unwrap();
+            let bits = |rows: &[Vec<f64>]| rows.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&back.points), bits(&d.points), "{}", text);
+            prop_assert_eq!(bits(&back.trajectory.positions), bits(&d.trajectory.positions));
+            prop_assert_eq!(
+                back.trajectory.t.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                d.trajectory.t.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+            prop_assert_eq!(back.basis.delta.map(f64::to_bits), d.basis.delta.map(f64::to_bits));
+            let (bc, dc) = (back.clone.unwrap(), d.clone.unwrap());
+            prop_assert_eq!(bits(&[bc.original_sink]), bits(&[dc.original_sink]));
+            prop_assert_eq!(bc.loss.to_bits(), dc.loss.to_bits());
+        }
+    }
+}
