@@ -12,11 +12,28 @@
 //! z_i(t) = exp(κ_i + i·ℓ(t)) / Σ_j exp(κ_j + j·ℓ(t)),
 //! κ_i = ln C(n,i) − δ(i/n)²/2,  ℓ(t) = ln t − ln(1−t) + δt/n.
 //!
-//! So each sample costs one `ln`, and the derivatives in ℓ are moments of the softmax:
+//! The derivatives in ℓ are moments of the softmax:
 //! ∂z_i/∂ℓ = z_i(i − ī), ∂²z_i/∂ℓ² = z_i((i − ī)² − V) with ī = Σ j z_j and V = Σ (j − ī)² z_j.
 //! The chain rule with ℓ′ = 1/(t(1−t)) + δ/n and ℓ″ = (2t − 1)/(t²(1−t)²) gives d/dt. At the
 //! ends (t = 0, 1) ℓ is infinite and the limits come from the expansion in q = e^ℓ (see
 //! [`endpoint_derivatives`]). δ = 0 is the Bernstein basis, evaluated by the same code.
+//!
+//! # Fast evaluation: a walk over ratios
+//!
+//! Consecutive values have the ratio z_{i+1}/z_i = exp(a_i + ℓ) with
+//! a_i = κ_{i+1} − κ_i = ln((n−i)/(i+1)) − δ(2i+1)/(2n²), decreasing in i (the exponent is concave
+//! in i). With a per-basis shift ℓ₀ = −(a₀ + a_{n−1})/2 the ratio factors into
+//! E_i = exp(a_i + ℓ₀), precomputed once per basis, and q = exp(ℓ − ℓ₀) = t/(1−t)·exp(δt/n − ℓ₀),
+//! one `exp` per sample. The largest value sits at the first i with E_i·q < 1; from there the
+//! walk multiplies outwards (z_{i+1} = z_i·E_i·q, z_{i−1} = z_i/(E_{i−1}·q)), every ratio ≤ 1 so
+//! nothing overflows, and stops once a value falls below 1e-300 of the maximum: the rest are
+//! set to 0 (their true values are smaller still, by concavity, and change no sum in f64).
+//! The rounding error grows by a few ulp per step, far below 1e-13 for n ≤ 200 (tested against
+//! the direct formula). The walk needs |a_i + ℓ₀| ≤ 700 for every i (δ ≲ 1400·n) and a normal q;
+//! otherwise — very large δ, t within ~1e-300 of an end — the sample falls back to the direct
+//! log-sum-exp, written in the Gaussian-centred form
+//! s_i = ln C(n,i) + i·(ln t − ln(1−t)) − δ(i/n − t)²/2 (= κ_i + iℓ − δt²/2), whose exponents
+//! stay small near the maximum even at δ = 1e6 (κ_i + iℓ would cancel terms of size 1e6).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -68,6 +85,14 @@ pub struct Basis {
     order: usize,
     /// κ_i = ln C(n,i) − δ(i/n)²/2 for the Bernstein family; unused for the power basis.
     log_weights: Vec<Real>,
+    /// ln C(n,i) (the direct formula).
+    log_binom: Vec<Real>,
+    /// E_i = exp(a_i + ℓ₀), i = 0…n−1 (the ratio walk); empty when the walk is not usable.
+    ratio: Vec<Real>,
+    /// 1/E_i.
+    ratio_inv: Vec<Real>,
+    /// The shift ℓ₀ of the walk.
+    ell0: Real,
 }
 
 /// Basis values and, when asked for, the first and second derivatives in normalised time.
@@ -113,10 +138,30 @@ impl Basis {
                 lb - 0.5 * delta * c * c
             })
             .collect();
+        // a_i = κ_{i+1} − κ_i, computed directly (the difference of two κ of size δ/2 would
+        // lose digits at large δ).
+        let a: Vec<Real> = (0..order)
+            .map(|i| {
+                let fi = i as Real;
+                ((n - fi) / (fi + 1.0)).ln() - delta * (2.0 * fi + 1.0) / (2.0 * n * n)
+            })
+            .collect();
+        let ell0 = -0.5 * (a[0] + a[order - 1]);
+        let (mut ratio, mut ratio_inv) = (Vec::new(), Vec::new());
+        if matches!(kind, BasisKind::Power) || a.iter().any(|ai| (ai + ell0).abs() > 700.0) {
+            // No walk: the direct formula serves every sample.
+        } else {
+            ratio = a.iter().map(|ai| (ai + ell0).exp()).collect();
+            ratio_inv = a.iter().map(|ai| (-(ai + ell0)).exp()).collect();
+        }
         Ok(Self {
             kind,
             order,
             log_weights,
+            log_binom,
+            ratio,
+            ratio_inv,
+            ell0,
         })
     }
 
@@ -181,11 +226,14 @@ impl Basis {
         if out.shape() != (t.len(), self.len()) {
             *out = DMatrix::zeros(t.len(), self.len());
         }
+        let m = t.len();
         let mut z = vec![0.0; self.len()];
+        let mut hint = 0;
+        let data = out.as_mut_slice();
         for (j, &tj) in t.iter().enumerate() {
-            self.eval_at(tj, &mut z);
-            for (i, &v) in z.iter().enumerate() {
-                out[(j, i)] = v;
+            hint = self.eval_at(tj, &mut z, hint);
+            for (col, &v) in data.chunks_exact_mut(m).zip(&z) {
+                col[j] = v;
             }
         }
         Ok(())
@@ -201,8 +249,9 @@ impl Basis {
         let mut z = vec![0.0; k];
         let mut z1 = vec![0.0; k];
         let mut z2 = vec![0.0; k];
+        let mut hint = 0;
         for (j, &tj) in t.iter().enumerate() {
-            self.eval_derivs_at(tj, &mut z, &mut z1, &mut z2);
+            hint = self.eval_derivs_at(tj, &mut z, &mut z1, &mut z2, hint);
             for i in 0..k {
                 values[(j, i)] = z[i];
                 d1[(j, i)] = z1[i];
@@ -216,8 +265,9 @@ impl Basis {
         })
     }
 
-    /// All n+1 values at one t ∈ [0, 1] into `z`.
-    fn eval_at(&self, t: Real, z: &mut [Real]) {
+    /// All n+1 values at one t ∈ [0, 1] into `z`. `hint` is a guess of the index of the
+    /// largest value (the previous sample's); returns this sample's.
+    fn eval_at(&self, t: Real, z: &mut [Real], hint: usize) -> usize {
         match self.kind {
             BasisKind::Power => {
                 let mut p = 1.0;
@@ -225,42 +275,127 @@ impl Basis {
                     *zi = p;
                     p *= t;
                 }
+                0
             }
-            BasisKind::Bernstein | BasisKind::NBernstein { .. } => self.softmax_at(t, z),
+            BasisKind::Bernstein | BasisKind::NBernstein { .. } => self.softmax_at(t, z, hint),
         }
     }
 
-    /// z_i = softmax_i(κ_i + i·ℓ(t)), exact one-hot at the ends.
-    fn softmax_at(&self, t: Real, z: &mut [Real]) {
+    /// z_i = softmax_i(κ_i + i·ℓ(t)), exact one-hot at the ends: the ratio walk where it
+    /// applies, else the direct formula. Returns the index of the largest value.
+    fn softmax_at(&self, t: Real, z: &mut [Real], hint: usize) -> usize {
         let n = self.order;
         if t <= 0.0 || t >= 1.0 {
             z.fill(0.0);
-            z[if t <= 0.0 { 0 } else { n }] = 1.0;
-            return;
+            let i = if t <= 0.0 { 0 } else { n };
+            z[i] = 1.0;
+            return i;
         }
-        let ell = self.ell(t);
+        self.softmax_walk(t, z, hint)
+            .unwrap_or_else(|| self.softmax_direct(t, z))
+    }
+
+    /// The ratio walk (module docs); `None` where it does not apply.
+    fn softmax_walk(&self, t: Real, z: &mut [Real], hint: usize) -> Option<usize> {
+        /// Values below this (relative to the maximum, 1) are set to 0.
+        const TINY: Real = 1e-300;
+        let n = self.order;
+        if self.ratio.is_empty() {
+            return None;
+        }
+        let w = self.delta_or_zero() * t / n as Real - self.ell0;
+        // (Also rejects a NaN w.)
+        if w.is_nan() || w.abs() > 700.0 {
+            return None;
+        }
+        let q = t / (1.0 - t) * w.exp();
+        if !(q > TINY && q < 1.0 / TINY) {
+            return None;
+        }
+        let qi = 1.0 / q;
+        // The maximum: the first i with E_i·q < 1 (E is decreasing), searched from the hint.
+        let mut top = hint.min(n);
+        while top < n && self.ratio[top] * q >= 1.0 {
+            top += 1;
+        }
+        while top > 0 && self.ratio[top - 1] * q < 1.0 {
+            top -= 1;
+        }
+        z[top] = 1.0;
+        let mut sum = 1.0;
+        // Upwards: every ratio E_i·q < 1.
+        let mut v = 1.0;
+        let mut i = top;
+        while i < n {
+            v *= self.ratio[i] * q;
+            if v < TINY {
+                break;
+            }
+            i += 1;
+            z[i] = v;
+            sum += v;
+        }
+        z[i + 1..].fill(0.0);
+        // Downwards: every ratio 1/(E_i·q) ≤ 1.
+        let mut v = 1.0;
+        let mut i = top;
+        while i > 0 {
+            v *= self.ratio_inv[i - 1] * qi;
+            if v < TINY {
+                break;
+            }
+            i -= 1;
+            z[i] = v;
+            sum += v;
+        }
+        z[..i].fill(0.0);
+        let inv = 1.0 / sum;
+        for zi in z.iter_mut() {
+            *zi *= inv;
+        }
+        Some(top)
+    }
+
+    /// The direct log-sum-exp over s_i = ln C(n,i) + i·(ln t − ln(1−t)) − δ(i/n − t)²/2 for
+    /// t ∈ (0, 1). Returns the index of the largest value.
+    fn softmax_direct(&self, t: Real, z: &mut [Real]) -> usize {
+        let n = self.order as Real;
+        let half_delta = 0.5 * self.delta_or_zero();
+        let nt = n * t;
+        let lambda = t.ln() - (-t).ln_1p();
         let mut max = Real::NEG_INFINITY;
-        for (i, (zi, kappa)) in z.iter_mut().zip(&self.log_weights).enumerate() {
-            *zi = ell.mul_add(i as Real, *kappa);
-            max = max.max(*zi);
+        let mut top = 0;
+        for (i, (zi, lb)) in z.iter_mut().zip(&self.log_binom).enumerate() {
+            let c = (i as Real - nt) / n;
+            *zi = lb + i as Real * lambda - half_delta * c * c;
+            if *zi > max {
+                max = *zi;
+                top = i;
+            }
         }
         let mut sum = 0.0;
         for zi in z.iter_mut() {
-            *zi = (*zi - max).exp();
+            // exp underflows to 0 below −745 anyway; skipping it is cheaper.
+            let x = *zi - max;
+            *zi = if x > -746.0 { x.exp() } else { 0.0 };
             sum += *zi;
         }
         let inv = 1.0 / sum;
         for zi in z.iter_mut() {
             *zi *= inv;
         }
+        top
     }
 
-    /// ℓ(t) = ln t − ln(1−t) + δt/n for t ∈ (0, 1).
-    fn ell(&self, t: Real) -> Real {
-        t.ln() - (-t).ln_1p() + self.delta_or_zero() * t / self.order as Real
-    }
-
-    fn eval_derivs_at(&self, t: Real, z: &mut [Real], z1: &mut [Real], z2: &mut [Real]) {
+    /// Values and derivatives at one t; `hint` as in [`Self::eval_at`].
+    fn eval_derivs_at(
+        &self,
+        t: Real,
+        z: &mut [Real],
+        z1: &mut [Real],
+        z2: &mut [Real],
+        hint: usize,
+    ) -> usize {
         if let BasisKind::Power = self.kind {
             for i in 0..z.len() {
                 let fi = i as Real;
@@ -276,18 +411,18 @@ impl Basis {
                     0.0
                 };
             }
-            return;
+            return 0;
         }
         // Within 1e-100 of t = 0 the end-point expansion is exact in f64 (and ℓ′² would
         // overflow); 1 − t is never that small for t < 1 in f64.
         const END: Real = 1e-100;
         if t <= END || t >= 1.0 {
             let at_one = t >= 1.0;
-            self.softmax_at(if at_one { 1.0 } else { 0.0 }, z);
+            let top = self.softmax_at(if at_one { 1.0 } else { 0.0 }, z, hint);
             self.endpoint_derivatives(at_one, z1, z2);
-            return;
+            return top;
         }
-        self.softmax_at(t, z);
+        let top = self.softmax_at(t, z, hint);
         let mean: Real = z.iter().enumerate().map(|(i, zi)| i as Real * zi).sum();
         let var: Real = z
             .iter()
@@ -307,6 +442,7 @@ impl Basis {
             z1[i] = dz * l1;
             z2[i] = ddz * l1 * l1 + dz * l2;
         }
+        top
     }
 
     /// Exact first and second derivatives at t = 0 (or t = 1 by the symmetry
@@ -341,18 +477,28 @@ impl Basis {
     }
 }
 
-/// ln C(n, i) for i = 0…n from a running sum of logarithms (ln Γ at integers).
+/// ln C(n, i) for i = 0…n.
+///
+/// From ln C(n, i+1) = ln C(n, i) + ln((n−i)/(i+1)), summed with Kahan's compensation up to
+/// n/2 and mirrored: each value is within a few ulp of its own size. (Differences of ln i!
+/// would lose ε·ln n! ≈ 1e-13 absolute at n = 200.)
 pub fn log_binomials(n: usize) -> Vec<Real> {
-    let mut log_fact = Vec::with_capacity(n + 1);
-    let mut acc = 0.0;
-    log_fact.push(0.0);
-    for k in 1..=n {
-        acc += (k as Real).ln();
-        log_fact.push(acc);
+    let mut out = vec![0.0; n + 1];
+    let (mut sum, mut comp) = (0.0, 0.0);
+    let nf = n as Real;
+    for i in 0..n / 2 {
+        let fi = i as Real;
+        // Kahan: `comp` carries what the last addition rounded away.
+        let y = ((nf - fi) / (fi + 1.0)).ln() - comp;
+        let next = sum + y;
+        comp = (next - sum) - y;
+        sum = next;
+        out[i + 1] = sum;
     }
-    (0..=n)
-        .map(|i| log_fact[n] - log_fact[i] - log_fact[n - i])
-        .collect()
+    for i in 0..=n / 2 {
+        out[n - i] = out[i];
+    }
+    out
 }
 
 /// Checks that every t lies in [0, 1] (and is not NaN).
@@ -363,4 +509,135 @@ fn check_grid(t: &[Real]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Test grid: the awkward points plus a uniform grid.
+    fn grid() -> Vec<Real> {
+        let mut t = vec![1e-300, 1e-200, 1e-12, 1e-6, 0.5, 1.0 - 1e-6, 1.0 - 1e-12];
+        t.extend((1..200).map(|j| j as Real / 200.0));
+        t.push(0.5 + 1e-9);
+        t
+    }
+
+    /// The ratio walk against the direct log-space formula, value by value.
+    ///
+    /// Both carry the conditioning of the exponents, which no f64 method escapes: a value
+    /// z_i = e^{−L} (relative to the maximum, at index i*) has ln z_i = Σ_{k between i* and i}
+    /// (a_k + ℓ), a sum of |i − i*| terms each known to about ε·(|a_k| + |ℓ| + t·ℓ′) — ℓ′ from
+    /// the rounding of t itself, δt/n from δ·t — and the normaliser adds the average of these,
+    /// s̄ = Σ_k z_k·|k − i*|. The direct formula adds its own ε·|λ| per step (i·λ, λ = ln t −
+    /// ln(1−t)). The tolerance is 1e-13 + 8ε·(L + (|i − i*| + s̄)·(1 + |λ| + 1/(1−t) + δ/n));
+    /// the differences measured are printed with `--nocapture`.
+    #[test]
+    fn ratio_walk_matches_direct_formula() {
+        let mut worst: Real = 0.0;
+        let mut walked = 0usize;
+        let mut worst_rel = Vec::new();
+        for &n in &[1usize, 2, 5, 30, 200] {
+            for &delta in &[1e-3, 1.0, 100.0, 1e4, 1e6] {
+                let b = Basis::nbernstein(n, delta).unwrap();
+                let mut fast = vec![0.0; n + 1];
+                let mut direct = vec![0.0; n + 1];
+                let (mut worst_here, mut worst_big): (Real, Real) = (0.0, 0.0);
+                for &t in &grid() {
+                    let top_direct = b.softmax_direct(t, &mut direct);
+                    let Some(top) = b.softmax_walk(t, &mut fast, 0) else {
+                        continue;
+                    };
+                    walked += 1;
+                    assert!(
+                        direct[top] >= direct[top_direct] * (1.0 - 1e-12),
+                        "n={n} δ={delta} t={t}: argmax {top} vs {top_direct}"
+                    );
+                    let max = direct[top_direct];
+                    // The normaliser carries the others' errors: Σ_k z_k·|k − i*|.
+                    let spread: Real = direct
+                        .iter()
+                        .enumerate()
+                        .map(|(k, z)| z * k.abs_diff(top) as Real)
+                        .sum();
+                    for i in 0..=n {
+                        let (f, d) = (fast[i], direct[i]);
+                        assert!(
+                            f.is_finite() && f >= 0.0,
+                            "n={n} δ={delta} t={t} i={i}: {f}"
+                        );
+                        if d < 1e-290 * max {
+                            assert!(f <= 1e-290 * max, "n={n} δ={delta} t={t} i={i}: {f} vs {d}");
+                            continue;
+                        }
+                        let l = (max / d).ln();
+                        let rel = (f - d).abs() / d;
+                        let steps = i.abs_diff(top) as Real + spread;
+                        // |λ|: the direct formula's own rounding of i·λ.
+                        let lambda = (t.ln() - (-t).ln_1p()).abs();
+                        let per_step = 1.0 + lambda + 1.0 / (1.0 - t) + delta / n as Real;
+                        let cond = l + steps * per_step;
+                        let tol = 1e-13 + 8.0 * Real::EPSILON * cond;
+                        worst = worst.max(rel / tol);
+                        worst_here = worst_here.max(rel);
+                        if d >= 1e-16 {
+                            worst_big = worst_big.max(rel);
+                        }
+                        assert!(
+                            rel <= tol,
+                            "n={n} δ={delta} t={t} i={i}: fast {f:e} direct {d:e} rel {rel:e}"
+                        );
+                    }
+                    let sum: Real = fast.iter().sum();
+                    assert!(
+                        (sum - 1.0).abs() < 1e-12,
+                        "n={n} δ={delta} t={t}: sum {sum}"
+                    );
+                }
+                worst_rel.push((n, delta, worst_here, worst_big));
+            }
+        }
+        for (n, delta, w, big) in &worst_rel {
+            println!(
+                "n={n:4} δ={delta:8.0e}: worst relative difference {w:.2e}, {big:.2e} on z ≥ 1e-16"
+            );
+        }
+        // The walk must serve most of these cases (it is the fast path).
+        assert!(walked > 3000, "walk used {walked} times");
+        assert!(worst <= 1.0, "worst error/tolerance {worst}");
+    }
+
+    /// Where the walk applies for the bases the δ search uses.
+    #[test]
+    fn ratio_walk_covers_the_search_range() {
+        for &n in &[5usize, 10, 20, 30, 100, 200] {
+            for &delta in &[1e-3, 1e-2, 1.0, 100.0, 1e3, 1000.0 * n as Real] {
+                let b = Basis::nbernstein(n, delta).unwrap();
+                assert!(!b.ratio.is_empty(), "n={n} δ={delta}");
+            }
+        }
+    }
+
+    /// Partition of unity, non-negativity and exact end values over the whole range, through
+    /// the public path (walk or fallback).
+    #[test]
+    fn columns_are_a_partition_of_unity_everywhere() {
+        let mut t = grid();
+        t.sort_by(Real::total_cmp);
+        t.insert(0, 0.0);
+        t.push(1.0);
+        for &n in &[1usize, 2, 5, 30, 200] {
+            for &delta in &[1e-3, 1.0, 100.0, 1e4, 1e6] {
+                let c = Basis::nbernstein(n, delta).unwrap().columns(&t).unwrap();
+                for (j, tj) in t.iter().enumerate() {
+                    let row = c.row(j);
+                    assert!(row.iter().all(|v| v.is_finite() && *v >= 0.0));
+                    let s: Real = row.iter().sum();
+                    assert!((s - 1.0).abs() < 1e-12, "n={n} δ={delta} t={tj}: {s}");
+                }
+                assert_eq!(c[(0, 0)], 1.0);
+                assert_eq!(c[(t.len() - 1, n)], 1.0);
+            }
+        }
+    }
 }

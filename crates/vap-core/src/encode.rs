@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::basis::{Basis, BasisKind};
-use crate::linalg::{LsWorkspace, solve_least_squares};
+use crate::linalg::{LsWorkspace, solve_least_squares_combined};
 use crate::{CoreError, Demonstration, Real, Result};
 
 /// How the end points σ and ζ are chosen.
@@ -207,10 +207,14 @@ impl Encoding {
 pub struct Encoder {
     /// Aᵀ, m × (n+1).
     cols: DMatrix<Real>,
-    /// The design matrix handed to QR (overwritten by it).
-    design: DMatrix<Real>,
-    /// Right-hand sides, m × d (overwritten by QR).
-    rhs: DMatrix<Real>,
+    /// (F − σ·1ᵀ)ᵀ, m × d: the data shifted by the source, one column per dim.
+    shifted: DMatrix<Real>,
+    /// [design | right-hand sides], m × (k + d), handed to QR (overwritten by it).
+    combined: DMatrix<Real>,
+    /// Residuals (F − P·A)ᵀ, m × d, for the error measures.
+    residual: DMatrix<Real>,
+    /// Per-sample squared residual norms.
+    row_sq: Vec<Real>,
     ws: LsWorkspace,
 }
 
@@ -285,21 +289,39 @@ impl Encoder {
         basis.columns_into(t_norm, &mut self.cols)?;
         let power = matches!(basis.kind(), BasisKind::Power);
         let pinned = endpoints == Endpoints::Pinned && !power;
-        // Right-hand sides: (F − σ)ᵀ, minus ζ′·aₙ when the sink is pinned.
-        resize(&mut self.rhs, m, d);
-        for c in 0..d {
-            let s = f[(c, 0)];
-            let sink = f[(c, m - 1)] - s;
-            let rhs = self.rhs.column_mut(c);
-            for (j, r) in rhs.into_iter().enumerate() {
-                let mut v = f[(c, j)] - s;
-                if pinned {
-                    v -= sink * self.cols[(j, n)];
+        // (F − σ)ᵀ, one contiguous column per dim.
+        resize(&mut self.shifted, m, d);
+        {
+            let fs = f.as_slice();
+            let out = self.shifted.as_mut_slice();
+            for (c, col) in out.chunks_exact_mut(m).enumerate() {
+                let s = fs[c];
+                for (j, v) in col.iter_mut().enumerate() {
+                    *v = fs[j * d + c] - s;
                 }
-                *r = v;
             }
         }
         let (first, k) = if pinned { (1, n - 1) } else { (0, n + 1) };
+        // [A_inᵀ | (F − σ)ᵀ − ζ′·aₙ (pinned sink)] for QR.
+        resize(&mut self.combined, m, k + d);
+        {
+            let cols = self.cols.as_slice();
+            let (design, rhs) = self.combined.as_mut_slice().split_at_mut(m * k);
+            design.copy_from_slice(&cols[first * m..(first + k) * m]);
+            let last = &cols[n * m..(n + 1) * m];
+            for (r, s) in rhs
+                .chunks_exact_mut(m)
+                .zip(self.shifted.as_slice().chunks_exact(m))
+            {
+                r.copy_from_slice(s);
+                if pinned {
+                    let sink = s[m - 1];
+                    for (rj, aj) in r.iter_mut().zip(last) {
+                        *rj -= sink * aj;
+                    }
+                }
+            }
+        }
         let mut shifted = DMatrix::zeros(d, n + 1);
         if pinned {
             for c in 0..d {
@@ -308,17 +330,13 @@ impl Encoder {
         }
         if k == 0 {
             // n = 1 pinned: no inner points, the residual is the right-hand side itself.
-            let r = self.rhs.norm_squared();
+            let r = self.combined.norm_squared();
             return Ok(Fit {
                 points_shifted: shifted,
                 residual_sq: Some(r),
             });
         }
-        resize(&mut self.design, m, k);
-        self.design
-            .as_mut_slice()
-            .copy_from_slice(&self.cols.as_slice()[first * m..(first + k) * m]);
-        let sol = solve_least_squares(&mut self.design, &mut self.rhs, &mut self.ws);
+        let sol = solve_least_squares_combined(&mut self.combined, k, &mut self.ws);
         for c in 0..d {
             for i in 0..k {
                 shifted[(c, first + i)] = sol.x[(i, c)];
@@ -340,25 +358,23 @@ impl Encoder {
         })
     }
 
-    /// Error measures of the shifted points against the shifted data (uses the cached Aᵀ).
-    fn measure(&self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
-        let (d, m) = f.shape();
-        let mut sum = 0.0;
-        let mut max: Real = 0.0;
-        let k = points_shifted.ncols();
-        let mut e = vec![0.0; d];
-        for j in 0..m {
-            for (c, ec) in e.iter_mut().enumerate() {
-                let mut r = 0.0;
-                for i in 0..k {
-                    r += points_shifted[(c, i)] * self.cols[(j, i)];
-                }
-                *ec = (f[(c, j)] - f[(c, 0)]) - r;
+    /// Error measures of the shifted points against the shifted data (uses the cached Aᵀ and
+    /// (F − σ)ᵀ): Eᵀ = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ as one matrix product.
+    fn measure(&mut self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
+        let m = f.ncols();
+        resize(&mut self.residual, m, f.nrows());
+        self.residual.copy_from(&self.shifted);
+        self.residual
+            .gemm(-1.0, &self.cols, &points_shifted.transpose(), 1.0);
+        self.row_sq.clear();
+        self.row_sq.resize(m, 0.0);
+        for col in self.residual.as_slice().chunks_exact(m) {
+            for (s, e) in self.row_sq.iter_mut().zip(col) {
+                *s += e * e;
             }
-            let sq: Real = e.iter().map(|v| v * v).sum();
-            sum += sq;
-            max = max.max(sq);
         }
+        let sum: Real = self.row_sq.iter().sum();
+        let max = self.row_sq.iter().fold(0.0, |a: Real, &b| a.max(b));
         ErrorMeasures {
             l2: sum.sqrt(),
             rmse: (sum / m as Real).sqrt(),

@@ -9,6 +9,7 @@
 #![cfg_attr(test, allow(clippy::float_cmp))]
 
 pub mod basis;
+pub mod clone;
 pub mod delta;
 pub mod demo;
 pub mod encode;

@@ -3,16 +3,50 @@
 //! One factorisation of the m × k design matrix serves every dimension of the data: the d
 //! right-hand sides ride along as extra columns. The normal equations are never formed —
 //! Bernstein at n = 30 has cond(A) ≈ 5e8, whose square is beyond f64.
+//!
+//! # Blocked Householder (compact WY)
+//!
+//! Columns are factored in panels of [`PANEL`]. Inside a panel each reflector
+//! H_c = I − v_c v_cᵀ/β_c is applied column by column (level 2). The panel's reflectors then
+//! act on everything to their right — the later columns and all right-hand sides — at once as
+//! H_{p}⋯H_{p+b−1} = I − V·T·Vᵀ (Schreiber–Van Loan; T upper triangular, b × b), i.e.
+//! C ← C − V·(Tᵀ·(Vᵀ·C)): two matrix products, which nalgebra hands to `matrixmultiply` and
+//! which pick AVX2/FMA/AVX-512 kernels at run time on x86-64 (no target flags, plain code on
+//! wasm32). Rounding behaviour is that of Householder QR: backward stable, no squaring of the
+//! condition number.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 
 use crate::Real;
 
+/// Columns per panel of the blocked factorisation. 8 matches the 8-row micro-kernels of
+/// `matrixmultiply` (and nalgebra only dispatches products whose sides all exceed 5).
+const PANEL: usize = 8;
+
 /// Reusable storage for [`solve_least_squares`]: repeated solves of the same size (the δ
-/// search) allocate nothing.
+/// search) allocate nothing but the solution.
 #[derive(Debug, Default, Clone)]
 pub struct LsWorkspace {
     diag: Vec<Real>,
+    /// [M | B], m × (k + r), for [`solve_least_squares`].
+    combined: DMatrix<Real>,
+    /// The panel's reflectors, rows × b (zeros above each v's first entry), column-major.
+    /// The panel buffers are plain vectors viewed at each panel's size, so nothing is
+    /// reallocated from panel to panel.
+    v: Vec<Real>,
+    /// Vᵀ, b × rows (an explicit copy: nalgebra's transposed products do not reach the fast
+    /// kernels).
+    vt: Vec<Real>,
+    /// T, b × b.
+    t: DMatrix<Real>,
+    /// VᵀV, b × b.
+    gram: Vec<Real>,
+    /// Vᵀ·C and Tᵀ·(Vᵀ·C), b × (columns to the right).
+    y: Vec<Real>,
+    y2: Vec<Real>,
+    dependent: Vec<bool>,
+    /// The row where reflector c starts (the number of independent columns before c).
+    prow: Vec<usize>,
 }
 
 /// The solution of min_X ‖B − M·X‖_F.
@@ -30,7 +64,9 @@ pub struct LsSolution {
 ///
 /// Column pivoting is not used: the bases here have a natural order and a column whose
 /// remaining norm falls below 1e-13 of the largest is treated as dependent (coefficient 0),
-/// which keeps the result finite on degenerate grids.
+/// which keeps the result finite on degenerate grids. A dependent column gets no reflector and
+/// the next column's reflector starts on the same row, so R is a staircase and the residual
+/// (rows from the rank down) stays exact. On return `m_mat` holds R and `b` holds Qᵀ·B.
 pub fn solve_least_squares(
     m_mat: &mut DMatrix<Real>,
     b: &mut DMatrix<Real>,
@@ -39,20 +75,107 @@ pub fn solve_least_squares(
     let (m, k) = m_mat.shape();
     let r = b.ncols();
     debug_assert_eq!(b.nrows(), m);
+    let mut combined = std::mem::take(&mut ws.combined);
+    if combined.shape() != (m, k + r) {
+        combined = DMatrix::zeros(m, k + r);
+    }
+    combined.as_mut_slice()[..m * k].copy_from_slice(m_mat.as_slice());
+    combined.as_mut_slice()[m * k..].copy_from_slice(b.as_slice());
+    let sol = solve_least_squares_combined(&mut combined, k, ws);
+    m_mat.copy_from_slice(&combined.as_slice()[..m * k]);
+    b.copy_from_slice(&combined.as_slice()[m * k..]);
+    ws.combined = combined;
+    sol
+}
+
+/// As [`solve_least_squares`], on one m × (k + r) matrix [M | B] (M its first k columns),
+/// overwritten by [R | Qᵀ·B]. Saves the copies when the caller can build [M | B] directly.
+pub fn solve_least_squares_combined(
+    w: &mut DMatrix<Real>,
+    k: usize,
+    ws: &mut LsWorkspace,
+) -> LsSolution {
+    let (m, total) = w.shape();
+    assert!(
+        k <= total,
+        "design columns {k} exceed the {total} columns given"
+    );
+    let r = total - k;
     let steps = k.min(m);
     ws.diag.clear();
     ws.diag.resize(k, 0.0);
-    let a = m_mat.as_mut_slice();
-    let bs = b.as_mut_slice();
+    ws.dependent.clear();
+    ws.dependent.resize(k, true);
+    ws.prow.clear();
+    ws.prow.resize(k, m);
     let mut max_norm: Real = 0.0;
-    let mut dependent = vec![false; k];
-    for c in 0..steps {
+    let mut rank = 0;
+    let mut p0 = 0;
+    while p0 < steps && rank < m {
+        let p1 = (p0 + PANEL).min(steps);
+        let row0 = rank;
+        rank = factor_panel(w, p0, p1, row0, &mut max_norm, ws);
+        if p1 < total {
+            apply_panel(w, p0, p1, row0, ws);
+        }
+        p0 = p1;
+    }
+    let a = w.as_slice();
+    let (a, bs) = a.split_at(m * k);
+    // Back substitution R X = (Qᵀ B)[..rank], row prow[c] for column c.
+    let mut x = DMatrix::zeros(k, r);
+    for (ri, rhs) in bs.chunks_exact(m).enumerate() {
+        for c in (0..k).rev() {
+            if ws.dependent[c] {
+                continue;
+            }
+            let row = ws.prow[c];
+            let mut s = rhs[row];
+            for cc in c + 1..k {
+                s -= a[cc * m + row] * x[(cc, ri)];
+            }
+            x[(c, ri)] = s / ws.diag[c];
+        }
+    }
+    let residual_sq = bs
+        .chunks_exact(m)
+        .map(|rhs| rhs[rank..].iter().map(|v| v * v).sum::<Real>())
+        .sum();
+    LsSolution {
+        x,
+        residual_sq,
+        rank_deficient: ws.dependent.iter().filter(|&&d| d).count(),
+    }
+}
+
+/// Householder reflectors for columns p0..p1 (level 2, inside the panel only), the first one
+/// starting on row `row0`; returns the row after the last one (the rank so far). Reflector c is
+/// stored in column c from row prow[c] down (v₀ = x₀ − α); 1/β (β = −α·v₀ = vᵀv/2) goes to
+/// `ws.t[c−p0, c−p0]` (0 for a dependent column, whose reflector is the identity), and
+/// α = R_{prow[c], c} to `ws.diag`.
+fn factor_panel(
+    w: &mut DMatrix<Real>,
+    p0: usize,
+    p1: usize,
+    row0: usize,
+    max_norm: &mut Real,
+    ws: &mut LsWorkspace,
+) -> usize {
+    let m = w.nrows();
+    let b = p1 - p0;
+    resize(&mut ws.t, b, b);
+    ws.t.fill(0.0);
+    let a = w.as_mut_slice();
+    let mut row = row0;
+    for c in p0..p1 {
+        if row >= m {
+            break;
+        }
         let (head, tail) = a.split_at_mut((c + 1) * m);
-        let col = &mut head[c * m + c..];
+        let col = &mut head[c * m + row..];
         let norm = norm2(col);
-        max_norm = max_norm.max(norm);
-        if norm <= 1e-13 * max_norm || norm == 0.0 {
-            dependent[c] = true;
+        *max_norm = max_norm.max(norm);
+        if norm <= 1e-13 * *max_norm || norm == 0.0 {
             continue;
         }
         // v = x − α e₁ with α = −sign(x₀)‖x‖ (no cancellation); H = I − vvᵀ/(−α·v₀).
@@ -60,35 +183,90 @@ pub fn solve_least_squares(
         col[0] -= alpha;
         let beta = -alpha * col[0]; // = vᵀv / 2
         ws.diag[c] = alpha;
-        for other in tail.chunks_exact_mut(m) {
-            reflect(col, &mut other[c..], beta);
+        ws.dependent[c] = false;
+        ws.prow[c] = row;
+        ws.t[(c - p0, c - p0)] = 1.0 / beta;
+        for other in tail[..(p1 - c - 1) * m].chunks_exact_mut(m) {
+            reflect(col, &mut other[row..], beta);
         }
-        for rhs in bs.chunks_exact_mut(m) {
-            reflect(col, &mut rhs[c..], beta);
+        row += 1;
+    }
+    row
+}
+
+/// Applies the panel's reflectors (columns p0..p1, starting on row `row0`) to every column
+/// right of it: C ← (I − V T Vᵀ)ᵀ C = C − V·(Tᵀ·(Vᵀ·C)).
+fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mut LsWorkspace) {
+    let (m, total) = w.shape();
+    let (b, rows, nc) = (p1 - p0, m - row0, total - p1);
+    // V with explicit zeros above each reflector's first entry, and its transpose.
+    grow(&mut ws.v, rows * b);
+    grow(&mut ws.vt, rows * b);
+    for c in 0..b {
+        let src = &w.as_slice()[(p0 + c) * m + row0..(p0 + c + 1) * m];
+        let dst = &mut ws.v[c * rows..(c + 1) * rows];
+        if ws.dependent[p0 + c] {
+            dst.fill(0.0);
+        } else {
+            let start = ws.prow[p0 + c] - row0;
+            dst[..start].fill(0.0);
+            dst[start..].copy_from_slice(&src[start..]);
         }
     }
-    // Back substitution R X = (Qᵀ B)[..k].
-    let mut x = DMatrix::zeros(k, r);
-    for (ri, rhs) in bs.chunks_exact(m).enumerate() {
-        for c in (0..steps).rev() {
-            if dependent[c] {
-                continue;
-            }
-            let mut s = rhs[c];
-            for cc in c + 1..steps {
-                s -= a[cc * m + c] * x[(cc, ri)];
-            }
-            x[(c, ri)] = s / ws.diag[c];
+    // Row by row: contiguous writes, b sequential read streams.
+    for (r, row) in ws.vt[..rows * b].chunks_exact_mut(b).enumerate() {
+        for (c, x) in row.iter_mut().enumerate() {
+            *x = ws.v[c * rows + r];
         }
     }
-    let residual_sq = bs
-        .chunks_exact(m)
-        .map(|rhs| rhs[steps..].iter().map(|v| v * v).sum::<Real>())
-        .sum();
-    LsSolution {
-        x,
-        residual_sq,
-        rank_deficient: dependent.iter().filter(|&&d| d).count(),
+    let v = DMatrixView::from_slice(&ws.v[..rows * b], rows, b);
+    let vt = DMatrixView::from_slice(&ws.vt[..rows * b], b, rows);
+    // T of the forward product H₀H₁⋯ (LAPACK dlarft): T[..i, i] = −τ_i·T[..i, ..i]·(Vᵀv_i)[..i].
+    grow(&mut ws.gram, b * b);
+    let mut gram = DMatrixViewMut::from_slice(&mut ws.gram[..b * b], b, b);
+    gram.gemm(1.0, &vt, &v, 0.0);
+    for i in 1..b {
+        let tau = ws.t[(i, i)];
+        if tau == 0.0 {
+            continue;
+        }
+        for row in 0..i {
+            let mut s = 0.0;
+            for l in row..i {
+                s += ws.t[(row, l)] * gram[(l, i)];
+            }
+            ws.t[(row, i)] = -tau * s;
+        }
+    }
+    grow(&mut ws.y, b * nc);
+    grow(&mut ws.y2, b * nc);
+    let mut y = DMatrixViewMut::from_slice(&mut ws.y[..b * nc], b, nc);
+    let mut y2 = DMatrixViewMut::from_slice(&mut ws.y2[..b * nc], b, nc);
+    let mut c_view = w.view_mut((row0, p1), (rows, nc));
+    y.gemm(1.0, &vt, &c_view, 0.0);
+    // y2 = Tᵀ·y (T upper triangular, so Tᵀ lower).
+    for col in 0..nc {
+        for i in 0..b {
+            let mut s = 0.0;
+            for l in 0..=i {
+                s += ws.t[(l, i)] * y[(l, col)];
+            }
+            y2[(i, col)] = s;
+        }
+    }
+    c_view.gemm(-1.0, &v, &y2, 1.0);
+}
+
+/// Makes `buf` at least `len` long (never shrinks: the panels reuse it).
+fn grow(buf: &mut Vec<Real>, len: usize) {
+    if buf.len() < len {
+        buf.resize(len, 0.0);
+    }
+}
+
+fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {
+    if mat.shape() != (rows, cols) {
+        *mat = DMatrix::zeros(rows, cols);
     }
 }
 
@@ -101,21 +279,20 @@ fn reflect(v: &[Real], y: &mut [Real], beta: Real) {
     }
 }
 
-/// Dot product with four independent accumulators, so the loop vectorises.
+/// Dot product with eight independent accumulators, so the loop vectorises (and pipelines).
 #[inline]
 pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; 4];
-    let mut ca = a.chunks_exact(4);
-    let mut cb = b.chunks_exact(4);
+    let mut acc = [0.0; 8];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
     for (x, y) in (&mut ca).zip(&mut cb) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
     for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
         s += x * y;
     }
@@ -123,13 +300,17 @@ pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
 }
 
 /// Euclidean norm, scaled so that huge or tiny entries neither overflow nor underflow.
+///
+/// One plain pass when the sum of squares lands safely inside the normal range (the usual
+/// case); otherwise a second, scaled pass.
 pub(crate) fn norm2(x: &[Real]) -> Real {
+    let ss = dot(x, x);
+    if (1e-280..1e280).contains(&ss) {
+        return ss.sqrt();
+    }
     let scale = x.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
     if scale == 0.0 || !scale.is_finite() {
         return scale;
-    }
-    if (1e-150..1e150).contains(&scale) {
-        return dot(x, x).sqrt();
     }
     let inv = 1.0 / scale;
     scale * x.iter().map(|v| (v * inv) * (v * inv)).sum::<Real>().sqrt()
@@ -180,5 +361,65 @@ mod tests {
         assert_eq!(sol.rank_deficient, 1);
         assert!(sol.x.iter().all(|v| v.is_finite()));
         assert!(sol.residual_sq < 1e-20);
+    }
+
+    /// Several panels and many right-hand sides: the blocked solve agrees with nalgebra's QR
+    /// and its residual is orthogonal to the columns.
+    #[test]
+    fn blocked_solve_matches_svd_over_several_panels() {
+        for &(m, k, r) in &[
+            (200usize, 29usize, 3usize),
+            (97, 17, 1),
+            (60, 8, 9),
+            (40, 9, 7),
+        ] {
+            let m0 = DMatrix::from_fn(m, k, |j, i| {
+                let t = j as Real / (m - 1) as Real;
+                (-(20.0 * (t - i as Real / k as Real)).powi(2)).exp()
+                    + 0.01 * ((i * j) as Real).sin()
+            });
+            let b0 = DMatrix::from_fn(m, r, |j, c| {
+                ((j * (c + 2)) as Real * 0.37).sin() + c as Real
+            });
+            let (mut mm, mut b) = (m0.clone(), b0.clone());
+            let sol = solve_least_squares(&mut mm, &mut b, &mut LsWorkspace::default());
+            let qr = m0.clone().qr();
+            let reference = qr
+                .r()
+                .solve_upper_triangular(&(qr.q().transpose() * &b0))
+                .unwrap();
+            let err = (&sol.x - &reference).amax() / reference.amax();
+            assert!(err < 1e-9, "m={m} k={k} r={r}: x differs by {err:e}");
+            let res = &b0 - &m0 * &sol.x;
+            let direct = res.norm_squared();
+            assert!(
+                (direct - sol.residual_sq).abs() <= 1e-10 * direct.max(1e-300),
+                "m={m} k={k} r={r}: residual {direct} vs {}",
+                sol.residual_sq
+            );
+            let g = m0.transpose() * &res;
+            assert!(
+                g.amax() < 1e-10 * b0.amax() * m0.amax() * m as Real,
+                "gradient {}",
+                g.amax()
+            );
+        }
+    }
+
+    /// A dependent column inside a later panel gets coefficient 0 and poisons nothing.
+    #[test]
+    fn dependent_column_in_later_panel() {
+        let (m, k) = (50, 12);
+        let mut m0 = DMatrix::from_fn(m, k, |j, i| ((i + 1) as Real * j as Real * 0.07).cos());
+        let copy = m0.column(2).clone_owned();
+        m0.set_column(10, &copy);
+        let b0 = DMatrix::from_fn(m, 2, |j, c| (j + c) as Real);
+        let (mut mm, mut b) = (m0.clone(), b0.clone());
+        let sol = solve_least_squares(&mut mm, &mut b, &mut LsWorkspace::default());
+        assert_eq!(sol.rank_deficient, 1);
+        assert_eq!(sol.x[(10, 0)], 0.0);
+        assert!(sol.x.iter().all(|v| v.is_finite()));
+        let direct = (&b0 - &m0 * &sol.x).norm_squared();
+        assert!((direct - sol.residual_sq).abs() < 1e-9 * direct);
     }
 }

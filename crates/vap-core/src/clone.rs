@@ -1,0 +1,266 @@
+//! Trajectory cloning (SPEC §7, eqs. 8–9): move the sink, keep the local shape.
+//!
+//! The incidence matrix C^P ∈ ℝ^{d×n} has column k = p_{k+1} − p_k (σ through the VAPs to ζ).
+//! Cloning to a new sink ζ̄ looks for inner points p̄ whose incidence rows point the same way:
+//! min Σ_rows cosineLoss(C^P_{i,:}, C^{P̄}_{i,:}), cosineLoss(u, v) = 1 − u·v/(‖u‖‖v‖).
+//!
+//! Row i of C^P sums to ζ_i − σ_i. Where λ_i = (ζ̄_i − σ_i)/(ζ_i − σ_i) > 0, scaling the row by
+//! λ_i keeps its direction (loss 0) and ends it at ζ̄_i: p̄_{k,i} = σ_i + λ_i(p_{k,i} − σ_i).
+//! That is exact and it is what [`CloneMethod::Cosine`] does for every such row.
+//!
+//! Rows where no positive scale exists — λ_i ≤ 0 (the new sink lies on the other side of the
+//! source) or |ζ_i − σ_i| ≈ 0 (a closed shape: the movement returns to where it started) — have
+//! no zero-loss clone with the sink moved. There, this module uses the [`CloneMethod::Ramp`] warp
+//! for that row, p̄_{k,i} = p_{k,i} + (k/n)(ζ̄_i − ζ_i), the least-squares smallest change of the
+//! differences that reaches ζ̄_i, and reports the resulting cosine loss so the user sees it.
+//! "≈ 0" means |ζ_i − σ_i| ≤ 1e-9·(1 + max_k |p_{k,i} − σ_i|).
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::{CoreError, Real, Result};
+
+/// How to warp the points to the new sink.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CloneMethod {
+    /// Keep each incidence row's direction (eq. 9); ramp fallback where no positive scale exists.
+    #[default]
+    Cosine,
+    /// p̄_k = p_k + (k/n)(ζ̄ − ζ) for every row.
+    Ramp,
+}
+
+impl CloneMethod {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cosine => "cosine",
+            Self::Ramp => "ramp",
+        }
+    }
+}
+
+/// A cloned set of points and how well each row kept its direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cloned {
+    /// P̄, d × (n+1): σ unchanged, ζ̄ last.
+    pub points: DMatrix<Real>,
+    /// Σ_rows cosineLoss(C^P_i, C^{P̄}_i); 0 when every row was scaled exactly.
+    pub loss: Real,
+    /// Rows (dims) that used the ramp fallback under [`CloneMethod::Cosine`].
+    pub fallback_rows: Vec<usize>,
+}
+
+/// The incidence matrix C^P (d × n): column k = p_{k+1} − p_k.
+pub fn incidence(points: &DMatrix<Real>) -> DMatrix<Real> {
+    let n = points.ncols().saturating_sub(1);
+    DMatrix::from_fn(points.nrows(), n, |i, k| {
+        points[(i, k + 1)] - points[(i, k)]
+    })
+}
+
+/// cosineLoss(u, v) = 1 − u·v/(‖u‖‖v‖); 0 if both are zero, 1 if exactly one is.
+pub fn cosine_loss(u: &[Real], v: &[Real]) -> Real {
+    let dot: Real = u.iter().zip(v).map(|(a, b)| a * b).sum();
+    let nu = u.iter().map(|a| a * a).sum::<Real>().sqrt();
+    let nv = v.iter().map(|a| a * a).sum::<Real>().sqrt();
+    match (nu > 0.0, nv > 0.0) {
+        (false, false) => 0.0,
+        (true, true) => (1.0 - dot / (nu * nv)).max(0.0),
+        _ => 1.0,
+    }
+}
+
+/// Σ_rows cosineLoss between the incidence rows of two point sets.
+pub fn total_cosine_loss(original: &DMatrix<Real>, cloned: &DMatrix<Real>) -> Real {
+    let (c0, c1) = (incidence(original), incidence(cloned));
+    (0..c0.nrows())
+        .map(|i| {
+            let u: Vec<Real> = c0.row(i).iter().copied().collect();
+            let v: Vec<Real> = c1.row(i).iter().copied().collect();
+            cosine_loss(&u, &v)
+        })
+        .sum()
+}
+
+/// Clones `points` (d × (n+1), n ≥ 1) to end at `new_sink`; the source stays put.
+///
+/// ```
+/// # use vap_core::clone::{clone_to_sink, CloneMethod};
+/// # use nalgebra::DMatrix;
+/// let p = DMatrix::from_row_slice(2, 4, &[0.0, 1.0, 3.0, 4.0,   0.0, 2.0, 1.0, 2.0]);
+/// let c = clone_to_sink(&p, &[8.0, 1.0], CloneMethod::Cosine)?;
+/// assert_eq!(c.points[(0, 3)], 8.0);
+/// assert_eq!(c.points[(1, 3)], 1.0);
+/// assert!(c.loss < 1e-12); // both rows scaled by a positive λ
+/// # Ok::<(), vap_core::CoreError>(())
+/// ```
+pub fn clone_to_sink(
+    points: &DMatrix<Real>,
+    new_sink: &[Real],
+    method: CloneMethod,
+) -> Result<Cloned> {
+    let (d, k) = points.shape();
+    if k < 2 {
+        return Err(CoreError::SizeMismatch {
+            what: "points (at least source and sink)",
+            expected: 2,
+            got: k,
+        });
+    }
+    if new_sink.len() != d {
+        return Err(CoreError::SizeMismatch {
+            what: "new sink vs dims",
+            expected: d,
+            got: new_sink.len(),
+        });
+    }
+    if let Some((index, &value)) = new_sink.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(CoreError::NonFinite {
+            what: "new sink",
+            index,
+            value,
+        });
+    }
+    let n = k - 1;
+    let mut out = points.clone();
+    let mut fallback_rows = Vec::new();
+    for i in 0..d {
+        let sigma = points[(i, 0)];
+        let zeta = points[(i, n)];
+        let target = new_sink[i];
+        let span = zeta - sigma;
+        let extent = (0..k)
+            .map(|c| (points[(i, c)] - sigma).abs())
+            .fold(0.0, Real::max);
+        let lambda = (target - sigma) / span;
+        let exact = method == CloneMethod::Cosine
+            && span.abs() > 1e-9 * (1.0 + extent)
+            && lambda.is_finite()
+            && lambda > 0.0;
+        if exact {
+            for c in 1..n {
+                out[(i, c)] = sigma + lambda * (points[(i, c)] - sigma);
+            }
+        } else {
+            if method == CloneMethod::Cosine {
+                fallback_rows.push(i);
+            }
+            for c in 1..n {
+                out[(i, c)] = points[(i, c)] + (c as Real / n as Real) * (target - zeta);
+            }
+        }
+        out[(i, n)] = target; // exactly ζ̄
+    }
+    if !out.iter().all(|v| v.is_finite()) {
+        return Err(CoreError::Numerical("cloned points overflow f64"));
+    }
+    let loss = total_cosine_loss(points, &out);
+    Ok(Cloned {
+        points: out,
+        loss,
+        fallback_rows,
+    })
+}
+
+/// Translates all points so the source lands on `new_source` (the VAPs move with it).
+pub fn shift_source(points: &DMatrix<Real>, new_source: &[Real]) -> Result<DMatrix<Real>> {
+    if new_source.len() != points.nrows() || points.ncols() == 0 {
+        return Err(CoreError::SizeMismatch {
+            what: "new source vs dims",
+            expected: points.nrows(),
+            got: new_source.len(),
+        });
+    }
+    let mut out = points.clone();
+    for i in 0..points.nrows() {
+        let shift = new_source[i] - points[(i, 0)];
+        for c in 0..points.ncols() {
+            out[(i, c)] += shift;
+        }
+        out[(i, 0)] = new_source[i];
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> DMatrix<Real> {
+        DMatrix::from_row_slice(2, 5, &[0.0, 1.0, 2.5, 3.0, 4.0, 1.0, 3.0, 2.0, 4.0, 5.0])
+    }
+
+    #[test]
+    fn identity_when_sink_unchanged() {
+        let p = sample();
+        let c = clone_to_sink(&p, &[4.0, 5.0], CloneMethod::Cosine).unwrap();
+        assert!((&c.points - &p).amax() < 1e-15);
+        assert!(c.loss < 1e-15);
+    }
+
+    #[test]
+    fn exact_rows_keep_direction() {
+        let p = sample();
+        let c = clone_to_sink(&p, &[10.0, 2.0], CloneMethod::Cosine).unwrap();
+        assert_eq!(c.points.column(0), p.column(0));
+        assert_eq!(c.points[(0, 4)], 10.0);
+        assert_eq!(c.points[(1, 4)], 2.0);
+        let (a, b) = (incidence(&p), incidence(&c.points));
+        for i in 0..2 {
+            let lambda = b.row(i).sum() / a.row(i).sum();
+            assert!(lambda > 0.0);
+            for k in 0..4 {
+                assert!((b[(i, k)] - lambda * a[(i, k)]).abs() < 1e-9);
+            }
+        }
+        assert!(c.loss < 1e-12 && c.fallback_rows.is_empty());
+    }
+
+    #[test]
+    fn negative_scale_falls_back_to_ramp_and_reports_loss() {
+        let p = sample();
+        let c = clone_to_sink(&p, &[-4.0, 5.0], CloneMethod::Cosine).unwrap();
+        assert_eq!(c.fallback_rows, vec![0]);
+        assert_eq!(c.points[(0, 4)], -4.0);
+        for k in 1..4 {
+            let want = p[(0, k)] + (k as Real / 4.0) * (-8.0);
+            assert!((c.points[(0, k)] - want).abs() < 1e-12);
+        }
+        assert!(c.loss > 0.0);
+    }
+
+    #[test]
+    fn closed_shape_uses_ramp() {
+        let p = DMatrix::from_row_slice(1, 4, &[0.0, 2.0, -1.0, 0.0]);
+        let c = clone_to_sink(&p, &[3.0], CloneMethod::Cosine).unwrap();
+        assert_eq!(c.fallback_rows, vec![0]);
+        assert_eq!(c.points[(0, 3)], 3.0);
+        assert!((c.points[(0, 1)] - 3.0).abs() < 1e-12);
+        assert!((c.points[(0, 2)] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ramp_matches_formula() {
+        let p = sample();
+        let c = clone_to_sink(&p, &[6.0, 9.0], CloneMethod::Ramp).unwrap();
+        for i in 0..2 {
+            let delta = [2.0, 4.0][i];
+            for k in 0..5 {
+                let want = p[(i, k)] + (k as Real / 4.0) * delta;
+                assert!((c.points[(i, k)] - want).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_input_is_typed() {
+        let p = sample();
+        assert!(clone_to_sink(&p, &[1.0], CloneMethod::Cosine).is_err());
+        assert!(clone_to_sink(&p, &[f64::NAN, 1.0], CloneMethod::Cosine).is_err());
+        let s = shift_source(&p, &[10.0, 10.0]).unwrap();
+        assert_eq!(s[(0, 0)], 10.0);
+        assert!((s[(1, 4)] - 14.0).abs() < 1e-12);
+    }
+}
