@@ -1,1 +1,76 @@
-fn main() {}
+//! `vap`: the VAP Studio command line (SPEC §13).
+//!
+//! Parses the arguments (clap; usage errors exit with 2), runs one command, prints its output on
+//! stdout and, on failure, one line per failed file on stderr, `vap: <file>: <problem>`, and
+//! exits with 1. Nothing here panics on user data: every fallible step returns a [`CliError`].
+
+mod args;
+mod cli;
+mod encode;
+mod error;
+mod example;
+mod input;
+mod manipulability;
+mod output;
+
+use std::process::ExitCode;
+
+use clap::{CommandFactory as _, Parser as _};
+
+use crate::cli::{BasisName, Cli, Command};
+use crate::error::CliError;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Err(e) = check_combinations(&cli.command) {
+        e.exit();
+    }
+    let result = match &cli.command {
+        Command::Encode(a) => encode::run(a),
+        Command::Compare(a) => encode::compare(a),
+        Command::Manipulability(a) => manipulability::run(a).map_err(|e| vec![e]),
+        Command::Example(a) => example::run(a)
+            .map(Option::unwrap_or_default)
+            .map_err(|e| vec![e]),
+    };
+    let result = result.and_then(|text| output::write_stdout(&text).map_err(|e| vec![e]));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(errors) => {
+            report(&errors);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// One line per error on stderr.
+fn report(errors: &[CliError]) {
+    use std::io::Write as _;
+    let mut err = std::io::stderr().lock();
+    for e in errors {
+        // Nothing sensible is left to do if stderr itself is gone.
+        let _ = writeln!(err, "vap: {}", e.one_line());
+    }
+}
+
+/// Usage errors clap cannot see: options that do not go together (exit status 2).
+fn check_combinations(command: &Command) -> Result<(), clap::Error> {
+    let (name, delta, basis) = match command {
+        Command::Encode(a) => ("encode", a.basis.delta.is_some(), a.basis.basis),
+        Command::Manipulability(a) => ("manipulability", a.delta.is_some(), a.basis),
+        Command::Compare(_) | Command::Example(_) => return Ok(()),
+    };
+    if delta && basis != BasisName::Nbernstein {
+        // The subcommand's own usage line goes with the message.
+        let mut cmd = Cli::command();
+        cmd.build();
+        let sub = cmd.find_subcommand_mut(name).map(std::mem::take);
+        let msg = "--delta applies only to --basis nbernstein";
+        let kind = clap::error::ErrorKind::ArgumentConflict;
+        return Err(sub.map_or_else(
+            || Cli::command().error(kind, msg),
+            |mut s| s.error(kind, msg),
+        ));
+    }
+    Ok(())
+}

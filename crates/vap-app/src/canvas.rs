@@ -1,0 +1,594 @@
+//! The canvas: the demonstration, its encoding, the attention polygon and the VAP handles.
+//!
+//! World coordinates are data units of the two shown dims (y up); the view keeps an equal
+//! aspect ratio. Dragging a VAP moves it; dragging the sink clones the trajectory (SPEC §7);
+//! dragging the source shifts everything. Dragging the background pans, the wheel zooms.
+
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Vec2, pos2, vec2};
+use serde::{Deserialize, Serialize};
+
+use crate::app::VapApp;
+use crate::document::Command;
+
+/// Radius of a handle in points.
+pub const HANDLE_RADIUS: f32 = 7.0;
+/// At most this many raw samples are drawn (decimated for drawing, never for fitting).
+const MAX_DRAWN_SAMPLES: usize = 5000;
+
+/// A handle as drawn last frame, in screen points (CSS pixels on the web).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HandleOnScreen {
+    /// Point index: 0 = source, n = sink.
+    pub index: usize,
+    /// Centre x.
+    pub x: f32,
+    /// Centre y.
+    pub y: f32,
+    /// Whether it is inside the view (else it is an edge marker at this position).
+    pub visible: bool,
+}
+
+/// A handle drag in progress.
+#[derive(Debug, Clone, PartialEq)]
+struct Drag {
+    index: usize,
+    base: Vec<Vec<f64>>,
+    fitted: Vec<Vec<f64>>,
+    /// World offset from the pointer to the handle centre when the drag began.
+    grab: [f64; 2],
+}
+
+/// Pan/zoom and interaction state of the canvas.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CanvasState {
+    /// World point at the centre of the view.
+    pub center: [f64; 2],
+    /// Screen points per world unit (0 = not set yet).
+    pub scale: f64,
+    /// Fit the view to the data on the next frame.
+    pub fit_requested: bool,
+    /// The handle under the pointer.
+    pub hovered: Option<usize>,
+    /// The last clicked handle.
+    pub selected: Option<usize>,
+    drag: Option<Drag>,
+    /// The canvas rectangle last frame.
+    pub rect: Rect,
+}
+
+impl Default for CanvasState {
+    fn default() -> Self {
+        Self {
+            center: [0.0, 0.0],
+            scale: 0.0,
+            fit_requested: true,
+            hovered: None,
+            selected: None,
+            drag: None,
+            rect: Rect::NOTHING,
+        }
+    }
+}
+
+impl CanvasState {
+    /// World → screen.
+    pub fn screen_from_world(&self, w: [f64; 2]) -> Pos2 {
+        let c = self.rect.center();
+        pos2(
+            c.x + ((w[0] - self.center[0]) * self.scale) as f32,
+            c.y - ((w[1] - self.center[1]) * self.scale) as f32,
+        )
+    }
+
+    /// Screen → world.
+    pub fn world_from_screen(&self, p: Pos2) -> [f64; 2] {
+        let c = self.rect.center();
+        [
+            self.center[0] + f64::from(p.x - c.x) / self.scale,
+            self.center[1] - f64::from(p.y - c.y) / self.scale,
+        ]
+    }
+
+    fn fit(&mut self, lo: [f64; 2], hi: [f64; 2]) {
+        let w = (hi[0] - lo[0]).max(1e-12);
+        let h = (hi[1] - lo[1]).max(1e-12);
+        let avail = self.rect.size() * 0.85;
+        let sx = f64::from(avail.x.max(10.0)) / w;
+        let sy = f64::from(avail.y.max(10.0)) / h;
+        let mut scale = sx.min(sy);
+        if !(scale.is_finite() && scale > 0.0) {
+            scale = 1.0;
+        }
+        self.scale = scale;
+        self.center = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    }
+}
+
+/// Colours of the canvas, readable in light and dark themes.
+struct Palette {
+    samples: Color32,
+    curve: Color32,
+    polygon: Color32,
+    vap: Color32,
+    source: Color32,
+    sink: Color32,
+    grid: Color32,
+    text: Color32,
+}
+
+fn palette(ui: &egui::Ui) -> Palette {
+    let dark = ui.visuals().dark_mode;
+    Palette {
+        samples: if dark {
+            Color32::from_gray(150)
+        } else {
+            Color32::from_gray(110)
+        },
+        curve: if dark {
+            Color32::from_rgb(90, 170, 255)
+        } else {
+            Color32::from_rgb(20, 90, 200)
+        },
+        polygon: Color32::from_rgb(230, 140, 30),
+        vap: Color32::from_rgb(240, 150, 40),
+        source: Color32::from_rgb(40, 170, 80),
+        sink: Color32::from_rgb(215, 50, 50),
+        grid: if dark {
+            Color32::from_gray(45)
+        } else {
+            Color32::from_gray(225)
+        },
+        text: ui.visuals().text_color(),
+    }
+}
+
+/// The canvas view.
+pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
+    let rect = response.rect;
+    app.canvas.rect = rect;
+    let pal = palette(ui);
+    painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+    let Some(derived) = app.derived.as_ref() else {
+        painter.text(
+            rect.center(),
+            Align2::CENTER_CENTER,
+            "No demonstration loaded",
+            FontId::proportional(16.0),
+            pal.text,
+        );
+        return;
+    };
+    let [dx, dy] = app.doc.view_dims;
+    let f = derived.demo.positions();
+    let m = f.ncols();
+    let world = |c: usize| [f[(dx, c)], f[(dy, c)]];
+
+    // Bounding box of the samples (not of the points: Bernstein's fly far away).
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for j in 0..m {
+        let w = world(j);
+        for k in 0..2 {
+            lo[k] = lo[k].min(w[k]);
+            hi[k] = hi[k].max(w[k]);
+        }
+    }
+    if app.canvas.fit_requested || app.canvas.scale <= 0.0 {
+        app.canvas.fit(lo, hi);
+        app.canvas.fit_requested = false;
+    }
+
+    // Zoom around the pointer (wheel or pinch); pan by dragging the background.
+    if let Some(hover) = response.hover_pos() {
+        let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+        let factor = f64::from(zoom) * (f64::from(scroll) * 0.002).exp();
+        if (factor - 1.0).abs() > 1e-6 {
+            let before = app.canvas.world_from_screen(hover);
+            app.canvas.scale = (app.canvas.scale * factor).clamp(1e-12, 1e15);
+            let after = app.canvas.world_from_screen(hover);
+            app.canvas.center[0] += before[0] - after[0];
+            app.canvas.center[1] += before[1] - after[1];
+        }
+    }
+    if response.dragged() && app.canvas.drag.is_none() {
+        let d = response.drag_delta();
+        app.canvas.center[0] -= f64::from(d.x) / app.canvas.scale;
+        app.canvas.center[1] += f64::from(d.y) / app.canvas.scale;
+    }
+    if response.double_clicked() {
+        app.canvas.fit_requested = true;
+    }
+
+    let view = app.canvas.clone();
+    grid_ui(&painter, &view, &pal, &app.doc.demo.dims, [dx, dy]);
+
+    // Raw samples, decimated for drawing.
+    let stride = m.div_ceil(MAX_DRAWN_SAMPLES).max(1);
+    let sample_pts: Vec<Pos2> = (0..m)
+        .step_by(stride)
+        .chain(std::iter::once(m - 1))
+        .map(|j| view.screen_from_world(world(j)))
+        .collect();
+    painter.add(Shape::line(sample_pts, Stroke::new(1.5, pal.samples)));
+
+    // The encoding.
+    let curve = &derived.curve;
+    let curve_pts: Vec<Pos2> = (0..curve.ncols())
+        .map(|j| view.screen_from_world([curve[(dx, j)], curve[(dy, j)]]))
+        .collect();
+    painter.add(Shape::line(curve_pts, Stroke::new(2.5, pal.curve)));
+
+    // Attention polygon σ → VAPs → ζ.
+    let points = derived.points.clone();
+    let n = points.ncols() - 1;
+    let pts_world: Vec<[f64; 2]> = (0..=n)
+        .map(|i| [points[(dx, i)], points[(dy, i)]])
+        .collect();
+    let pts_screen: Vec<Pos2> = pts_world
+        .iter()
+        .map(|&w| view.screen_from_world(w))
+        .collect();
+    let clip = rect.expand(2000.0);
+    let poly: Vec<Pos2> = pts_screen
+        .iter()
+        .map(|p| {
+            pos2(
+                p.x.clamp(clip.min.x, clip.max.x),
+                p.y.clamp(clip.min.y, clip.max.y),
+            )
+        })
+        .collect();
+    painter.add(Shape::dashed_line(
+        &poly,
+        Stroke::new(1.2, pal.polygon.gamma_multiply(0.8)),
+        6.0,
+        4.0,
+    ));
+
+    // Handles (later interactions win hit-testing over the background).
+    let fitted_rows = derived.fitted_rows();
+    let fitted_sink: Vec<f64> = derived.fitted_points.column(n).iter().copied().collect();
+    let current_rows = derived.points_rows();
+    let inner = rect.shrink(HANDLE_RADIUS + 2.0);
+    let mut on_screen = Vec::with_capacity(n + 1);
+    let mut hovered = None;
+    let mut command: Option<(Command, bool)> = None;
+    let mut drag_ended = false;
+    // Draw VAPs first, then source and sink on top.
+    let order: Vec<usize> = (1..n).chain([0, n]).collect();
+    for &i in &order {
+        let p = pts_screen[i];
+        let visible = inner.contains(p) && p.x.is_finite() && p.y.is_finite();
+        let at = if visible { p } else { edge_point(inner, p) };
+        on_screen.push(HandleOnScreen {
+            index: i,
+            x: at.x,
+            y: at.y,
+            visible,
+        });
+        let id = ui.scope_id().with(("vap-handle", i));
+        let hit = Rect::from_center_size(at, Vec2::splat(2.0 * HANDLE_RADIUS + 4.0));
+        let r = ui.interact(hit, id, Sense::click_and_drag());
+        let colour = if i == 0 {
+            pal.source
+        } else if i == n {
+            pal.sink
+        } else {
+            pal.vap
+        };
+        let active = r.hovered() || r.dragged();
+        if active {
+            hovered = Some(i);
+        }
+        if visible {
+            let radius = if active {
+                HANDLE_RADIUS + 2.0
+            } else {
+                HANDLE_RADIUS
+            };
+            painter.circle(at, radius, colour, Stroke::new(1.5, Color32::WHITE));
+            if view.selected == Some(i) {
+                painter.circle_stroke(at, radius + 3.0, Stroke::new(1.5, colour));
+            }
+            if app.show_labels {
+                let label = if i == 0 {
+                    "σ source".to_string()
+                } else if i == n {
+                    "ζ sink".to_string()
+                } else {
+                    format!("p{i}")
+                };
+                painter.text(
+                    at + vec2(9.0, -9.0),
+                    Align2::LEFT_BOTTOM,
+                    label,
+                    FontId::proportional(12.0),
+                    pal.text,
+                );
+            }
+        } else {
+            edge_marker(&painter, at, p, colour);
+            let dist = distance_outside(pts_world[i], lo, hi);
+            painter.text(
+                at + (rect.center() - at).normalized() * 14.0,
+                Align2::CENTER_CENTER,
+                format!("{} {}", point_name(i, n), short_num(dist)),
+                FontId::proportional(11.0),
+                colour,
+            );
+        }
+        r.clone()
+            .on_hover_text(handle_tooltip(i, n, &current_rows[i], [dx, dy]));
+        if r.clicked() {
+            app.canvas.selected = Some(i);
+        }
+        if r.drag_started() {
+            // From where the button went down, not where the drag threshold was crossed: the
+            // handle then follows the pointer's whole displacement.
+            let pointer = ui
+                .input(|inp| inp.pointer.press_origin())
+                .or_else(|| r.interact_pointer_pos())
+                .unwrap_or(at);
+            let pw = view.world_from_screen(pointer);
+            app.canvas.drag = Some(Drag {
+                index: i,
+                base: current_rows.clone(),
+                fitted: fitted_rows.clone(),
+                grab: [pts_world[i][0] - pw[0], pts_world[i][1] - pw[1]],
+            });
+            app.canvas.selected = Some(i);
+        }
+        if r.dragged()
+            && let (Some(drag), Some(pointer)) =
+                (app.canvas.drag.as_ref(), r.interact_pointer_pos())
+            && drag.index == i
+        {
+            let pw = view.world_from_screen(pointer);
+            let target = [pw[0] + drag.grab[0], pw[1] + drag.grab[1]];
+            let mut to = drag.base[i].clone();
+            to[dx] = target[0];
+            to[dy] = target[1];
+            let cmd = if i == 0 {
+                Command::ShiftSource {
+                    base: drag.base.clone(),
+                    new_source: to,
+                }
+            } else if i == n {
+                Command::CloneTo {
+                    base: drag.base.clone(),
+                    fitted_sink: fitted_sink.clone(),
+                    fitted: drag.fitted.clone(),
+                    new_sink: to,
+                }
+            } else {
+                Command::MoveVap {
+                    base: drag.base.clone(),
+                    index: i,
+                    to,
+                }
+            };
+            command = Some((cmd, !r.drag_started()));
+        }
+        if r.drag_stopped() {
+            drag_ended = true;
+        }
+    }
+    app.canvas.hovered = hovered;
+    app.handles_on_screen = on_screen;
+    if let Some((cmd, continuing)) = command {
+        app.run(cmd, continuing);
+    }
+    if drag_ended {
+        app.canvas.drag = None;
+        app.end_gesture();
+    }
+}
+
+/// Where a ray from the centre of `rect` to `p` leaves `rect`.
+fn edge_point(rect: Rect, p: Pos2) -> Pos2 {
+    let c = rect.center();
+    let d = p - c;
+    if !(d.x.is_finite() && d.y.is_finite()) || d.length() < 1e-3 {
+        return c;
+    }
+    let tx = if d.x.abs() > 1e-6 {
+        (rect.width() * 0.5) / d.x.abs()
+    } else {
+        f32::INFINITY
+    };
+    let ty = if d.y.abs() > 1e-6 {
+        (rect.height() * 0.5) / d.y.abs()
+    } else {
+        f32::INFINITY
+    };
+    c + d * tx.min(ty).min(1.0)
+}
+
+fn edge_marker(painter: &egui::Painter, at: Pos2, towards: Pos2, colour: Color32) {
+    let dir = (towards - at).normalized();
+    let dir = if dir.x.is_finite() {
+        dir
+    } else {
+        vec2(1.0, 0.0)
+    };
+    let side = vec2(-dir.y, dir.x);
+    let tip = at + dir * 7.0;
+    let a = at - dir * 5.0 + side * 6.0;
+    let b = at - dir * 5.0 - side * 6.0;
+    painter.add(Shape::convex_polygon(
+        vec![tip, a, b],
+        colour,
+        Stroke::new(1.0, Color32::WHITE),
+    ));
+}
+
+fn distance_outside(w: [f64; 2], lo: [f64; 2], hi: [f64; 2]) -> f64 {
+    let ox = (lo[0] - w[0]).max(w[0] - hi[0]).max(0.0);
+    let oy = (lo[1] - w[1]).max(w[1] - hi[1]).max(0.0);
+    (ox * ox + oy * oy).sqrt()
+}
+
+fn point_name(i: usize, n: usize) -> String {
+    if i == 0 {
+        "σ".into()
+    } else if i == n {
+        "ζ".into()
+    } else {
+        format!("p{i}")
+    }
+}
+
+fn handle_tooltip(i: usize, n: usize, p: &[f64], dims: [usize; 2]) -> String {
+    let what = if i == 0 {
+        "Source σ — drag to move the whole trajectory"
+    } else if i == n {
+        "Sink ζ — drag to clone the trajectory to a new end point"
+    } else {
+        "Virtual attention point — drag to reshape the curve nearby"
+    };
+    format!(
+        "{} ({what})\n({}, {})",
+        point_name(i, n),
+        short_num(p[dims[0]]),
+        short_num(p[dims[1]])
+    )
+}
+
+/// A compact number for labels.
+pub fn short_num(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        let s = format!("{v:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" { "0".into() } else { s.into() }
+    }
+}
+
+/// A "nice" tick step (1, 2 or 5 × 10^k) for about `target` ticks over `range`.
+pub fn nice_step(range: f64, target: f64) -> f64 {
+    if !(range.is_finite() && range > 0.0) {
+        return 1.0;
+    }
+    let raw = range / target.max(1.0);
+    let mag = 10f64.powf(raw.log10().floor());
+    let norm = raw / mag;
+    let nice = if norm < 1.5 {
+        1.0
+    } else if norm < 3.5 {
+        2.0
+    } else if norm < 7.5 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * mag
+}
+
+fn grid_ui(
+    painter: &egui::Painter,
+    view: &CanvasState,
+    pal: &Palette,
+    dims: &[String],
+    dd: [usize; 2],
+) {
+    let rect = view.rect;
+    let a = view.world_from_screen(rect.left_bottom());
+    let b = view.world_from_screen(rect.right_top());
+    let font = FontId::monospace(10.0);
+    for axis in 0..2 {
+        let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+        let px = if axis == 0 {
+            rect.width()
+        } else {
+            rect.height()
+        };
+        let step = nice_step(hi - lo, f64::from(px / 90.0));
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        if last - first > 200 {
+            continue;
+        }
+        for k in first..=last {
+            let v = k as f64 * step;
+            if axis == 0 {
+                let x = view.screen_from_world([v, 0.0]).x;
+                painter.line_segment(
+                    [pos2(x, rect.top()), pos2(x, rect.bottom())],
+                    Stroke::new(1.0, pal.grid),
+                );
+                painter.text(
+                    pos2(x + 2.0, rect.bottom() - 2.0),
+                    Align2::LEFT_BOTTOM,
+                    short_num(v),
+                    font.clone(),
+                    pal.samples,
+                );
+            } else {
+                let y = view.screen_from_world([0.0, v]).y;
+                painter.line_segment(
+                    [pos2(rect.left(), y), pos2(rect.right(), y)],
+                    Stroke::new(1.0, pal.grid),
+                );
+                painter.text(
+                    pos2(rect.left() + 2.0, y - 2.0),
+                    Align2::LEFT_BOTTOM,
+                    short_num(v),
+                    font.clone(),
+                    pal.samples,
+                );
+            }
+        }
+    }
+    let name = |i: usize| dims.get(i).cloned().unwrap_or_default();
+    painter.text(
+        pos2(rect.right() - 4.0, rect.bottom() - 14.0),
+        Align2::RIGHT_BOTTOM,
+        format!("x: {}", name(dd[0])),
+        FontId::proportional(12.0),
+        pal.text,
+    );
+    painter.text(
+        pos2(rect.left() + 4.0, rect.top() + 4.0),
+        Align2::LEFT_TOP,
+        format!("y: {}", name(dd[1])),
+        FontId::proportional(12.0),
+        pal.text,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nice_steps() {
+        assert!((nice_step(10.0, 5.0) - 2.0).abs() < 1e-12);
+        assert!((nice_step(1.0, 10.0) - 0.1).abs() < 1e-12);
+        assert!((nice_step(0.0, 5.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn transforms_round_trip() {
+        let mut v = CanvasState {
+            rect: Rect::from_min_size(pos2(10.0, 20.0), vec2(400.0, 300.0)),
+            ..Default::default()
+        };
+        v.fit([0.0, 0.0], [4.0, 3.0]);
+        let w = [1.25, 2.5];
+        let back = v.world_from_screen(v.screen_from_world(w));
+        assert!((back[0] - w[0]).abs() < 1e-4 && (back[1] - w[1]).abs() < 1e-4);
+        // y is up.
+        assert!(v.screen_from_world([0.0, 3.0]).y < v.screen_from_world([0.0, 0.0]).y);
+    }
+
+    #[test]
+    fn edge_point_stays_on_the_border() {
+        let r = Rect::from_min_size(pos2(0.0, 0.0), vec2(100.0, 50.0));
+        let e = edge_point(r, pos2(1e9, 25.0));
+        assert!((e.x - 100.0).abs() < 1e-3 && (e.y - 25.0).abs() < 1e-3);
+        assert_eq!(short_num(1234.5), "1234.5");
+        assert_eq!(short_num(2.0e7), "2.00e7");
+    }
+}

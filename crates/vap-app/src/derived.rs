@@ -1,0 +1,207 @@
+//! What the views show, derived from the [`Document`] by vap-core and cached.
+//!
+//! Refitting (a QR, plus the δ search when δ is automatic) happens only when the demonstration
+//! or the basis changes. Dragging a point only re-decodes: the basis is cached on the sample
+//! times (for the error readouts) and on a display grid (for the curve), so a drag frame costs
+//! two small matrix products.
+
+use nalgebra::DMatrix;
+use vap_core::basis::{Basis, BasisKind};
+use vap_core::delta::{DeltaResult, DeltaSearch, search_delta};
+use vap_core::{Demonstration, Encoder, ErrorMeasures, Real};
+
+use crate::document::{DemoData, Document, Family, to_matrix};
+
+/// Samples of the display grid for the decoded curve and basis plots.
+pub const DISPLAY_SAMPLES: usize = 1000;
+
+/// The inputs of a fit; a change in any of them means refitting.
+#[derive(Debug, Clone, PartialEq)]
+struct FitKey {
+    demo: DemoData,
+    family: Family,
+    order: usize,
+    /// δ, or `None` when automatic (the result does not depend on the stored value then).
+    delta: Option<u64>,
+    endpoints: vap_core::Endpoints,
+}
+
+impl FitKey {
+    fn of(doc: &Document) -> Self {
+        Self {
+            demo: doc.demo.clone(),
+            family: doc.family,
+            order: doc.order,
+            delta: (!doc.delta_auto).then(|| doc.delta.to_bits()),
+            endpoints: doc.endpoints,
+        }
+    }
+}
+
+/// The fitted encoding and everything drawn from it.
+#[derive(Debug)]
+pub struct Derived {
+    key: FitKey,
+    /// The demonstration as the core sees it.
+    pub demo: Demonstration,
+    /// Its normalised times.
+    pub t_norm: Vec<Real>,
+    /// The basis of the fit.
+    pub basis: Basis,
+    /// Points of the fitted encoding (d × (n+1)).
+    pub fitted_points: DMatrix<Real>,
+    /// The fit's own error measures.
+    pub fitted_error: ErrorMeasures,
+    /// What the automatic δ search found (when δ is automatic).
+    pub auto: Option<DeltaResult>,
+    /// Wall time of the last fit (and δ search), in milliseconds.
+    pub fit_ms: f64,
+    /// Aᵀ on the sample times, m × (n+1).
+    cols_samples: DMatrix<Real>,
+    /// The display grid in normalised time.
+    pub grid: Vec<Real>,
+    /// Aᵀ on the display grid, m_g × (n+1).
+    pub cols_grid: DMatrix<Real>,
+    /// The current points (edited or fitted), d × (n+1).
+    pub points: DMatrix<Real>,
+    points_key: Option<Vec<Vec<f64>>>,
+    /// The decoded curve on the display grid, d × m_g.
+    pub curve: DMatrix<Real>,
+    /// Error measures of the current points against the samples.
+    pub error: ErrorMeasures,
+    /// ‖E_j‖ per sample of the current points.
+    pub error_per_sample: Vec<Real>,
+    /// Wall time of the last re-decode, in milliseconds.
+    pub decode_ms: f64,
+}
+
+/// Seconds since some fixed point, for timings (works on wasm too).
+pub fn now_secs() -> f64 {
+    #[cfg(target_arch = "wasm32")]
+    {
+        web_sys::window()
+            .and_then(|w| w.performance())
+            .map_or(0.0, |p| p.now() / 1000.0)
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use std::sync::OnceLock;
+        static START: OnceLock<std::time::Instant> = OnceLock::new();
+        START
+            .get_or_init(std::time::Instant::now)
+            .elapsed()
+            .as_secs_f64()
+    }
+}
+
+impl Derived {
+    /// Brings `cache` up to date with `doc`. Returns the automatic δ when a search ran, so the
+    /// caller can record it in the document.
+    pub fn update(cache: &mut Option<Self>, doc: &Document) -> Result<Option<Real>, String> {
+        let key = FitKey::of(doc);
+        let mut found = None;
+        if cache.as_ref().is_none_or(|c| c.key != key) {
+            let fresh = Self::fit(key, doc)?;
+            found = fresh.auto.as_ref().map(|a| a.delta);
+            *cache = Some(fresh);
+        }
+        if let Some(c) = cache.as_mut() {
+            c.refresh_points(doc)?;
+        }
+        Ok(found)
+    }
+
+    fn fit(key: FitKey, doc: &Document) -> Result<Self, String> {
+        let start = now_secs();
+        let demo = doc.demo.to_demo()?;
+        let t_norm = demo.t_norm();
+        let f = demo.positions();
+        let mut encoder = Encoder::new();
+        let (kind, auto) = match doc.family {
+            Family::Bernstein => (BasisKind::Bernstein, None),
+            Family::NBernstein if doc.delta_auto => {
+                let found = search_delta(
+                    &mut encoder,
+                    doc.order,
+                    doc.endpoints,
+                    &t_norm,
+                    f,
+                    &DeltaSearch::default(),
+                )
+                .map_err(|e| e.to_string())?;
+                (BasisKind::NBernstein { delta: found.delta }, Some(found))
+            }
+            Family::NBernstein => (BasisKind::NBernstein { delta: doc.delta }, None),
+        };
+        let basis = Basis::new(kind, doc.order).map_err(|e| e.to_string())?;
+        let enc = encoder
+            .encode(&basis, doc.endpoints, &t_norm, f)
+            .map_err(|e| e.to_string())?;
+        let cols_samples = basis.columns(&t_norm).map_err(|e| e.to_string())?;
+        let grid: Vec<Real> = vap_core::demo::uniform_grid(DISPLAY_SAMPLES);
+        let cols_grid = basis.columns(&grid).map_err(|e| e.to_string())?;
+        let fitted_points = enc.points().clone();
+        let fit_ms = (now_secs() - start) * 1000.0;
+        let d = demo.dim_count();
+        Ok(Self {
+            key,
+            t_norm,
+            basis,
+            fitted_error: enc.error(),
+            auto,
+            fit_ms,
+            cols_samples,
+            grid,
+            cols_grid,
+            points: fitted_points.clone(),
+            fitted_points,
+            points_key: Some(Vec::new()), // forces the first refresh
+            curve: DMatrix::zeros(d, 0),
+            error: ErrorMeasures::default(),
+            error_per_sample: Vec::new(),
+            decode_ms: 0.0,
+            demo,
+        })
+    }
+
+    fn refresh_points(&mut self, doc: &Document) -> Result<(), String> {
+        if self.points_key.as_ref() == doc.points.as_ref() && self.curve.ncols() > 0 {
+            return Ok(());
+        }
+        let start = now_secs();
+        let points = match &doc.points {
+            Some(p) => {
+                let m = to_matrix(p);
+                if m.shape() != self.fitted_points.shape() {
+                    return Err("edited points do not match the basis".into());
+                }
+                m
+            }
+            None => self.fitted_points.clone(),
+        };
+        self.curve = &points * self.cols_grid.transpose();
+        let recon = &points * self.cols_samples.transpose();
+        let resid = self.demo.positions() - recon;
+        self.error_per_sample = resid.column_iter().map(|c| c.norm()).collect();
+        self.error = ErrorMeasures::of(&resid);
+        self.points = points;
+        self.points_key = doc.points.clone();
+        self.decode_ms = (now_secs() - start) * 1000.0;
+        Ok(())
+    }
+
+    /// The points in the document's stored form (edited or fitted).
+    pub fn points_rows(&self) -> Vec<Vec<f64>> {
+        crate::document::from_matrix(&self.points)
+    }
+
+    /// The fitted points in stored form.
+    pub fn fitted_rows(&self) -> Vec<Vec<f64>> {
+        crate::document::from_matrix(&self.fitted_points)
+    }
+
+    /// The curve decoded at the sample times (for export), d × m.
+    pub fn curve_at_samples(&self) -> DMatrix<Real> {
+        &self.points * self.cols_samples.transpose()
+    }
+}

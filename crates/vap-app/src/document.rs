@@ -1,0 +1,365 @@
+//! The editor's model: a serde document (what autosave stores and undo snapshots), the commands
+//! that change it, and the one function that applies them.
+//!
+//! Views never mutate the document; they return [`Command`]s and [`Document::apply`] is the only
+//! place where it changes — so undo/redo, autosave and tests all hang off one function.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use vap_core::clone::{CloneMethod, clone_to_sink, shift_source, total_cosine_loss};
+use vap_core::{Demonstration, Endpoints};
+
+/// A demonstration as stored in the document (times in seconds, one position per sample).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoData {
+    /// Display name (file and demo index).
+    pub name: String,
+    /// Dimension names.
+    pub dims: Vec<String>,
+    /// Strictly increasing times in seconds.
+    pub t: Vec<f64>,
+    /// One position (d values) per sample.
+    pub positions: Vec<Vec<f64>>,
+}
+
+impl DemoData {
+    /// The samples of a checked demonstration.
+    pub fn from_demo(demo: &Demonstration) -> Self {
+        Self {
+            name: demo.name().to_string(),
+            dims: demo.dims().to_vec(),
+            t: demo.times_secs().to_vec(),
+            positions: demo
+                .positions()
+                .column_iter()
+                .map(|c| c.iter().copied().collect())
+                .collect(),
+        }
+    }
+
+    /// Back to a checked demonstration (fails on a hand-edited, inconsistent document).
+    pub fn to_demo(&self) -> Result<Demonstration, String> {
+        let d = self.dims.len();
+        if self.positions.len() != self.t.len() || self.positions.iter().any(|p| p.len() != d) {
+            return Err(format!(
+                "demonstration {:?}: positions do not match {} times × {d} dims",
+                self.name,
+                self.t.len()
+            ));
+        }
+        let data: Vec<f64> = self.positions.iter().flatten().copied().collect();
+        Demonstration::new(
+            self.name.clone(),
+            self.dims.clone(),
+            self.t.clone(),
+            DMatrix::from_vec(d, self.t.len(), data),
+        )
+        .map_err(|e| format!("demonstration {:?}: {e}", self.name))
+    }
+}
+
+/// The basis families the editor offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Family {
+    /// The paper's N-Bernstein basis (δ applies).
+    #[serde(rename = "nbernstein")]
+    NBernstein,
+    /// Plain Bernstein.
+    Bernstein,
+}
+
+impl Family {
+    /// A label for the UI.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::NBernstein => "N-Bernstein",
+            Self::Bernstein => "Bernstein",
+        }
+    }
+}
+
+/// How the user moved the sink: a clone of the encoding (SPEC §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CloneState {
+    /// "cosine" or "ramp".
+    pub method: CloneMethod,
+    /// The sink of the fitted encoding before it was moved.
+    pub original_sink: Vec<f64>,
+    /// Σ cosine loss of the incidence rows against the fitted points.
+    pub loss: f64,
+}
+
+/// Everything the user made. Serialised for autosave and undo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Document {
+    /// The demonstration being encoded.
+    pub demo: DemoData,
+    /// Basis family.
+    pub family: Family,
+    /// Order n (n + 1 points).
+    pub order: usize,
+    /// δ of the N-Bernstein basis (the automatic result when `delta_auto`).
+    pub delta: f64,
+    /// Whether δ follows the automatic search (SPEC §3).
+    pub delta_auto: bool,
+    /// Pinned or paper endpoints.
+    pub endpoints: Endpoints,
+    /// Which two dims the canvas shows (x, y).
+    pub view_dims: [usize; 2],
+    /// The edited points (n + 1, each d values), or `None` while they are the fitted ones.
+    pub points: Option<Vec<Vec<f64>>>,
+    /// Set when the sink was dragged.
+    pub clone: Option<CloneState>,
+}
+
+/// The largest order the editor offers (the core accepts more; beyond this the UI is unusable).
+pub const MAX_EDITOR_ORDER: usize = 60;
+
+/// A change to the document. Built by the views, applied by [`Document::apply`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Replace the demonstration (settings kept, edits dropped).
+    LoadDemo(Box<DemoData>),
+    /// Replace the whole document (a VAP document was opened, or autosave restored).
+    LoadDocument(Box<Document>),
+    /// Switch basis family.
+    SetFamily(Family),
+    /// Set the order n.
+    SetOrder(usize),
+    /// Set δ by hand (turns automatic δ off).
+    SetDelta(f64),
+    /// Follow the automatic δ; the app fills in the value it found.
+    SetDeltaAuto,
+    /// Record the δ the automatic search found (not an edit of its own).
+    AutoDeltaFound(f64),
+    /// Pinned or paper endpoints.
+    SetEndpoints(Endpoints),
+    /// Which dims to show.
+    SetViewDims([usize; 2]),
+    /// Move point `index` (1 … n−1: a VAP) to `to` (d values). `base` are the current points.
+    MoveVap {
+        base: Vec<Vec<f64>>,
+        index: usize,
+        to: Vec<f64>,
+    },
+    /// Clone to a new sink, starting from `base` (the points when the drag began).
+    CloneTo {
+        base: Vec<Vec<f64>>,
+        fitted_sink: Vec<f64>,
+        fitted: Vec<Vec<f64>>,
+        new_sink: Vec<f64>,
+    },
+    /// Move the source, and everything with it (SPEC §7 source shift).
+    ShiftSource {
+        base: Vec<Vec<f64>>,
+        new_source: Vec<f64>,
+    },
+    /// Back to the fitted points.
+    ResetEdits,
+}
+
+impl Command {
+    /// Whether a run of these commands in one gesture should be one undo step.
+    pub fn coalesces_with(&self, previous: &Self) -> bool {
+        match (self, previous) {
+            (Self::SetDelta(_), Self::SetDelta(_)) | (Self::SetOrder(_), Self::SetOrder(_)) => true,
+            (Self::MoveVap { index: a, .. }, Self::MoveVap { index: b, .. }) => a == b,
+            (Self::CloneTo { .. }, Self::CloneTo { .. })
+            | (Self::ShiftSource { .. }, Self::ShiftSource { .. }) => true,
+            _ => false,
+        }
+    }
+
+    /// Whether the command is recorded in the undo history.
+    pub fn is_undoable(&self) -> bool {
+        !matches!(self, Self::AutoDeltaFound(_))
+    }
+}
+
+impl Document {
+    /// A fresh document for a demonstration: N-Bernstein, n = 20 (less for short demos), auto δ.
+    pub fn new(demo: DemoData) -> Self {
+        let m = demo.t.len();
+        let order = 20.min(m.saturating_sub(1)).max(1);
+        Self {
+            view_dims: default_view_dims(demo.dims.len()),
+            demo,
+            family: Family::NBernstein,
+            order,
+            delta: 100.0,
+            delta_auto: true,
+            endpoints: Endpoints::Pinned,
+            points: None,
+            clone: None,
+        }
+    }
+
+    /// d.
+    pub fn dim_count(&self) -> usize {
+        self.demo.dims.len()
+    }
+
+    /// The largest order this demonstration allows (m − 1, capped for the editor).
+    pub fn max_order(&self) -> usize {
+        self.demo
+            .t
+            .len()
+            .saturating_sub(1)
+            .clamp(1, MAX_EDITOR_ORDER)
+    }
+
+    /// Applies a command. Returns an error message (and leaves the document unchanged) if the
+    /// command does not fit the document.
+    pub fn apply(&mut self, command: Command) -> Result<(), String> {
+        match command {
+            Command::LoadDemo(demo) => {
+                demo.to_demo()?;
+                let order = self.order.min(demo.t.len().saturating_sub(1)).max(1);
+                self.view_dims = if self.view_dims.iter().all(|&v| v < demo.dims.len()) {
+                    self.view_dims
+                } else {
+                    default_view_dims(demo.dims.len())
+                };
+                self.demo = *demo;
+                self.order = order.min(self.max_order());
+                self.clear_edits();
+            }
+            Command::LoadDocument(doc) => {
+                doc.demo.to_demo()?;
+                doc.check_points()?;
+                *self = *doc;
+            }
+            Command::SetFamily(family) => {
+                self.family = family;
+                self.clear_edits();
+            }
+            Command::SetOrder(order) => {
+                if order < 1 || order > self.max_order() {
+                    return Err(format!(
+                        "order must be between 1 and {} for {} samples, got {order}",
+                        self.max_order(),
+                        self.demo.t.len()
+                    ));
+                }
+                self.order = order;
+                self.clear_edits();
+            }
+            Command::SetDelta(delta) => {
+                if !(delta.is_finite() && delta > 0.0) {
+                    return Err(format!("δ must be positive and finite, got {delta}"));
+                }
+                self.delta = delta;
+                self.delta_auto = false;
+                self.clear_edits();
+            }
+            Command::SetDeltaAuto => {
+                self.delta_auto = true;
+                self.clear_edits();
+            }
+            Command::AutoDeltaFound(delta) => {
+                if delta.is_finite() && delta > 0.0 {
+                    self.delta = delta;
+                }
+            }
+            Command::SetEndpoints(endpoints) => {
+                self.endpoints = endpoints;
+                self.clear_edits();
+            }
+            Command::SetViewDims(dims) => {
+                if dims.iter().any(|&d| d >= self.dim_count()) {
+                    return Err(format!("no such dimension: {dims:?}"));
+                }
+                self.view_dims = dims;
+            }
+            Command::MoveVap { base, index, to } => {
+                let n = self.order;
+                self.check_shape(&base)?;
+                if index == 0 || index >= n || to.len() != self.dim_count() {
+                    return Err(format!("cannot move point {index} of {}", n + 1));
+                }
+                if !to.iter().all(|v| v.is_finite()) {
+                    return Err("a point must have finite coordinates".into());
+                }
+                let mut points = base;
+                points[index] = to;
+                self.points = Some(points);
+            }
+            Command::CloneTo {
+                base,
+                fitted_sink,
+                fitted,
+                new_sink,
+            } => {
+                self.check_shape(&base)?;
+                self.check_shape(&fitted)?;
+                let cloned = clone_to_sink(&to_matrix(&base), &new_sink, CloneMethod::Cosine)
+                    .map_err(|e| e.to_string())?;
+                let original_sink = self
+                    .clone
+                    .as_ref()
+                    .map_or(fitted_sink, |c| c.original_sink.clone());
+                let loss = total_cosine_loss(&to_matrix(&fitted), &cloned.points);
+                self.points = Some(from_matrix(&cloned.points));
+                self.clone = Some(CloneState {
+                    method: CloneMethod::Cosine,
+                    original_sink,
+                    loss,
+                });
+            }
+            Command::ShiftSource { base, new_source } => {
+                self.check_shape(&base)?;
+                let shifted =
+                    shift_source(&to_matrix(&base), &new_source).map_err(|e| e.to_string())?;
+                if !shifted.iter().all(|v| v.is_finite()) {
+                    return Err("the shifted points are not finite".into());
+                }
+                self.points = Some(from_matrix(&shifted));
+            }
+            Command::ResetEdits => self.clear_edits(),
+        }
+        Ok(())
+    }
+
+    fn clear_edits(&mut self) {
+        self.points = None;
+        self.clone = None;
+    }
+
+    fn check_shape(&self, points: &[Vec<f64>]) -> Result<(), String> {
+        let d = self.dim_count();
+        if points.len() != self.order + 1 || points.iter().any(|p| p.len() != d) {
+            return Err(format!(
+                "expected {} points of {d} coordinates",
+                self.order + 1
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_points(&self) -> Result<(), String> {
+        match &self.points {
+            Some(p) => self.check_shape(p),
+            None => Ok(()),
+        }
+    }
+}
+
+/// x = dim 0, y = dim 1 (or dim 0 again for 1-D data).
+pub fn default_view_dims(d: usize) -> [usize; 2] {
+    [0, if d > 1 { 1 } else { 0 }]
+}
+
+/// Points (n+1 × d, as stored) to the core's d × (n+1) matrix.
+pub fn to_matrix(points: &[Vec<f64>]) -> DMatrix<f64> {
+    let d = points.first().map_or(0, Vec::len);
+    DMatrix::from_fn(d, points.len(), |c, i| points[i][c])
+}
+
+/// The core's d × (n+1) matrix to stored points.
+pub fn from_matrix(points: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    points
+        .column_iter()
+        .map(|c| c.iter().copied().collect())
+        .collect()
+}

@@ -1,0 +1,124 @@
+//! The editor document ⇄ the VAP document of SPEC §12.
+//!
+//! Export writes the points exactly as shown (edited, cloned or fitted), the decoded trajectory
+//! at the demonstration's own sample times, the demonstration itself (so the file re-opens with
+//! its data) and an `"editor"` block with the editor-only settings. Import restores the same
+//! state: the same demonstration, basis, δ, endpoints, points and clone, bit for bit.
+
+use serde_json::{Map, Value, json};
+use vap_core::Endpoints;
+use vap_core::clone::CloneMethod;
+use vap_io::VapDocument;
+use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, Trajectory};
+
+use crate::derived::Derived;
+use crate::document::{CloneState, DemoData, Document, Family, default_view_dims};
+
+/// The VAP document for the current state.
+pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocument, String> {
+    let demo = &derived.demo;
+    let curve = derived.curve_at_samples();
+    let mut extra = Map::new();
+    extra.insert(
+        "editor".into(),
+        json!({ "delta_auto": doc.delta_auto, "view_dims": doc.view_dims, "edited": doc.points.is_some() }),
+    );
+    Ok(VapDocument {
+        format: FORMAT.into(),
+        version: CURRENT_VERSION,
+        name: doc.demo.name.clone(),
+        dims: doc.demo.dims.clone(),
+        basis: BasisBlock {
+            kind: match doc.family {
+                Family::NBernstein => "nbernstein".into(),
+                Family::Bernstein => "bernstein".into(),
+            },
+            order: doc.order,
+            delta: (doc.family == Family::NBernstein).then_some(doc.delta),
+            extra: Map::new(),
+        },
+        endpoints: doc.endpoints.name().into(),
+        points: derived.points_rows(),
+        duration_secs: demo.duration_secs(),
+        trajectory: Trajectory {
+            t: demo.times_secs().to_vec(),
+            positions: curve
+                .column_iter()
+                .map(|c| c.iter().copied().collect())
+                .collect(),
+            extra: Map::new(),
+        },
+        clone: doc.clone.as_ref().map(|c| CloneBlock {
+            method: c.method.name().into(),
+            original_sink: c.original_sink.clone(),
+            loss: c.loss,
+            extra: Map::new(),
+        }),
+        demonstration: Some(Trajectory {
+            t: doc.demo.t.clone(),
+            positions: doc.demo.positions.clone(),
+            extra: Map::new(),
+        }),
+        extra,
+    })
+}
+
+/// The editor document for a VAP document read from `file`.
+///
+/// Without a `"demonstration"` block (documents written by other tools), the decoded trajectory
+/// becomes the demonstration.
+pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, String> {
+    let samples = vd.demonstration.as_ref().unwrap_or(&vd.trajectory);
+    let demo = DemoData {
+        name: vd.name.clone(),
+        dims: vd.dims.clone(),
+        t: samples.t.clone(),
+        positions: samples.positions.clone(),
+    };
+    demo.to_demo().map_err(|e| format!("{file}: {e}"))?;
+    let family = match vd.basis.kind.as_str() {
+        "nbernstein" => Family::NBernstein,
+        "bernstein" => Family::Bernstein,
+        other => {
+            return Err(format!(
+                "{file}: the editor shows N-Bernstein and Bernstein encodings, not {other:?}"
+            ));
+        }
+    };
+    let endpoints = match vd.endpoints.as_str() {
+        "pinned" => Endpoints::Pinned,
+        "paper" => Endpoints::Paper,
+        other => return Err(format!("{file}: unknown endpoints {other:?}")),
+    };
+    let editor = vd.extra.get("editor");
+    let flag = |key: &str| editor.and_then(|e| e.get(key)).and_then(Value::as_bool);
+    let d = vd.dims.len();
+    let view_dims = editor
+        .and_then(|e| e.get("view_dims"))
+        .and_then(|v| serde_json::from_value::<[usize; 2]>(v.clone()).ok())
+        .filter(|v| v.iter().all(|&i| i < d))
+        .unwrap_or_else(|| default_view_dims(d));
+    let delta = vd.basis.delta.unwrap_or(100.0);
+    let clone = vd.clone.as_ref().map(|c| CloneState {
+        method: match c.method.as_str() {
+            "ramp" => CloneMethod::Ramp,
+            _ => CloneMethod::Cosine,
+        },
+        original_sink: c.original_sink.clone(),
+        loss: c.loss,
+    });
+    // Points are kept as written unless the file says they are the plain fit.
+    let edited = flag("edited").unwrap_or(true) || clone.is_some();
+    Ok(Document {
+        demo,
+        family,
+        order: vd.basis.order,
+        delta,
+        // A δ written by hand stays that δ; only documents that say so follow the search.
+        delta_auto: flag("delta_auto").unwrap_or(false),
+        endpoints,
+        view_dims,
+        points: edited.then(|| vd.points.clone()),
+        clone,
+    })
+}

@@ -1,0 +1,66 @@
+//! # vap-app — the VAP Studio editor
+//!
+//! One egui/eframe app for three hosts: the native binary (`vap-studio`), the browser (wasm,
+//! wgpu: WebGPU where available, WebGL2 otherwise) and the headless tests (egui_kittest).
+//!
+//! - [`document`]: the serde [`document::Document`] and the [`document::Command`]s that change it;
+//! - [`derived`]: the encoding and curves computed from it by vap-core, cached;
+//! - `canvas`, `panels`: views that read the app and emit commands;
+//! - [`export`]: the VAP document of SPEC §12, both ways.
+
+pub mod app;
+pub mod canvas;
+pub mod derived;
+pub mod document;
+pub mod export;
+mod panels;
+mod platform;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
+
+pub use app::VapApp;
+
+#[cfg(test)]
+mod tests {
+    /// Every character in the UI's string literals must be in egui's bundled fonts: a missing
+    /// glyph draws as a box natively (and panics in the headless tests).
+    #[test]
+    fn ui_text_uses_only_bundled_glyphs() {
+        let sources = [
+            include_str!("app.rs"),
+            include_str!("canvas.rs"),
+            include_str!("panels.rs"),
+            include_str!("document.rs"),
+            include_str!("export.rs"),
+        ];
+        let mut chars = Vec::new();
+        for src in sources {
+            for line in src.lines().filter(|l| !l.trim_start().starts_with("//")) {
+                // Characters inside string literals only.
+                let mut inside = false;
+                for c in line.chars() {
+                    if c == '"' {
+                        inside = !inside;
+                    } else if inside && !c.is_ascii() {
+                        chars.push(c);
+                    }
+                }
+            }
+        }
+        let font = egui::FontId::proportional(14.0);
+        let mut missing: Vec<char> = Vec::new();
+        let ctx = egui::Context::default();
+        let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
+            ui.fonts_mut(|f| {
+                missing.extend(chars.iter().copied().filter(|&c| !f.has_glyph(&font, c)));
+            });
+        });
+        out.textures_delta.clear();
+        missing.sort_unstable();
+        missing.dedup();
+        assert!(
+            missing.is_empty(),
+            "glyphs missing from the bundled fonts: {missing:?}"
+        );
+    }
+}

@@ -1,0 +1,121 @@
+//! File picking and saving, per platform.
+
+use std::sync::mpsc::Sender;
+
+/// Asks the user for a file; its name and bytes arrive on `sender` (maybe later, on the web).
+pub fn pick_file(sender: Sender<(String, Vec<u8>)>) {
+    let dialog = rfd::AsyncFileDialog::new()
+        .add_filter(
+            "Demonstrations and VAP documents",
+            &["csv", "tsv", "txt", "mat", "json"],
+        )
+        .add_filter("All files", &["*"]);
+    let task = async move {
+        if let Some(file) = dialog.pick_file().await {
+            let bytes = file.read().await;
+            let _ = sender.send((file.file_name(), bytes));
+        }
+    };
+    spawn(task);
+}
+
+#[cfg(target_arch = "wasm32")]
+fn spawn(task: impl std::future::Future<Output = ()> + 'static) {
+    wasm_bindgen_futures::spawn_local(task);
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn spawn(task: impl std::future::Future<Output = ()> + Send + 'static) {
+    // A native dialog blocks its own thread only.
+    std::thread::spawn(move || pollster_block_on(task));
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn pollster_block_on(task: impl std::future::Future<Output = ()>) {
+    use std::task::{Context, Wake, Waker};
+    struct ThreadWaker(std::thread::Thread);
+    impl Wake for ThreadWaker {
+        fn wake(self: std::sync::Arc<Self>) {
+            self.0.unpark();
+        }
+    }
+    let waker = Waker::from(std::sync::Arc::new(ThreadWaker(std::thread::current())));
+    let mut cx = Context::from_waker(&waker);
+    let mut task = std::pin::pin!(task);
+    while task.as_mut().poll(&mut cx).is_pending() {
+        std::thread::park();
+    }
+}
+
+/// Saves text under a suggested file name: a download in the browser, a save dialog natively.
+#[cfg(target_arch = "wasm32")]
+pub fn save_file(name: &str, text: &str) {
+    use wasm_bindgen::JsCast;
+    let result = (|| -> Option<()> {
+        let window = web_sys::window()?;
+        let document = window.document()?;
+        let parts = js_sys::Array::of1(&wasm_bindgen::JsValue::from_str(text));
+        let opts = web_sys::BlobPropertyBag::new();
+        opts.set_type("application/json");
+        let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts).ok()?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob).ok()?;
+        let a: web_sys::HtmlAnchorElement = document.create_element("a").ok()?.dyn_into().ok()?;
+        a.set_href(&url);
+        a.set_download(name);
+        a.click();
+        let _ = web_sys::Url::revoke_object_url(&url);
+        Some(())
+    })();
+    if result.is_none() {
+        log::error!("could not start the download of {name}");
+    }
+}
+
+/// Saves text under a suggested file name: a save dialog natively.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn save_file(name: &str, text: &str) {
+    let name = name.to_string();
+    let text = text.to_string();
+    std::thread::spawn(move || {
+        if let Some(path) = rfd::FileDialog::new()
+            .set_file_name(&name)
+            .add_filter("VAP document", &["json"])
+            .save_file()
+            && let Err(e) = std::fs::write(&path, text)
+        {
+            log::error!("{}: {e}", path.display());
+        }
+    });
+}
+
+/// Reads a dropped file; its bytes arrive on `sender` (asynchronously in the browser).
+#[cfg(target_arch = "wasm32")]
+pub fn read_dropped(
+    file: egui::DroppedFileHandle,
+    name: String,
+    sender: Sender<(String, Vec<u8>)>,
+) {
+    wasm_bindgen_futures::spawn_local(async move {
+        match file.bytes_async().await {
+            Ok(bytes) => {
+                let _ = sender.send((name, bytes));
+            }
+            Err(e) => log::error!("{name}: {e}"),
+        }
+    });
+}
+
+/// Reads a dropped file; its bytes arrive on `sender`.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_dropped(
+    file: &egui::DroppedFileHandle,
+    name: String,
+    sender: &Sender<(String, Vec<u8>)>,
+) {
+    match file.bytes() {
+        Ok(bytes) => {
+            let _ = sender.send((name, bytes));
+        }
+        Err(e) => log::error!("{name}: {e}"),
+    }
+}

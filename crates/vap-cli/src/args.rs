@@ -1,0 +1,189 @@
+//! Value parsers for the command line. Each refuses a bad value with a message that says what is
+//! allowed and ends with the offending value; clap turns it into a usage error (exit status 2).
+
+use vap_core::basis::MAX_ORDER;
+
+/// The most uniform samples `vap manipulability --samples` accepts (bounds memory: m × (n+1)).
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// The most values of one basis matrix, m samples × (n+1) functions (2²⁴, 128 MiB of f64): it
+/// bounds the memory of an encoding or a μ, whatever the order and the number of samples.
+pub const MAX_BASIS_VALUES: usize = 1 << 24;
+
+/// Refuses an m × (n+1) basis matrix over [`MAX_BASIS_VALUES`], saying what to change.
+pub fn check_basis_size(samples: usize, order: usize) -> Result<(), String> {
+    let values = samples.saturating_mul(order.saturating_add(1));
+    if values > MAX_BASIS_VALUES {
+        return Err(format!(
+            "order {order} on {samples} samples needs a basis matrix of {values} values, over \
+             the limit of {MAX_BASIS_VALUES}: lower the order or resample to fewer samples"
+        ));
+    }
+    Ok(())
+}
+
+/// The most orders one `--order` list or range may name.
+pub const MAX_ORDERS: usize = 1000;
+
+/// `--delta auto|X`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DeltaArg {
+    /// Search δ (SPEC §3, eq. 7).
+    Auto,
+    /// A δ given by the user (positive, finite).
+    Fixed(f64),
+}
+
+/// One or more orders: `N`, `A,B,C`, `A..B` (B excluded) or `A..=B`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OrderSpec {
+    /// The orders, in the order given, each in 1..=MAX_ORDER.
+    pub orders: Vec<usize>,
+    /// Whether the user named one order (`N`) rather than a list or a range.
+    pub single: bool,
+}
+
+/// A basis order n ∈ [1, MAX_ORDER].
+pub fn parse_order(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("order must be a whole number from 1 to {MAX_ORDER}: {s:?}"))?;
+    if n == 0 || n > MAX_ORDER {
+        return Err(format!("order must be from 1 to {MAX_ORDER}, got {n}"));
+    }
+    Ok(n)
+}
+
+/// `N`, `A,B,…`, `A..B` or `A..=B`.
+pub fn parse_orders(s: &str) -> Result<OrderSpec, String> {
+    let s = s.trim();
+    let range = |a: &str, b: &str, inclusive: bool| -> Result<Vec<usize>, String> {
+        let lo = parse_order(a)?;
+        let hi: usize = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("order range end must be a whole number: {b:?}"))?;
+        let hi = if inclusive { hi } else { hi.saturating_sub(1) };
+        if hi > MAX_ORDER {
+            return Err(format!("order must be from 1 to {MAX_ORDER}, got {hi}"));
+        }
+        if hi < lo {
+            return Err(format!("order range is empty: {s:?}"));
+        }
+        Ok((lo..=hi).collect())
+    };
+    let (orders, single) = if let Some((a, b)) = s.split_once("..=") {
+        (range(a, b, true)?, false)
+    } else if let Some((a, b)) = s.split_once("..") {
+        (range(a, b, false)?, false)
+    } else if s.contains(',') {
+        let orders = s
+            .split(',')
+            .map(parse_order)
+            .collect::<Result<Vec<_>, _>>()?;
+        (orders, false)
+    } else {
+        (vec![parse_order(s)?], true)
+    };
+    if orders.len() > MAX_ORDERS {
+        return Err(format!(
+            "at most {MAX_ORDERS} orders at once, got {}",
+            orders.len()
+        ));
+    }
+    Ok(OrderSpec { orders, single })
+}
+
+/// `auto` or a positive finite δ.
+pub fn parse_delta(s: &str) -> Result<DeltaArg, String> {
+    if s.trim().eq_ignore_ascii_case("auto") {
+        return Ok(DeltaArg::Auto);
+    }
+    parse_fixed_delta(s).map(DeltaArg::Fixed)
+}
+
+/// A positive finite δ.
+pub fn parse_fixed_delta(s: &str) -> Result<f64, String> {
+    let d: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("delta must be `auto` or a positive number: {s:?}"))?;
+    if !(d.is_finite() && d > 0.0) {
+        return Err(format!("delta must be positive and finite, got {s}"));
+    }
+    Ok(d)
+}
+
+/// A 1-based demonstration index.
+pub fn parse_demo(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(k) if k >= 1 => Ok(k),
+        _ => Err(format!(
+            "demo must be a whole number from 1 (the first demonstration): {s:?}"
+        )),
+    }
+}
+
+/// A positive finite sample rate in Hz.
+pub fn parse_rate(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(r) if r.is_finite() && r > 0.0 => Ok(r),
+        _ => Err(format!(
+            "sample rate must be a positive number of Hz: {s:?}"
+        )),
+    }
+}
+
+/// A number of samples in [2, MAX_SAMPLES].
+pub fn parse_samples(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(m) if (2..=MAX_SAMPLES).contains(&m) => Ok(m),
+        _ => Err(format!(
+            "samples must be a whole number from 2 to {MAX_SAMPLES}: {s:?}"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orders() {
+        assert_eq!(parse_orders("7").unwrap().orders, vec![7]);
+        assert!(parse_orders("7").unwrap().single);
+        assert_eq!(parse_orders("1..4").unwrap().orders, vec![1, 2, 3]);
+        assert_eq!(parse_orders("1..=4").unwrap().orders, vec![1, 2, 3, 4]);
+        assert_eq!(parse_orders("10,20, 30").unwrap().orders, vec![10, 20, 30]);
+        for bad in [
+            "0", "1001", "abc", "5..5", "5..=4", "0..3", "1..2000", "", "-3", "1,,2",
+        ] {
+            assert!(parse_orders(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn deltas() {
+        assert_eq!(parse_delta("auto"), Ok(DeltaArg::Auto));
+        assert_eq!(parse_delta("AUTO"), Ok(DeltaArg::Auto));
+        assert_eq!(parse_delta("82.5"), Ok(DeltaArg::Fixed(82.5)));
+        for bad in ["0", "-1", "nan", "inf", "1e999", "x", ""] {
+            assert!(parse_delta(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn small_numbers() {
+        assert_eq!(parse_demo("3"), Ok(3));
+        assert!(parse_demo("0").is_err());
+        assert!(parse_rate("0").is_err());
+        assert!(parse_rate("NaN").is_err());
+        assert_eq!(parse_rate("30"), Ok(30.0));
+        assert!(parse_samples("1").is_err());
+        assert!(parse_samples("10000000").is_err());
+        assert!(check_basis_size(1000, 1000).is_ok());
+        assert!(check_basis_size(1_000_000, 1000).is_err());
+        assert!(check_basis_size(usize::MAX, usize::MAX).is_err());
+    }
+}

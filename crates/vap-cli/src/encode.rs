@@ -1,0 +1,362 @@
+//! `vap encode` and `vap compare`: encode demonstrations and report the points and errors.
+//!
+//! The JSON names are SPEC §13's and must not change: `basis`, `order`, `delta` (null for bases
+//! without one), `dims`, `samples`, `points` (n+1 arrays of d numbers, source first),
+//! `error` {`l2`, `rmse`, `max`} and `manipulability` (μ of the basis at m = 1000 uniform
+//! samples). With several files each object also has `file` and `demo` (1-based).
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use vap_core::delta::encode_auto;
+use vap_core::encode::encode;
+use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
+use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
+
+use crate::args::{DeltaArg, check_basis_size};
+use crate::cli::{BasisName, CompareArgs, EncodeArgs};
+use crate::error::{CliError, Result};
+use crate::input::{self, Job, Pick};
+use crate::output::{fmt_num, to_json};
+
+/// What to encode with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    pub basis: BasisName,
+    pub order: usize,
+    /// `None`: automatic for N-Bernstein, not applicable otherwise.
+    pub delta: Option<DeltaArg>,
+    pub endpoints: Endpoints,
+}
+
+/// The result of encoding one demonstration.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub encoding: Encoding,
+    /// Whether δ was searched (N-Bernstein with `--delta auto`).
+    pub delta_auto: bool,
+    /// μ of the basis on [`manip_samples`] uniform samples; +∞ if numerically singular.
+    pub manipulability: Real,
+}
+
+/// The SPEC §13 error object.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ErrorJson {
+    pub l2: Real,
+    pub rmse: Real,
+    pub max: Real,
+}
+
+impl From<ErrorMeasures> for ErrorJson {
+    fn from(e: ErrorMeasures) -> Self {
+        Self {
+            l2: e.l2,
+            rmse: e.rmse,
+            max: e.max,
+        }
+    }
+}
+
+/// One `vap encode --json` object (SPEC §13). Non-finite numbers (an infinite μ) become `null`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EncodeJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub demo: Option<usize>,
+    pub basis: &'static str,
+    pub order: usize,
+    pub delta: Option<Real>,
+    pub dims: Vec<String>,
+    pub samples: usize,
+    pub points: Vec<Vec<Real>>,
+    pub error: ErrorJson,
+    pub manipulability: Real,
+}
+
+impl EncodeJson {
+    fn new(demo: &Demonstration, out: &Outcome) -> Self {
+        let enc = &out.encoding;
+        Self {
+            file: None,
+            demo: None,
+            basis: enc.basis().kind().name(),
+            order: enc.basis().order(),
+            delta: enc.basis().kind().delta(),
+            dims: demo.dims().to_vec(),
+            samples: demo.sample_count(),
+            points: points_rows(enc),
+            error: enc.error().into(),
+            manipulability: out.manipulability,
+        }
+    }
+}
+
+/// P as n+1 rows of d numbers, source first.
+fn points_rows(enc: &Encoding) -> Vec<Vec<Real>> {
+    enc.points()
+        .column_iter()
+        .map(|c| c.iter().copied().collect())
+        .collect()
+}
+
+/// The samples μ is measured on: SPEC §5's 1000, or n+1 for the (only) order that needs more.
+pub fn manip_samples(basis: &Basis) -> usize {
+    DEFAULT_SAMPLES.max(basis.len())
+}
+
+/// Encodes one demonstration of `file`.
+pub fn encode_demo(file: &str, demo: &Demonstration, s: Settings) -> Result<Outcome> {
+    check_basis_size(demo.sample_count(), s.order).map_err(|e| CliError::other(file, e))?;
+    encode_checked(demo, s).map_err(|e| CliError::core(file, e))
+}
+
+fn encode_checked(demo: &Demonstration, s: Settings) -> vap_core::Result<Outcome> {
+    let (encoding, delta_auto) = match (s.basis, s.delta) {
+        (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => {
+            (encode_auto(demo, s.order, s.endpoints)?.0, true)
+        }
+        (BasisName::Nbernstein, Some(DeltaArg::Fixed(delta))) => (
+            encode(demo, &Basis::nbernstein(s.order, delta)?, s.endpoints)?,
+            false,
+        ),
+        // A δ with another basis is refused while parsing the arguments; ignore it here.
+        (basis, _) => (
+            encode(demo, &Basis::new(basis.kind(0.0), s.order)?, s.endpoints)?,
+            false,
+        ),
+    };
+    let manipulability = manipulability(encoding.basis(), manip_samples(encoding.basis()))?;
+    Ok(Outcome {
+        encoding,
+        delta_auto,
+        manipulability,
+    })
+}
+
+/// `vap encode`: the text (JSON or summary) to print.
+pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
+    let settings = Settings {
+        basis: args.basis.basis,
+        order: args.basis.order,
+        delta: args.basis.delta,
+        endpoints: args.basis.endpoints.into(),
+    };
+    let pick = if args.all_demos {
+        Pick::All
+    } else {
+        Pick::One(args.demo.unwrap_or(1))
+    };
+    let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
+    let results: Vec<Result<Outcome>> = jobs
+        .par_iter()
+        .map(|job| encode_demo(&job.file, &job.demo, settings))
+        .collect();
+    let mut outcomes = Vec::with_capacity(results.len());
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(o) => outcomes.push(o),
+            Err(e) => errors.push(e),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let as_array = args.files.len() > 1 || args.all_demos;
+    let text = if args.json {
+        let objects: Vec<EncodeJson> = jobs
+            .iter()
+            .zip(&outcomes)
+            .map(|(job, out)| {
+                let mut obj = EncodeJson::new(&job.demo, out);
+                if as_array {
+                    obj.file = Some(job.file.clone());
+                    obj.demo = Some(job.demo_index);
+                }
+                obj
+            })
+            .collect();
+        match objects.as_slice() {
+            [one] if !as_array => to_json(one),
+            all => to_json(&all),
+        }
+        .map_err(|e| vec![e])?
+    } else {
+        let mut text = String::new();
+        for (i, (job, out)) in jobs.iter().zip(&outcomes).enumerate() {
+            if i > 0 {
+                text.push('\n');
+            }
+            summary(&mut text, job, out);
+        }
+        text
+    };
+    Ok(text)
+}
+
+/// A readable summary of one encoding.
+fn summary(out: &mut String, job: &Job, o: &Outcome) {
+    let demo = &job.demo;
+    let enc = &o.encoding;
+    let n = enc.basis().order();
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        out,
+        "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
+        job.file,
+        job.demo_index,
+        demo.name(),
+        demo.sample_count(),
+        demo.dim_count(),
+        demo.dims().join(", "),
+        fmt_num(demo.duration_secs()),
+    );
+    let delta = match enc.basis().kind().delta() {
+        Some(d) if o.delta_auto => format!(", δ = {} (automatic)", fmt_num(d)),
+        Some(d) => format!(", δ = {}", fmt_num(d)),
+        None => String::new(),
+    };
+    let _ = writeln!(
+        out,
+        "basis: {}, order {n}{delta}, endpoints {}",
+        enc.basis().kind().name(),
+        enc.endpoints().name(),
+    );
+    let e = enc.error();
+    let _ = writeln!(
+        out,
+        "error: l2 = {}, rmse = {}, max = {}",
+        fmt_num(e.l2),
+        fmt_num(e.rmse),
+        fmt_num(e.max)
+    );
+    let _ = writeln!(
+        out,
+        "manipulability: μ = {} (m = {})",
+        fmt_num(o.manipulability),
+        manip_samples(enc.basis())
+    );
+    let vaps = n.saturating_sub(1);
+    let _ = writeln!(
+        out,
+        "points (source, {vaps} VAP{}, sink):",
+        if vaps == 1 { "" } else { "s" }
+    );
+    let _ = write!(out, "{:>5}  {:<6}", "k", "role");
+    for dim in demo.dims() {
+        let _ = write!(out, " {dim:>14}");
+    }
+    out.push('\n');
+    for (k, col) in enc.points().column_iter().enumerate() {
+        let role = match k {
+            0 => "source",
+            _ if k == n => "sink",
+            _ => "vap",
+        };
+        let _ = write!(out, "{k:>5}  {role:<6}");
+        for v in col.iter() {
+            let _ = write!(out, " {:>14}", fmt_num(*v));
+        }
+        out.push('\n');
+    }
+}
+
+/// One row of `vap compare`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareJson {
+    pub order: usize,
+    pub basis: &'static str,
+    pub delta: Option<Real>,
+    pub error: ErrorJson,
+    pub manipulability: Real,
+}
+
+/// `vap compare`: Bernstein, N-Bernstein (automatic δ) and power on one demonstration.
+pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>> {
+    let jobs = input::load_jobs(
+        std::slice::from_ref(&args.file),
+        &args.read.hints(),
+        Pick::One(args.demo.unwrap_or(1)),
+    )?;
+    let Some(job) = jobs.into_iter().next() else {
+        return Err(vec![CliError::other(
+            args.file.display(),
+            "holds no demonstrations",
+        )]);
+    };
+    let bases = [
+        BasisName::Bernstein,
+        BasisName::Nbernstein,
+        BasisName::Power,
+    ];
+    let cases: Vec<(usize, BasisName)> = args
+        .order
+        .orders
+        .iter()
+        .flat_map(|&n| bases.iter().map(move |&b| (n, b)))
+        .collect();
+    let results: Vec<Result<Outcome>> = cases
+        .par_iter()
+        .map(|&(order, basis)| {
+            let s = Settings {
+                basis,
+                order,
+                delta: None,
+                endpoints: args.endpoints.into(),
+            };
+            encode_demo(&job.file, &job.demo, s)
+        })
+        .collect();
+    // The first error (in order) is the one to report: the others are the same file's.
+    let outcomes = results
+        .into_iter()
+        .collect::<Result<Vec<_>>>()
+        .map_err(|e| vec![e])?;
+    let rows: Vec<CompareJson> = outcomes
+        .iter()
+        .map(|o| CompareJson {
+            order: o.encoding.basis().order(),
+            basis: o.encoding.basis().kind().name(),
+            delta: o.encoding.basis().kind().delta(),
+            error: o.encoding.error().into(),
+            manipulability: o.manipulability,
+        })
+        .collect();
+    if args.json {
+        return to_json(&rows).map_err(|e| vec![e]);
+    }
+    let demo = &job.demo;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} (demo {}, \"{}\"): {} samples × {} dims, endpoints {}",
+        job.file,
+        job.demo_index,
+        demo.name(),
+        demo.sample_count(),
+        demo.dim_count(),
+        Endpoints::from(args.endpoints).name(),
+    );
+    let _ = writeln!(
+        out,
+        "{:>5}  {:<10} {:>10} {:>12} {:>12} {:>12} {:>12}",
+        "order", "basis", "δ", "l2", "rmse", "max", "μ"
+    );
+    for r in &rows {
+        let delta = r.delta.map_or_else(|| "-".to_string(), fmt_num);
+        let _ = writeln!(
+            out,
+            "{:>5}  {:<10} {:>10} {:>12} {:>12} {:>12} {:>12}",
+            r.order,
+            r.basis,
+            delta,
+            fmt_num(r.error.l2),
+            fmt_num(r.error.rmse),
+            fmt_num(r.error.max),
+            fmt_num(r.manipulability),
+        );
+    }
+    Ok(out)
+}

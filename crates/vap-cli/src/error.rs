@@ -1,0 +1,70 @@
+//! The one error type of the command line.
+//!
+//! Every message is one line that starts with the file it is about (or with what it is about,
+//! e.g. `stdout`), then says what is wrong; `main` prints it after `vap: `. Errors from vap-io
+//! already start with the file; errors from vap-core do not, so they are wrapped with it here.
+
+use std::fmt;
+
+/// Everything that can make a `vap` command fail after its arguments were parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A file could not be read or written.
+    #[error("{file}: cannot {action}: {source}")]
+    File {
+        file: String,
+        action: &'static str,
+        source: std::io::Error,
+    },
+    /// A file is over the input size limit (checked before reading it all).
+    #[error("{file}: too large: {bytes} bytes, over the limit of {limit} bytes")]
+    TooLarge {
+        file: String,
+        bytes: u64,
+        limit: u64,
+    },
+    /// A file could not be parsed (the message names the file, line and column).
+    #[error("{0}")]
+    Io(#[from] vap_io::IoError),
+    /// The numerics refused the data of a file (e.g. fewer samples than the order needs).
+    #[error("{file}: {source}")]
+    Core {
+        file: String,
+        source: vap_core::CoreError,
+    },
+    /// Anything else about one file or argument, e.g. a demo index out of range.
+    #[error("{file}: {problem}")]
+    Other { file: String, problem: String },
+    /// Writing the output failed (other than a closed pipe, which is not an error).
+    #[error("stdout: cannot write: {0}")]
+    Stdout(std::io::Error),
+}
+
+impl CliError {
+    /// A core error about `file`.
+    pub fn core(file: impl fmt::Display, source: vap_core::CoreError) -> Self {
+        Self::Core {
+            file: file.to_string(),
+            source,
+        }
+    }
+
+    /// Any other problem with `file`.
+    pub fn other(file: impl fmt::Display, problem: impl Into<String>) -> Self {
+        Self::Other {
+            file: file.to_string(),
+            problem: problem.into(),
+        }
+    }
+
+    /// The message as one line, whatever the parts held (control characters become spaces).
+    pub fn one_line(&self) -> String {
+        self.to_string()
+            .chars()
+            .map(|c| if c.is_control() { ' ' } else { c })
+            .collect()
+    }
+}
+
+/// `Result` with [`CliError`].
+pub type Result<T, E = CliError> = std::result::Result<T, E>;

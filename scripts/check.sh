@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The one check that developers and CI run alike (egui's scripts/check.sh is the model):
+# formatting, clippy for native and wasm32, the dependency rules, and every test.
+# Runs from any working directory. Needs the toolchain of rust-toolchain.toml (rustup installs
+# it on first use) with the wasm32-unknown-unknown target, a C compiler, and python3 + pip for
+# the LASA tests; scripts/prerequisites.sh adds what is missing where it can, or says how.
+set -euo pipefail
+
+script_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd -P)"
+cd "$script_dir/.."
+
+# shellcheck source=scripts/prerequisites.sh
+source scripts/prerequisites.sh
+
+# Prerequisites first, so a missing tool fails in seconds rather than after the build.
+vap_require_cargo
+vap_require_cc
+vap_require_pip
+vap_require_wasm_target
+
+set -x
+
+cargo fmt --all -- --check
+
+set +x
+# ----- dependency rules (ARCHITECTURE.md) -----
+# vap-core is pure numerics: no UI, no windowing, no browser bindings, no I/O crate. vap-io is
+# the same minus the I/O rule. `-e normal` leaves out dev-dependencies (criterion, proptest);
+# `--target all` includes platform-specific dependencies (wasm32 too).
+ui_crates='egui|eframe|wgpu|winit|web-sys|wasm-bindgen'
+check_deps() {
+    local krate="$1" forbidden="$2" tree bad
+    tree="$(cargo tree -p "$krate" -e normal --prefix none --target all)"
+    bad="$(grep -E "^(${forbidden})([-_][A-Za-z0-9_-]+)? v" <<<"$tree" | sort -u || true)"
+    if [[ -n "$bad" ]]; then
+        echo "check.sh: $krate must not depend on these crates (see ARCHITECTURE.md):" >&2
+        echo "$bad" >&2
+        exit 1
+    fi
+    echo "dependency rule ok: $krate has none of ${forbidden//|/, }"
+}
+check_deps vap-core "${ui_crates}|vap-io|vap-cli|vap-app"
+check_deps vap-io "${ui_crates}|vap-cli|vap-app"
+set -x
+
+cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy -p vap-core -p vap-io --target wasm32-unknown-unknown -- -D warnings
+cargo check -p vap-core --target wasm32-unknown-unknown
+
+cargo test --workspace --all-targets
+cargo test --workspace --doc
+
+set +x
+echo "check.sh: all checks passed"

@@ -1,0 +1,260 @@
+//! The editor's main paths, driven headless through egui_kittest: the same `VapApp` as the
+//! native and web builds, real widgets and simulated pointer/keyboard events.
+#![allow(clippy::unwrap_used, clippy::float_cmp)] // tests: failures are the output; exact moves
+
+use egui::{Modifiers, Pos2, Vec2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use vap_app::VapApp;
+use vap_app::document::Command;
+
+const SIZE: Vec2 = Vec2::new(1280.0, 820.0);
+
+fn harness(app: VapApp) -> Harness<'static, VapApp> {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .build_ui_state(|ui, app: &mut VapApp| app.frame_ui(ui), app);
+    h.run();
+    h
+}
+
+fn handle(h: &Harness<'_, VapApp>, index: usize) -> Pos2 {
+    let s = h
+        .state()
+        .handles_on_screen
+        .iter()
+        .find(|s| s.index == index)
+        .copied()
+        .unwrap_or_else(|| panic!("no handle {index}"));
+    assert!(s.visible, "handle {index} is off-screen");
+    Pos2::new(s.x, s.y)
+}
+
+/// The inner handle drawn inside the view that is closest to the middle index.
+fn visible_vap_near_middle(h: &Harness<'_, VapApp>) -> usize {
+    let n = h.state().doc.order;
+    h.state()
+        .handles_on_screen
+        .iter()
+        .filter(|s| s.visible && s.index > 0 && s.index < n)
+        .min_by_key(|s| s.index.abs_diff(n / 2))
+        .map(|s| s.index)
+        .expect("a visible VAP")
+}
+
+/// Press at `from`, move in steps to `to`, release.
+fn drag(h: &mut Harness<'_, VapApp>, from: Pos2, to: Pos2) {
+    h.hover_at(from);
+    h.run();
+    h.drag_at(from);
+    h.run();
+    for k in 1..=5 {
+        let p = from + (to - from) * (k as f32 / 5.0);
+        h.hover_at(p);
+        h.run();
+    }
+    h.drop_at(to);
+    h.run();
+}
+
+fn current_points(app: &VapApp) -> Vec<Vec<f64>> {
+    app.derived.as_ref().unwrap().points_rows()
+}
+
+#[test]
+fn starts_with_the_bundled_example_encoded() {
+    let h = harness(VapApp::with_document(None));
+    let app = h.state();
+    assert!(
+        app.doc.demo.name.contains("sharp-turn"),
+        "{}",
+        app.doc.demo.name
+    );
+    let d = app.derived.as_ref().unwrap();
+    assert!(d.error.rmse.is_finite() && d.error.rmse > 0.0);
+    assert_eq!(app.handles_on_screen.len(), app.doc.order + 1);
+    assert!(app.doc.delta_auto && app.doc.delta > 0.0);
+    // The controls are there, by label.
+    h.get_by_label("auto δ");
+    h.get_by_label("Export JSON");
+}
+
+#[test]
+fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
+    let mut h = harness(VapApp::with_document(None));
+    let before = current_points(h.state());
+    let n = h.state().doc.order;
+    let k = visible_vap_near_middle(&h);
+    let from = handle(&h, k);
+    let delta = Vec2::new(40.0, -25.0);
+    drag(&mut h, from, from + delta);
+    let app = h.state();
+    let after = current_points(app);
+    let scale = app.canvas.scale;
+    let [dx, dy] = app.doc.view_dims;
+    let want_x = before[k][dx] + f64::from(delta.x) / scale;
+    let want_y = before[k][dy] - f64::from(delta.y) / scale;
+    assert!(
+        (after[k][dx] - want_x).abs() < 1e-6 * (1.0 + want_x.abs()),
+        "x {} vs {want_x}",
+        after[k][dx]
+    );
+    assert!(
+        (after[k][dy] - want_y).abs() < 1e-6 * (1.0 + want_y.abs()),
+        "y {} vs {want_y}",
+        after[k][dy]
+    );
+    for i in (0..=n).filter(|&i| i != k) {
+        assert_eq!(after[i], before[i], "point {i} moved");
+    }
+    // The curve moved by Δ·a_k(t): the decoded curve changed, the error readout too.
+    assert!(app.doc.points.is_some());
+    let d = app.derived.as_ref().unwrap();
+    assert!(
+        d.error.l2 > d.fitted_error.l2,
+        "an edit away from the fit must raise the error"
+    );
+    // One drag is one undo step.
+    assert_eq!(h.state().history_len().0, 1);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(
+        h.state().doc.points,
+        None,
+        "undo restores the fitted points"
+    );
+    assert_eq!(current_points(h.state()), before);
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    h.run();
+    assert_eq!(
+        current_points(h.state()),
+        after,
+        "redo brings the edit back"
+    );
+}
+
+#[test]
+fn dragging_the_sink_clones_the_trajectory() {
+    let mut h = harness(VapApp::with_document(None));
+    let before = current_points(h.state());
+    let n = h.state().doc.order;
+    let from = handle(&h, n);
+    // Away from the source in both coordinates: every row scales by λ > 0, loss 0.
+    let source = handle(&h, 0);
+    let away = (from - source).normalized() * 60.0;
+    drag(&mut h, from, from + away);
+    let app = h.state();
+    let after = current_points(app);
+    let clone = app.doc.clone.as_ref().expect("a clone");
+    assert_eq!(after[0], before[0], "the clone starts at σ");
+    assert_eq!(clone.original_sink, before[n]);
+    assert!(clone.loss < 1e-9, "loss {}", clone.loss);
+    // The decoded clone ends exactly at the new sink.
+    let d = app.derived.as_ref().unwrap();
+    let last = d.curve.ncols() - 1;
+    for c in 0..after[n].len() {
+        assert_eq!(d.curve[(c, last)], after[n][c]);
+    }
+    // Incidence rows keep their direction.
+    for c in 0..after[0].len() {
+        let lambda = (after[n][c] - after[0][c]) / (before[n][c] - before[0][c]);
+        for i in 1..n {
+            let want = before[0][c] + lambda * (before[i][c] - before[0][c]);
+            assert!((after[i][c] - want).abs() < 1e-9 * (1.0 + want.abs()));
+        }
+    }
+}
+
+#[test]
+fn order_and_delta_change_through_the_widgets() {
+    let mut h = harness(VapApp::with_document(None));
+    let n0 = h.state().doc.order;
+    // The order slider: focus it and step with the keyboard.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "order n")
+        .focus();
+    h.run();
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!(h.state().doc.order, n0 + 1);
+    assert_eq!(h.state().handles_on_screen.len(), n0 + 2);
+    // Bernstein, then back to N-Bernstein with the automatic δ.
+    h.get_by_label("Bernstein").click();
+    h.run();
+    assert_eq!(h.state().doc.family, vap_app::document::Family::Bernstein);
+    h.get_by_label("N-Bernstein").click();
+    h.run();
+    h.state_mut().run(Command::SetDelta(3.0), false);
+    h.run();
+    assert!(!h.state().doc.delta_auto);
+    h.get_by_label("auto δ").click();
+    h.run();
+    let app = h.state();
+    assert!(app.doc.delta_auto);
+    let found = app.derived.as_ref().unwrap().auto.as_ref().unwrap().delta;
+    assert_eq!(app.doc.delta, found);
+}
+
+#[test]
+fn export_and_reimport_restore_the_same_state() {
+    let mut h = harness(VapApp::with_document(None));
+    let n = h.state().doc.order;
+    let from = handle(&h, visible_vap_near_middle(&h));
+    drag(&mut h, from, from + Vec2::new(15.0, 10.0));
+    let sink = handle(&h, n);
+    drag(&mut h, sink, sink + Vec2::new(30.0, 30.0));
+    let json = h.state().export_json().unwrap();
+    let doc = vap_io::read_document("export.json", json.as_bytes()).unwrap();
+    assert_eq!(doc.points.len(), n + 1);
+    assert!(doc.clone.is_some());
+    let saved = h.state().doc.clone();
+    // Load something else, then the export back.
+    h.state_mut().run(Command::SetOrder(5), false);
+    h.run();
+    h.state_mut()
+        .open_bytes("export.json", json.as_bytes())
+        .unwrap();
+    h.run();
+    assert_eq!(
+        h.state().doc,
+        saved,
+        "re-import must restore the exact document"
+    );
+    assert_eq!(
+        h.state().export_json().unwrap(),
+        json,
+        "and export the same bytes again"
+    );
+}
+
+#[test]
+fn a_bad_file_shows_the_error_and_keeps_the_document() {
+    let mut h = harness(VapApp::with_document(None));
+    let saved = h.state().doc.clone();
+    let err = h
+        .state_mut()
+        .open_bytes("broken.csv", b"t,x,y\n0,1,2\n0.1,abc,3\n")
+        .unwrap_err();
+    assert!(
+        err.contains("broken.csv") && err.contains("line 3"),
+        "{err}"
+    );
+    h.run();
+    assert_eq!(h.state().doc, saved);
+    let status = h.state().status.clone().unwrap();
+    assert!(status.is_error && status.text.contains("broken.csv"));
+    h.get_by_label_contains("broken.csv");
+}
+
+#[test]
+fn three_dimensional_data_shows_a_chosen_pair() {
+    let mut h = harness(VapApp::with_document(None));
+    let (name, text) = vap_app::app::EXAMPLES[3];
+    h.state_mut().open_bytes(name, text.as_bytes()).unwrap();
+    h.run();
+    assert_eq!(h.state().doc.dim_count(), 3);
+    h.state_mut().run(Command::SetViewDims([0, 2]), false);
+    h.run();
+    let app = h.state();
+    assert_eq!(app.doc.view_dims, [0, 2]);
+    assert_eq!(app.handles_on_screen.len(), app.doc.order + 1);
+}
