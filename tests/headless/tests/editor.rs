@@ -1,6 +1,6 @@
 //! The editor's main paths, driven headless through egui_kittest: the same `VapApp` as the
 //! native and web builds, real widgets and simulated pointer/keyboard events.
-#![allow(clippy::unwrap_used, clippy::float_cmp)] // tests: failures are the output; exact moves
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)] // tests: failures are the output; exact moves
 
 use egui::{Modifiers, Pos2, Vec2};
 use egui_kittest::Harness;
@@ -152,8 +152,8 @@ fn dragging_the_sink_clones_the_trajectory() {
     // The decoded clone ends exactly at the new sink.
     let d = app.derived.as_ref().unwrap();
     let last = d.curve.ncols() - 1;
-    for c in 0..after[n].len() {
-        assert_eq!(d.curve[(c, last)], after[n][c]);
+    for (c, &v) in after[n].iter().enumerate() {
+        assert_eq!(d.curve[(c, last)], v);
     }
     // Incidence rows keep their direction.
     for c in 0..after[0].len() {
