@@ -62,3 +62,39 @@ vap_require_wasm_target() {
     rustup target add wasm32-unknown-unknown ||
         vap_fail "could not add the target: rustup target add wasm32-unknown-unknown"
 }
+
+# Node.js and npm: the web build's wasm-opt (npm's binaryen) and the browser tests.
+vap_require_npm() {
+    command -v npm >/dev/null && command -v node >/dev/null && return 0
+    vap_apt_install nodejs npm && command -v npm >/dev/null && return 0
+    vap_fail "the web build and browser tests need Node.js and npm: sudo apt-get install -y nodejs npm"
+}
+
+# Debian's chromium, which the browser tests drive with playwright-core.
+vap_require_chromium() {
+    [[ -x /usr/bin/chromium ]] && return 0
+    vap_apt_install chromium && [[ -x /usr/bin/chromium ]] && return 0
+    vap_fail "the browser tests need Debian's chromium: sudo apt-get install -y chromium"
+}
+
+# A Vulkan driver (lavapipe) for the headless editor snapshots.
+vap_require_lavapipe() {
+    ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && return 0
+    vap_apt_install mesa-vulkan-drivers && return 0
+    vap_fail "the editor snapshots need a Vulkan driver: sudo apt-get install -y mesa-vulkan-drivers"
+}
+
+# wasm-bindgen-cli at the version the app's wasm-bindgen is pinned to.
+vap_require_wasm_bindgen() {
+    local version=0.2.130
+    if ! command -v wasm-bindgen >/dev/null && [[ -x "$HOME/.cargo/bin/wasm-bindgen" ]]; then
+        export PATH="$HOME/.cargo/bin:$PATH"
+    fi
+    if command -v wasm-bindgen >/dev/null && [[ "$(wasm-bindgen --version)" == "wasm-bindgen $version" ]]; then
+        return 0
+    fi
+    echo "$(basename "$0"): installing wasm-bindgen-cli $version (about 3 minutes, once)" >&2
+    # Not --locked: the crates mirror can lag behind the lock file; the exact version pins it.
+    cargo install wasm-bindgen-cli --version "$version" --force ||
+        vap_fail "could not install wasm-bindgen-cli $version"
+}

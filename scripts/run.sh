@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# The main job of VAP Studio, until the editor exists: build the `vap` command line, encode the
-# bundled example trajectory with N-Bernstein and automatic δ, and compare it with Bernstein
-# (and the power basis) at a few orders. Runs from any working directory.
+# The main job: build the VAP Studio editor for the web and serve it on 127.0.0.1, with the
+# bundled example (assets/examples/sharp-turn.csv) loaded. Open the printed address in a browser.
+#
+#   scripts/run.sh                 http://127.0.0.1:8080/
+#   PORT=9000 scripts/run.sh       another port
+#   scripts/run.sh --native        the same app as a desktop window instead
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -10,18 +13,14 @@ source scripts/prerequisites.sh
 vap_require_cargo
 vap_require_cc
 
-cargo build --release -p vap-cli
-vap=target/release/vap
-
-example=assets/examples/sharp-turn.csv
-if [[ ! -f "$example" ]]; then
-    mkdir -p "$(dirname "$example")"
-    "$vap" example sharp-turn --out "$example"
+if [[ "${1:-}" == "--native" ]]; then
+    exec cargo run --release -p vap-app --bin vap-studio
 fi
 
-# Order 10: 9 VAPs, few enough to read as the turn's attention points (the CLI default is 20).
-echo "== $example: N-Bernstein, order 10, automatic δ =="
-"$vap" encode "$example" --order 10
+scripts/build-web.sh
+port="${PORT:-8080}"
+command -v python3 >/dev/null || vap_apt_install python3 || vap_fail "serving needs python3: sudo apt-get install -y python3"
 echo
-echo "== Bernstein vs N-Bernstein (automatic δ) vs power, orders 10, 15, 20, 30 =="
-"$vap" compare "$example" --order 10,15,20,30
+echo "VAP Studio: http://127.0.0.1:${port}/   (Ctrl+C to stop)"
+echo "  ?renderer=gl forces the WebGL2 fallback; without it WebGPU is used where the browser has it."
+exec python3 -m http.server "$port" --bind 127.0.0.1 --directory dist

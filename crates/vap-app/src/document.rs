@@ -178,10 +178,13 @@ impl Command {
 }
 
 impl Document {
-    /// A fresh document for a demonstration: N-Bernstein, n = 20 (less for short demos), auto δ.
+    /// A fresh document for a demonstration: N-Bernstein, n = 12 (less for short demos), auto δ.
+    ///
+    /// 12 rather than the CLI's 20: few enough handles to grab, and on hand movements the VAPs
+    /// then sit near the curve (at 20 the automatic δ often lets some fly off the view).
     pub fn new(demo: DemoData) -> Self {
         let m = demo.t.len();
-        let order = 20.min(m.saturating_sub(1)).max(1);
+        let order = 12.min(m.saturating_sub(1)).max(1);
         Self {
             view_dims: default_view_dims(demo.dims.len()),
             demo,

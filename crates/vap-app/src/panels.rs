@@ -2,7 +2,7 @@
 //! commands; none changes the document directly.
 
 use egui::{Color32, RichText};
-use egui_plot::{Legend, Line, Plot, PlotPoints};
+use egui_plot::{Line, Plot, PlotPoints};
 use vap_core::Endpoints;
 use vap_io::{Arm, Group, JigsawsSelection};
 
@@ -384,7 +384,6 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     .allow_drag(false)
                     .allow_zoom(false)
                     .include_y(0.0)
-                    .legend(Legend::default())
                     .show(&mut cols[1], |plot| {
                         plot.line(Line::new("error", pts).color(Color32::from_rgb(215, 50, 50)));
                     });

@@ -75,3 +75,63 @@ fn lasa_shapes_encode_with_delta_in_the_papers_range_and_beat_bernstein() {
         }
     }
 }
+
+#[test]
+fn every_lasa_demo_encodes_to_the_spec_json_in_one_call() {
+    shape("Sharpc");
+    let dir = vap_io::lasa::cache::cache_dir().unwrap().join("DataSet");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mat"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 30, "30 LASA shapes in {}", dir.display());
+    let out = Command::new(env!("CARGO_BIN_EXE_vap"))
+        .arg("encode")
+        .args(&files)
+        .args(["--all-demos", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let all = v.as_array().unwrap();
+    assert_eq!(all.len(), 210, "30 shapes × 7 demos");
+    let spec_keys = [
+        "basis",
+        "order",
+        "delta",
+        "dims",
+        "samples",
+        "points",
+        "error",
+        "manipulability",
+    ];
+    for (i, obj) in all.iter().enumerate() {
+        let o = obj.as_object().unwrap();
+        for key in spec_keys.iter().chain(&["file", "demo"]) {
+            assert!(o.contains_key(*key), "object {i} lacks {key:?}");
+        }
+        // In input order: file i / 7, demo i % 7 + 1.
+        assert_eq!(o["demo"].as_u64(), Some((i % 7) as u64 + 1));
+        assert!(
+            o["file"]
+                .as_str()
+                .unwrap()
+                .ends_with(files[i / 7].file_name().unwrap().to_str().unwrap())
+        );
+        assert_eq!(o["basis"], "nbernstein");
+        assert_eq!(o["order"].as_u64(), Some(20));
+        let points = o["points"].as_array().unwrap();
+        assert_eq!(points.len(), 21);
+        assert!(points.iter().all(|p| p.as_array().unwrap().len() == 2));
+        for k in ["l2", "rmse", "max"] {
+            assert!(o["error"][k].as_f64().unwrap().is_finite());
+        }
+        assert!(o["manipulability"].as_f64().unwrap() >= 1.0);
+    }
+}
