@@ -11,13 +11,26 @@
 //! The grid only has to rank basins, so by default it runs on a subsample of the data (every
 //! s-th sample, both ends kept, about [`DeltaSearch::coarse_samples`] in all): the error curve
 //! of a smooth demonstration sampled at 1000 points barely changes shape when sampled at 250,
-//! and each grid point costs a quarter. The refinement then runs on all samples and is what the
-//! result reports. The default — 22 coarse points (⅓ decade; 15–19 points missed narrow basins
-//! on LASA shapes), the best local minimum and any other within 1.5× of it refined on all
-//! samples to 2e-4 in log₁₀ δ — is tested to be no worse than a 41-point full-data grid with
-//! refinement (`tests::default_search_matches_fine_grid_reference`); on the LASA shapes
-//! (n = 10, 20, 30, two demos each) it matched that reference in all 180 cases, with about 10
-//! full-data evaluations plus 22 on the subsample.
+//! and each evaluation costs a quarter. The cells next to the best local minima are then
+//! bisected ([`DeltaSearch::densify_cells`]), so the grid near the best basins is as dense as
+//! a 43-point one, and Brent converges on the subsample (to [`DeltaSearch::tol_log10`]). Only
+//! the polish runs on all samples: Brent again, started at the subsample's minimum, inside
+//! ±[`DeltaSearch::polish_bracket`] decades, at most [`DeltaSearch::polish_evals`] further
+//! evaluations (widened to the whole cell if it stops against the bracket's edge). The polish
+//! is what the result reports.
+//!
+//! The default — 22 coarse points (⅓ decade) plus 4 bisections per refined minimum, the best
+//! local minimum and any other within 1.5× of it refined — is tested to be no worse than a
+//! 41-point full-data grid with refinement
+//! (`tests::default_search_matches_fine_grid_reference`). On the 210 LASA demonstrations at
+//! n = 10, 20, 30 (630 cases) it matched that reference (1e-6 relative) in all 630, with 6.9
+//! full-data evaluations on average. Tried and rejected there: the previous default (Brent on
+//! all samples after the 22-point grid: 10.5 full evaluations, 4 misses — narrow basins
+//! between grid points, 0.05–1.6 % worse); without the bisections, 4 misses; a 41-point
+//! subsample grid, no misses but 40 % slower; subsamples of 125–200, 1–3 misses (ranking on
+//! too few samples; 200 also fails the noisy synthetic test); 2 or 3 polish evaluations or a
+//! ±0.01–0.02 bracket, 1–101 misses (the subsample's minimum lies up to 0.02 decades from the
+//! full-data one, and 1e-6 needs it within about 0.002).
 
 use nalgebra::DMatrix;
 
@@ -47,6 +60,16 @@ pub struct DeltaSearch {
     /// The coarse grid runs on about this many samples (every s-th, ends kept) when the data
     /// has at least twice as many; 0 runs it on all samples. Never fewer than 4(n+1).
     pub coarse_samples: usize,
+    /// Cells of the grid on each side of each selected local minimum that are bisected (one
+    /// more evaluation each, on the grid's data) before the basins are ranked again: the grid's
+    /// density near the best basins then matches a grid of twice as many points.
+    pub densify_cells: usize,
+    /// With a subsample: half-width in log₁₀ δ of the full-data polish around the subsample's
+    /// minimum (clipped to the grid cells around it).
+    pub polish_bracket: Real,
+    /// With a subsample: most full-data evaluations of the polish per minimum, after the one
+    /// at the subsample's minimum.
+    pub polish_evals: usize,
 }
 
 impl Default for DeltaSearch {
@@ -60,6 +83,9 @@ impl Default for DeltaSearch {
             tol_log10: 2e-4,
             max_refine_evals: 12,
             coarse_samples: 250,
+            densify_cells: 2,
+            polish_bracket: 0.05,
+            polish_evals: 4,
         }
     }
 }
@@ -74,8 +100,8 @@ pub struct DeltaResult {
     /// Every (δ, l2) evaluated on all samples, in evaluation order (the grid first when it ran
     /// on all samples).
     pub evaluated: Vec<(Real, Real)>,
-    /// The coarse grid (δ, l2) when it ran on a subsample (l2 of the subsample, not comparable
-    /// with `l2`); empty otherwise.
+    /// Every (δ, l2) evaluated on the subsample, the grid first, when the search used one (l2 of
+    /// the subsample, not comparable with `l2`); empty otherwise.
     pub coarse: Vec<(Real, Real)>,
 }
 
@@ -122,50 +148,102 @@ pub fn search_delta(
     let xs: Vec<Real> = (0..grid)
         .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
         .collect();
-    let mut ys = Vec::with_capacity(grid);
     let sub = subsample(order, t_norm, f, opts.coarse_samples);
-    match &sub {
-        Some((ts, fs)) => {
-            let mut coarse_encoder = Encoder::new();
-            for &x in &xs {
-                ys.push(eval(&mut coarse_encoder, ts, fs, x, &mut coarse)?);
-            }
-        }
-        None => {
-            for &x in &xs {
-                ys.push(eval(encoder, t_norm, f, x, &mut evaluated)?);
-            }
-        }
+    let mut coarse_encoder = Encoder::new();
+    // One evaluation on the grid's data (the subsample, or all samples).
+    let mut grid_eval = |x: Real| match &sub {
+        Some((ts, fs)) => eval(&mut coarse_encoder, ts, fs, x, &mut coarse),
+        None => eval(encoder, t_norm, f, x, &mut evaluated),
+    };
+    let mut pts = Vec::with_capacity(grid + 4 * opts.densify_cells);
+    for &x in &xs {
+        pts.push((x, grid_eval(x)?));
     }
-    // Local minima of the grid, best first.
-    let mut minima: Vec<usize> = (0..grid)
-        .filter(|&i| (i == 0 || ys[i] <= ys[i - 1]) && (i + 1 == grid || ys[i] <= ys[i + 1]))
-        .collect();
-    minima.sort_by(|&i, &j| ys[i].total_cmp(&ys[j]));
-    minima.truncate(opts.refine_minima.max(1));
-    let first = ys[minima[0]];
-    minima.retain(|&i| ys[i] <= first * opts.second_within);
+    let mut minima = best_minima(&pts, opts);
+    if opts.densify_cells > 0 {
+        let mut cells: Vec<usize> = minima
+            .iter()
+            .flat_map(|&i| {
+                i.saturating_sub(opts.densify_cells)..(i + opts.densify_cells).min(grid - 1)
+            })
+            .collect();
+        cells.sort_unstable();
+        cells.dedup();
+        for c in cells {
+            let x = 0.5 * (xs[c] + xs[c + 1]);
+            pts.push((x, grid_eval(x)?));
+        }
+        pts.sort_by(|p, q| p.0.total_cmp(&q.0));
+        minima = best_minima(&pts, opts);
+    }
+    let (xs, ys): (Vec<Real>, Vec<Real>) = pts.into_iter().unzip();
+    let grid = xs.len();
     // Below this the fit is exact to rounding: any δ is as good, refining chases noise.
     let exact = 1e-12 * f.norm();
     let mut best = (Real::NAN, Real::INFINITY);
-    for &i in &minima {
-        let lo = xs[i.saturating_sub(1)];
-        let hi = xs[(i + 1).min(grid - 1)];
-        let start = match sub {
-            Some(_) => (xs[i], eval(encoder, t_norm, f, xs[i], &mut evaluated)?),
-            None => (xs[i], ys[i]),
-        };
-        if start.1 <= exact {
-            if start.1 < best.1 || best.0.is_nan() {
-                best = start;
-            }
-            continue;
+    let keep = |best: &mut (Real, Real), found: (Real, Real)| {
+        if found.1 < best.1 || best.0.is_nan() {
+            *best = found;
         }
-        let (x, y) = brent(lo, hi, start, opts.tol_log10, opts.max_refine_evals, |x| {
-            eval(encoder, t_norm, f, x, &mut evaluated)
-        })?;
-        if y < best.1 || best.0.is_nan() {
-            best = (x, y);
+    };
+    let cell = |i: usize| (xs[i.saturating_sub(1)], xs[(i + 1).min(grid - 1)]);
+    match &sub {
+        Some((ts, fs)) => {
+            // Converge on the subsample, then polish on all samples in a narrow bracket.
+            let mut refined = Vec::with_capacity(minima.len());
+            for &i in &minima {
+                let (lo, hi) = cell(i);
+                let (x, y) = brent(
+                    lo,
+                    hi,
+                    (xs[i], ys[i]),
+                    opts.tol_log10,
+                    opts.max_refine_evals,
+                    |x| eval(&mut coarse_encoder, ts, fs, x, &mut coarse),
+                )?;
+                refined.push((x, y, lo, hi));
+            }
+            let first = refined.iter().fold(Real::INFINITY, |a, r| a.min(r.1));
+            for &(x0, y0, lo, hi) in &refined {
+                if y0 > first * opts.second_within {
+                    continue;
+                }
+                let start = (x0, eval(encoder, t_norm, f, x0, &mut evaluated)?);
+                if start.1 <= exact {
+                    keep(&mut best, start);
+                    continue;
+                }
+                let (plo, phi) = (
+                    (x0 - opts.polish_bracket).max(lo),
+                    (x0 + opts.polish_bracket).min(hi),
+                );
+                let mut found = brent(plo, phi, start, opts.tol_log10, opts.polish_evals, |x| {
+                    eval(encoder, t_norm, f, x, &mut evaluated)
+                })?;
+                // Stopped against an inner edge of the bracket: the full-data minimum lies
+                // further out (flat, noisy curves), so refine over the whole cell.
+                let edge = 3.0 * opts.tol_log10;
+                if (found.0 - plo <= edge && plo > lo) || (phi - found.0 <= edge && phi < hi) {
+                    found = brent(lo, hi, found, opts.tol_log10, opts.max_refine_evals, |x| {
+                        eval(encoder, t_norm, f, x, &mut evaluated)
+                    })?;
+                }
+                keep(&mut best, found);
+            }
+        }
+        None => {
+            for &i in &minima {
+                let start = (xs[i], ys[i]);
+                if start.1 <= exact {
+                    keep(&mut best, start);
+                    continue;
+                }
+                let (lo, hi) = cell(i);
+                let found = brent(lo, hi, start, opts.tol_log10, opts.max_refine_evals, |x| {
+                    eval(encoder, t_norm, f, x, &mut evaluated)
+                })?;
+                keep(&mut best, found);
+            }
         }
     }
     Ok(DeltaResult {
@@ -174,6 +252,21 @@ pub fn search_delta(
         evaluated,
         coarse,
     })
+}
+
+/// Local minima of the sampled curve (sorted by x), best first: at most `refine_minima`, and
+/// only those within `second_within` of the best.
+fn best_minima(pts: &[(Real, Real)], opts: &DeltaSearch) -> Vec<usize> {
+    let n = pts.len();
+    let y = |i: usize| pts[i].1;
+    let mut minima: Vec<usize> = (0..n)
+        .filter(|&i| (i == 0 || y(i) <= y(i - 1)) && (i + 1 == n || y(i) <= y(i + 1)))
+        .collect();
+    minima.sort_by(|&i, &j| y(i).total_cmp(&y(j)));
+    minima.truncate(opts.refine_minima.max(1));
+    let first = y(minima[0]);
+    minima.retain(|&i| y(i) <= first * opts.second_within);
+    minima
 }
 
 /// Every s-th sample with both ends kept, about `target` in all; `None` when the data is too
@@ -433,6 +526,7 @@ mod tests {
             tol_log10: 2e-3,
             max_refine_evals: 12,
             coarse_samples: 0,
+            densify_cells: 0,
             ..DeltaSearch::default()
         };
         let mut enc = Encoder::new();

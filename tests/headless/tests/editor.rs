@@ -258,3 +258,15 @@ fn three_dimensional_data_shows_a_chosen_pair() {
     assert_eq!(app.doc.view_dims, [0, 2]);
     assert_eq!(app.handles_on_screen.len(), app.doc.order + 1);
 }
+
+/// One small rendered snapshot of the main view (wgpu on lavapipe where there is no GPU).
+/// Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p vap-headless-tests`.
+#[test]
+fn main_view_snapshot() {
+    let mut h = Harness::builder()
+        .with_size(Vec2::new(720.0, 460.0))
+        .wgpu()
+        .build_ui_state(|ui, app: &mut VapApp| app.frame_ui(ui), VapApp::with_document(None));
+    h.run();
+    h.snapshot("main_view");
+}
