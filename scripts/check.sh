@@ -17,6 +17,9 @@ vap_require_cargo
 vap_require_cc
 vap_require_pip
 vap_require_wasm_target
+vap_require_npm
+vap_require_chromium
+vap_require_lavapipe
 
 set -x
 
@@ -49,6 +52,12 @@ cargo check -p vap-core --target wasm32-unknown-unknown
 
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+# ----- the web build in a real browser -----
+cargo clippy -p vap-app --target wasm32-unknown-unknown -- -D warnings
+scripts/build-web.sh
+(cd web && npm ci --no-audit --no-fund)
+node web/browser-test.mjs --out=target/browser-test
 
 set +x
 echo "check.sh: all checks passed"

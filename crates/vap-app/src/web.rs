@@ -16,6 +16,12 @@ pub struct WebHandle {
     runner: eframe::WebRunner,
 }
 
+impl std::fmt::Debug for WebHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WebHandle").finish_non_exhaustive()
+    }
+}
+
 #[wasm_bindgen]
 impl WebHandle {
     /// Installs the panic hook and logging; call [`Self::start`] next.
@@ -108,6 +114,8 @@ impl WebHandle {
 
     /// Sets δ to a number, or to the automatic search with "auto".
     #[wasm_bindgen(js_name = setDelta)]
+    // wasm-bindgen hands JS values over by value.
+    #[allow(clippy::needless_pass_by_value)]
     pub fn set_delta(&self, value: JsValue) -> Option<String> {
         if value.as_string().as_deref() == Some("auto") {
             return self.command(Command::SetDeltaAuto);

@@ -266,7 +266,10 @@ fn main_view_snapshot() {
     let mut h = Harness::builder()
         .with_size(Vec2::new(720.0, 460.0))
         .wgpu()
-        .build_ui_state(|ui, app: &mut VapApp| app.frame_ui(ui), VapApp::with_document(None));
+        .build_ui_state(
+            |ui, app: &mut VapApp| app.frame_ui(ui),
+            VapApp::with_document(None),
+        );
     h.run();
     h.snapshot("main_view");
 }
