@@ -167,6 +167,15 @@ try {
   check(exported.format === "vap-document" && exported.version === 1, "export is a VAP document");
   check(JSON.stringify(exported.points) === JSON.stringify(doc.points), "exported points equal the edited points");
 
+  // Autosave: a reload restores the edited document exactly.
+  await page.reload();
+  await page.waitForFunction(() => window.vapStudio && window.vapStudio.ready, null, { timeout: 90_000 });
+  const restored = await page.evaluate(() => window.vapStudio.document());
+  check(
+    JSON.stringify(restored.points) === JSON.stringify(doc.points) && restored.name === doc.name,
+    "after a reload the autosaved edit is back",
+  );
+
   check(consoleErrors.length === 0, `no console errors (${consoleErrors.join(" | ")})`);
   check(foreign.length === 0, `no request to another origin (${foreign.join(", ")})`);
   await context.close();
