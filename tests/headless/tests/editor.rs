@@ -183,9 +183,27 @@ fn order_and_delta_change_through_the_widgets() {
     assert_eq!(h.state().doc.family, vap_app::document::Family::Bernstein);
     h.get_by_label("N-Bernstein").click();
     h.run();
-    h.state_mut().run(Command::SetDelta(3.0), false);
+    // The δ slider: a keyboard step sets δ by hand.
+    let auto_delta = h.state().doc.delta;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "δ")
+        .focus();
     h.run();
-    assert!(!h.state().doc.delta_auto);
+    h.key_press(egui::Key::ArrowLeft);
+    h.run();
+    assert!(
+        !h.state().doc.delta_auto,
+        "moving the δ slider sets δ by hand"
+    );
+    assert!(
+        h.state().doc.delta < auto_delta,
+        "{} vs {auto_delta}",
+        h.state().doc.delta
+    );
+    assert_eq!(
+        h.state().derived.as_ref().unwrap().basis.kind().delta(),
+        Some(h.state().doc.delta),
+        "the encoding follows the slider"
+    );
     h.get_by_label("auto δ").click();
     h.run();
     let app = h.state();
@@ -260,16 +278,22 @@ fn three_dimensional_data_shows_a_chosen_pair() {
 }
 
 /// One small rendered snapshot of the main view (wgpu on lavapipe where there is no GPU).
-/// Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p vap-headless-tests`.
+/// δ is fixed (the search's last digits could differ with the CPU's SIMD width) and the status
+/// bar, which shows timings, is masked. Regenerate with
+/// `UPDATE_SNAPSHOTS=1 cargo test -p vap-headless-tests main_view`.
 #[test]
 fn main_view_snapshot() {
+    let size = Vec2::new(720.0, 460.0);
+    let mut app = VapApp::with_document(None);
+    app.apply(Command::SetDelta(150.0)).unwrap();
     let mut h = Harness::builder()
-        .with_size(Vec2::new(720.0, 460.0))
+        .with_size(size)
         .wgpu()
-        .build_ui_state(
-            |ui, app: &mut VapApp| app.frame_ui(ui),
-            VapApp::with_document(None),
-        );
+        .build_ui_state(|ui, app: &mut VapApp| app.frame_ui(ui), app);
     h.run();
+    h.mask(egui::Rect::from_min_max(
+        egui::pos2(0.0, size.y - 26.0),
+        egui::pos2(size.x, size.y),
+    ));
     h.snapshot("main_view");
 }
