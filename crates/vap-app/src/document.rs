@@ -25,15 +25,12 @@ pub struct DemoData {
 impl DemoData {
     /// The samples of a checked demonstration.
     pub fn from_demo(demo: &Demonstration) -> Self {
+        let samples = vap_io::document::Trajectory::from_demonstration(demo);
         Self {
             name: demo.name().to_string(),
             dims: demo.dims().to_vec(),
-            t: demo.times_secs().to_vec(),
-            positions: demo
-                .positions()
-                .column_iter()
-                .map(|c| c.iter().copied().collect())
-                .collect(),
+            t: samples.t,
+            positions: samples.positions,
         }
     }
 
