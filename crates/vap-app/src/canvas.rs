@@ -545,14 +545,14 @@ fn grid_ui(
     painter.text(
         pos2(rect.right() - 4.0, rect.bottom() - 14.0),
         Align2::RIGHT_BOTTOM,
-        format!("x: {}", name(dd[0])),
+        name(dd[0]),
         FontId::proportional(12.0),
         pal.text,
     );
     painter.text(
         pos2(rect.left() + 4.0, rect.top() + 4.0),
         Align2::LEFT_TOP,
-        format!("y: {}", name(dd[1])),
+        name(dd[1]),
         FontId::proportional(12.0),
         pal.text,
     );
