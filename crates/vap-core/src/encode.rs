@@ -180,6 +180,15 @@ impl Encoding {
         })
     }
 
+    /// Curvature κ(t) of the decoded curve on a normalised grid, from the analytic derivatives
+    /// (SPEC §8): κ = sqrt(‖F′‖²‖F″‖² − (F′·F″)²)/‖F′‖³, in 1/length. Needs d ≥ 2.
+    ///
+    /// κ does not depend on the time scale, so no duration is needed.
+    pub fn curvature(&self, t_norm: &[Real]) -> Result<Vec<Real>> {
+        let d = self.decode_with_derivatives(t_norm, 1.0)?;
+        crate::geometry::curvature(&d.velocity, &d.acceleration)
+    }
+
     /// The error measures of this encoding against samples `f` (d × m) at `t_norm`.
     pub fn error_against(&self, t_norm: &[Real], f: &DMatrix<Real>) -> Result<ErrorMeasures> {
         if f.nrows() != self.points.nrows() {

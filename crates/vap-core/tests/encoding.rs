@@ -308,3 +308,36 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn encoded_circle_has_curvature_one_over_radius() {
+    let r = 2.5;
+    let m = 800;
+    let t: Vec<f64> = (0..m).map(|j| j as f64 / (m - 1) as f64).collect();
+    // Half a circle: well inside what order 20 reproduces.
+    let f = DMatrix::from_fn(2, m, |c, j| {
+        let a = std::f64::consts::PI * t[j];
+        if c == 0 { r * a.cos() } else { r * a.sin() }
+    });
+    let enc = Encoder::new()
+        .encode(&nb(20, 50.0), Endpoints::Pinned, &t, &f)
+        .unwrap();
+    let grid: Vec<f64> = (10..=90).map(|k| k as f64 / 100.0).collect();
+    for (k, kappa) in grid.iter().zip(enc.curvature(&grid).unwrap()) {
+        assert!((kappa - 1.0 / r).abs() < 1e-3, "t = {k}: κ = {kappa}");
+    }
+    // A straight line has zero curvature, and 1-D data is a typed error.
+    let line = DMatrix::from_fn(2, m, |c, j| (c as f64 + 1.0) * t[j]);
+    let enc = Encoder::new()
+        .encode(&Basis::bernstein(5).unwrap(), Endpoints::Pinned, &t, &line)
+        .unwrap();
+    assert!(enc.curvature(&grid).unwrap().iter().all(|k| k.abs() < 1e-9));
+    let one = DMatrix::from_fn(1, m, |_, j| t[j]);
+    let enc = Encoder::new()
+        .encode(&nb(5, 5.0), Endpoints::Pinned, &t, &one)
+        .unwrap();
+    assert_eq!(
+        enc.curvature(&grid),
+        Err(CoreError::CurvatureNeedsTwoDims(1))
+    );
+}
