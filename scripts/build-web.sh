@@ -34,6 +34,9 @@ if [[ -z "${VAP_WEB_FAST:-}" ]]; then
 fi
 
 cp index.html web/vap-studio.js dist/
+# The bundled fonts' licences travel with every copy of them (Ubuntu Font Licence, condition 1).
+mkdir -p dist/fonts-licences
+cp crates/vap-app/assets/fonts/*.txt dist/fonts-licences/
 raw=$(stat -c %s dist/pkg/vap_app_bg.wasm)
 gz=$(gzip -9 -c dist/pkg/vap_app_bg.wasm | wc -c)
 echo "dist/ ready: wasm $((raw / 1024)) KiB raw, $((gz / 1024)) KiB gzip"

@@ -294,7 +294,8 @@ pub struct VapApp {
     pub timings: Vec<(f64, f64)>,
     /// Show the labels overlay.
     pub show_labels: bool,
-    /// The wgpu backend the frame is drawn with (e.g. "BrowserWebGpu", "Gl", "Vulkan").
+    /// What the frame is drawn with: the wgpu backend ("BrowserWebGpu", "Vulkan" …), or "Gl" for
+    /// WebGL2 (egui_glow in the browser, wgpu's GL backend natively).
     pub backend: Option<String>,
     ctx: Option<egui::Context>,
     /// Draw mode: a stroke on the canvas becomes the demonstration.
@@ -342,6 +343,8 @@ pub struct VapApp {
     shot_rx: mpsc::Receiver<Arc<egui::ColorImage>>,
     /// Analysis windows and their caches (issue 6; outside the undo document).
     pub analysis: crate::analysis::Analysis,
+    /// Whether [`crate::fonts`] is installed in the context.
+    fonts_installed: bool,
 }
 
 impl std::fmt::Debug for VapApp {
@@ -366,6 +369,8 @@ impl VapApp {
             .and_then(|s| load_json::<Prefs>(s, PREFS_KEY))
             .unwrap_or_default();
         let mut app = Self::with_document(restored);
+        crate::fonts::install(&cc.egui_ctx);
+        app.fonts_installed = true;
         app.set_prefs(&cc.egui_ctx, prefs);
         app.prefs_dirty = false;
         app.ctx = Some(cc.egui_ctx.clone());
@@ -373,6 +378,11 @@ impl VapApp {
             .wgpu_render_state
             .as_ref()
             .map(|rs| format!("{:?}", rs.adapter.get_info().backend));
+        // The web build's WebGL2 fallback draws through egui_glow, not wgpu.
+        #[cfg(target_arch = "wasm32")]
+        if app.backend.is_none() && cc.gl.is_some() {
+            app.backend = Some("Gl".into());
+        }
         if let Some(backend) = &app.backend {
             log::info!("VAP Studio renders with wgpu backend {backend}");
         }
@@ -448,6 +458,7 @@ impl VapApp {
             shot_tx,
             shot_rx,
             analysis: Default::default(),
+            fonts_installed: false,
         };
         app.sync();
         app
@@ -1041,6 +1052,11 @@ impl VapApp {
     /// One frame of the whole UI (used by eframe and by the headless tests).
     pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
+        if !self.fonts_installed {
+            // Hosts that did not go through `new` (the headless tests) get them here.
+            crate::fonts::install(&ctx);
+            self.fonts_installed = true;
+        }
         self.dark = ui.visuals().dark_mode;
         self.poll_files(&ctx);
         self.poll_screenshots(&ctx);

@@ -10,7 +10,8 @@
 //! - [`gallery`]: the bundled examples and what to try with each;
 //! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
 //! - [`figure`]: the canvas and the plots as SVG and PNG;
-//! - [`export`]: the VAP document of SPEC §12, both ways.
+//! - [`export`]: the VAP document of SPEC §12, both ways;
+//! - [`fonts`]: the bundled fonts (egui's defaults cut to what the UI shows).
 
 pub mod analysis;
 pub mod app;
@@ -20,6 +21,7 @@ pub mod document;
 pub mod draw;
 pub mod export;
 pub mod figure;
+pub mod fonts;
 pub mod gallery;
 mod panels;
 mod platform;
@@ -32,8 +34,8 @@ pub use app::VapApp;
 
 #[cfg(test)]
 mod tests {
-    /// Every character in the UI's string literals must be in egui's bundled fonts: a missing
-    /// glyph draws as a box natively (and panics in the headless tests).
+    /// Every character in the UI's string literals must be in the bundled fonts
+    /// ([`crate::fonts`]): a missing glyph draws as a box.
     #[test]
     fn ui_text_uses_only_bundled_glyphs() {
         let sources = [
@@ -54,6 +56,10 @@ mod tests {
             include_str!("analysis/dims.rs"),
             include_str!("analysis/worker.rs"),
             include_str!("analysis/orbit.rs"),
+            include_str!("fonts.rs"),
+            // Their messages reach the status bar.
+            include_str!("../../vap-core/src/error.rs"),
+            include_str!("../../vap-io/src/error.rs"),
         ];
         let mut chars = Vec::new();
         for src in sources {
@@ -69,12 +75,20 @@ mod tests {
                 }
             }
         }
-        let font = egui::FontId::proportional(14.0);
+        let fonts = [
+            egui::FontId::proportional(14.0),
+            egui::FontId::monospace(14.0),
+        ];
         let mut missing: Vec<char> = Vec::new();
         let ctx = egui::Context::default();
-        let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
+        crate::fonts::install(&ctx);
+        let mut out = ctx.run_ui(egui::RawInput::default(), |_| {});
+        out.textures_delta.clear();
+        out = ctx.run_ui(egui::RawInput::default(), |ui| {
             ui.fonts_mut(|f| {
-                missing.extend(chars.iter().copied().filter(|&c| !f.has_glyph(&font, c)));
+                for font in &fonts {
+                    missing.extend(chars.iter().copied().filter(|&c| !f.has_glyph(font, c)));
+                }
             });
         });
         out.textures_delta.clear();

@@ -4,7 +4,7 @@
 //! `window.vapStudio` (see `web/vap-studio.js`). The same API drives the browser tests and lets
 //! a teaching page embed and script the editor.
 
-use eframe::egui_wgpu::{self, wgpu};
+use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
 use crate::VapApp;
@@ -34,20 +34,45 @@ impl WebHandle {
         }
     }
 
-    /// Starts the app on the canvas. `renderer` = "gl" forces the WebGL2 fallback; anything
-    /// else lets wgpu pick WebGPU where the browser has it.
+    /// Starts the app on the canvas. `renderer` = "gl" forces the WebGL2 fallback; otherwise
+    /// the app draws through WebGPU where the browser offers an adapter, else through WebGL2
+    /// (egui_glow). Should WebGPU fail to start after all, a fresh canvas takes the old one's
+    /// place (a canvas keeps the first kind of context it gave out) and WebGL2 draws on it.
     #[wasm_bindgen]
     pub async fn start(
         &self,
         canvas: web_sys::HtmlCanvasElement,
         renderer: Option<String>,
     ) -> Result<(), JsValue> {
-        let mut options = eframe::WebOptions::default();
-        if renderer.as_deref() == Some("gl") {
-            let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
-            setup.instance_descriptor.backends = wgpu::Backends::GL;
-            options.wgpu_options.wgpu_setup = egui_wgpu::WgpuSetup::CreateNew(setup);
+        let webgpu = renderer.as_deref() != Some("gl") && webgpu_adapter_available().await;
+        if webgpu {
+            let fresh = canvas
+                .clone_node()?
+                .dyn_into::<web_sys::HtmlCanvasElement>()?;
+            match self
+                .start_with(canvas.clone(), eframe::Renderer::Wgpu)
+                .await
+            {
+                Ok(()) => return Ok(()),
+                Err(err) => {
+                    log::warn!("WebGPU did not start ({err:?}); drawing with WebGL2 instead");
+                    canvas.replace_with_with_node_1(&fresh)?;
+                    return self.start_with(fresh, eframe::Renderer::Glow).await;
+                }
+            }
         }
+        self.start_with(canvas, eframe::Renderer::Glow).await
+    }
+
+    async fn start_with(
+        &self,
+        canvas: web_sys::HtmlCanvasElement,
+        renderer: eframe::Renderer,
+    ) -> Result<(), JsValue> {
+        let options = eframe::WebOptions {
+            renderer,
+            ..Default::default()
+        };
         self.runner
             .start(
                 canvas,
@@ -485,5 +510,33 @@ impl WebHandle {
             Err(msg) => serde_json::json!({ "error": msg }).to_string(),
         })
         .unwrap_or_else(|| "{}".into())
+    }
+}
+
+/// Whether `navigator.gpu.requestAdapter()` gives an adapter (without touching any canvas).
+async fn webgpu_adapter_available() -> bool {
+    let Some(window) = web_sys::window() else {
+        return false;
+    };
+    let gpu = js_sys::Reflect::get(&window.navigator(), &JsValue::from_str("gpu"))
+        .unwrap_or(JsValue::UNDEFINED);
+    if gpu.is_undefined() || gpu.is_null() {
+        return false;
+    }
+    let Ok(request) = js_sys::Reflect::get(&gpu, &JsValue::from_str("requestAdapter")) else {
+        return false;
+    };
+    let Ok(request) = request.dyn_into::<js_sys::Function>() else {
+        return false;
+    };
+    let Ok(promise) = request.call0(&gpu) else {
+        return false;
+    };
+    let Ok(promise) = promise.dyn_into::<js_sys::Promise>() else {
+        return false;
+    };
+    match wasm_bindgen_futures::JsFuture::from(promise).await {
+        Ok(adapter) => !adapter.is_null() && !adapter.is_undefined(),
+        Err(_) => false,
     }
 }
