@@ -630,6 +630,47 @@ try {
     );
     await context3.close();
   }
+
+  // Renderer choice without ?renderer=gl: a browser without WebGPU, one whose adapter request
+  // gives nothing, and one where WebGPU starts to fail after the page saw an adapter (wgpu's
+  // own request then gets none): all three must end up drawing through WebGL2.
+  const gpuCases = {
+    "no navigator.gpu": () => {
+      Object.defineProperty(Navigator.prototype, "gpu", { get: () => undefined, configurable: true });
+    },
+    "requestAdapter gives null": () => {
+      if (navigator.gpu) navigator.gpu.requestAdapter = async () => null;
+    },
+    "WebGPU fails after the adapter check": () => {
+      if (!navigator.gpu) return;
+      const real = navigator.gpu.requestAdapter.bind(navigator.gpu);
+      let calls = 0;
+      navigator.gpu.requestAdapter = async (o) => (calls++ === 0 ? real(o) : null);
+    },
+  };
+  for (const [what, init] of Object.entries(gpuCases)) {
+    const ctx = await browser.newContext({ viewport: { width: 900, height: 600 } });
+    const p = await ctx.newPage();
+    const errors = [];
+    const logs = [];
+    p.on("pageerror", (e) => errors.push(String(e)));
+    p.on("console", (m) => logs.push(m.text()));
+    await p.addInitScript(init);
+    await p.goto(`${origin}${SUB}index.html`);
+    await p.waitForFunction(() => window.vapStudio && window.vapStudio.ready, null, { timeout: 90_000 });
+    const b = await p.evaluate(() => window.vapStudio.backend());
+    const doc = await p.evaluate(() => window.vapStudio.document());
+    const canvases = await p.evaluate(() => document.querySelectorAll("canvas").length);
+    check(
+      b === "Gl" && doc.points.length > 2 && canvases === 1 && errors.length === 0,
+      `${what}: the editor draws through WebGL2 (backend ${b}, ${canvases} canvas, ${errors.length} page errors)`,
+    );
+    if (what.startsWith("WebGPU fails")) {
+      check(logs.some((l) => l.includes("WebGPU did not start")), "the failed WebGPU start was tried, reported and replaced");
+      await p.screenshot({ path: path.join(outDir, "07-webgpu-fallback.png") });
+    }
+    await ctx.close();
+  }
 } catch (e) {
   failures.push(String(e));
   console.log(`FAIL ${e}`);
