@@ -8,63 +8,18 @@
 // failing unwrap there is a failing test, with its message.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-/// A fresh, empty folder for one test.
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-cli")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
-    path
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8(out.stderr.clone()).unwrap()
-}
-
-/// Runs `vap args…`, asserts success, parses stdout as JSON.
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    assert!(
-        out.status.success(),
-        "vap {args:?} failed: {}\n{}",
-        out.status,
-        stderr(&out)
-    );
-    assert!(
-        stderr(&out).is_empty(),
-        "vap {args:?}: stderr {}",
-        stderr(&out)
-    );
-    serde_json::from_str(&stdout(&out))
-        .unwrap_or_else(|e| panic!("vap {args:?}: not JSON ({e}): {}", stdout(&out)))
-}
+use common::{assert_usage_error, csv, num, stderr, stdout, tmp, vap, vap_json, write_path};
 
 /// `vap encode FILE --order 2 --json` must fail with status 1 and exactly one stderr line
 /// `vap: <file>: …<problem>…`, nothing on stdout, no panic.
 fn assert_refused(dir: &Path, name: &str, bytes: impl AsRef<[u8]>, problem: &str) {
-    let path = write(dir, name, bytes);
+    let path = write_path(dir, name, bytes);
     let file = path.to_str().unwrap();
     let out = vap(&["encode", file, "--order", "2", "--json"]);
     let err = stderr(&out);
@@ -83,43 +38,8 @@ fn assert_refused(dir: &Path, name: &str, bytes: impl AsRef<[u8]>, problem: &str
     );
 }
 
-/// A usage error: status 2, no panic, the message mentions `what`.
-fn assert_usage_error(args: &[&str], what: &str) {
-    let out = vap(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}");
-    assert!(!err.contains("panicked"), "vap {args:?}: {err}");
-    assert!(
-        err.contains(what),
-        "vap {args:?}: expected {what:?} in {err:?}"
-    );
-}
-
-/// A CSV `t,<dims>` with `m` rows of a smooth curve; dim c of row j is `f(c, t_j)`.
-fn csv(dims: usize, m: usize, f: impl Fn(usize, f64) -> f64) -> String {
-    let mut s = String::from("t");
-    for c in 0..dims {
-        s.push_str(&format!(",d{c}"));
-    }
-    s.push('\n');
-    for j in 0..m {
-        let t = j as f64 / (m - 1) as f64 * 2.0;
-        s.push_str(&format!("{t}"));
-        for c in 0..dims {
-            s.push_str(&format!(",{}", f(c, t)));
-        }
-        s.push('\n');
-    }
-    s
-}
-
 fn curve(c: usize, t: f64) -> f64 {
     (t * (1.0 + c as f64)).sin() * 10.0 + c as f64
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
 /// Asserts the SPEC §13 object for one encoding: exactly these keys (plus `extra`), the types,
@@ -181,7 +101,7 @@ fn point(v: &Value, k: usize, c: usize) -> f64 {
 #[test]
 fn encode_json_has_the_spec_keys_and_types() {
     let dir = tmp("spec_keys");
-    let path = write(&dir, "curve.csv", csv(2, 60, curve));
+    let path = write_path(&dir, "curve.csv", csv(2, 60, curve));
     let file = path.to_str().unwrap();
     let v = vap_json(&["encode", file, "--order", "6", "--json"]);
     check_encoding(&v, 6, &["d0", "d1"], 60, &[]);
@@ -198,7 +118,7 @@ fn pinned_endpoints_are_the_first_and_last_samples_bit_for_bit() {
     let dir = tmp("pinned");
     // Values with many digits, so a rounded copy would differ.
     let text = csv(3, 40, |c, t| (t + 0.1 * c as f64).exp() / 3.0);
-    let path = write(&dir, "digits.csv", &text);
+    let path = write_path(&dir, "digits.csv", &text);
     let rows: Vec<Vec<f64>> = text
         .lines()
         .skip(1)
@@ -232,7 +152,7 @@ fn pinned_endpoints_are_the_first_and_last_samples_bit_for_bit() {
 #[test]
 fn delta_is_null_for_other_bases_and_as_given_when_fixed() {
     let dir = tmp("delta");
-    let path = write(&dir, "c.csv", csv(2, 50, curve));
+    let path = write_path(&dir, "c.csv", csv(2, 50, curve));
     let file = path.to_str().unwrap();
     for basis in ["bernstein", "power"] {
         let v = vap_json(&["encode", file, "--basis", basis, "--order", "4", "--json"]);
@@ -258,7 +178,7 @@ fn delta_is_null_for_other_bases_and_as_given_when_fixed() {
 #[test]
 fn bernstein_reproduces_a_polynomial_exactly() {
     let dir = tmp("polynomial");
-    let path = write(
+    let path = write_path(
         &dir,
         "cubic.csv",
         csv(1, 30, |_, t| 1.0 + t - 2.0 * t * t * t),
@@ -284,7 +204,7 @@ fn several_files_give_an_array_in_input_order() {
         .enumerate()
         .map(|(i, n)| {
             let text = csv(i + 1, 20 + 10 * i, curve);
-            write(&dir, n, text).to_str().unwrap().to_owned()
+            write_path(&dir, n, text).to_str().unwrap().to_owned()
         })
         .collect();
     let mut args = vec!["encode", "--order", "3", "--json"];
@@ -304,8 +224,8 @@ fn several_files_give_an_array_in_input_order() {
 #[test]
 fn one_bad_file_among_several_fails_the_command() {
     let dir = tmp("several_bad");
-    let good = write(&dir, "good.csv", csv(2, 20, curve));
-    let bad = write(&dir, "bad.csv", "t,x\n0,1\n1,oops\n");
+    let good = write_path(&dir, "good.csv", csv(2, 20, curve));
+    let bad = write_path(&dir, "bad.csv", "t,x\n0,1\n1,oops\n");
     let out = vap(&[
         "encode",
         good.to_str().unwrap(),
@@ -335,7 +255,7 @@ fn all_demos_and_demo_index_on_a_lasa_mat() {
             (t, pos)
         })
         .collect();
-    let path = write(&dir, "Shape.mat", lasa_mat(&demos));
+    let path = write_path(&dir, "Shape.mat", lasa_mat(&demos));
     let file = path.to_str().unwrap();
 
     let v = vap_json(&["encode", file, "--order", "4", "--all-demos", "--json"]);
@@ -366,7 +286,7 @@ fn all_demos_and_demo_index_on_a_lasa_mat() {
 #[test]
 fn plain_text_summary() {
     let dir = tmp("text");
-    let path = write(&dir, "c.csv", csv(2, 40, curve));
+    let path = write_path(&dir, "c.csv", csv(2, 40, curve));
     let out = vap(&["encode", path.to_str().unwrap(), "--order", "4"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = stdout(&out);
@@ -392,7 +312,7 @@ fn plain_text_summary() {
 #[test]
 fn compare_lists_every_basis_per_order() {
     let dir = tmp("compare");
-    let path = write(&dir, "c.csv", csv(2, 60, curve));
+    let path = write_path(&dir, "c.csv", csv(2, 60, curve));
     let v = vap_json(&[
         "compare",
         path.to_str().unwrap(),
@@ -423,7 +343,7 @@ fn a_vap_document_is_encoded_from_its_samples() {
         "duration_secs": 1.9,
         "trajectory": {"t": t, "positions": positions},
     });
-    let path = write(&dir, "doc.json", doc.to_string());
+    let path = write_path(&dir, "doc.json", doc.to_string());
     let v = vap_json(&["encode", path.to_str().unwrap(), "--order", "3", "--json"]);
     check_encoding(&v, 3, &["x", "y"], 20, &[]);
 }
@@ -586,7 +506,7 @@ fn refused_files() {
 #[test]
 fn too_few_samples_for_the_order_names_both_numbers() {
     let dir = tmp("few_samples");
-    let path = write(&dir, "short.csv", csv(2, 5, curve));
+    let path = write_path(&dir, "short.csv", csv(2, 5, curve));
     let file = path.to_str().unwrap();
     let out = vap(&["encode", file, "--order", "10"]);
     assert_eq!(out.status.code(), Some(1));
@@ -600,7 +520,7 @@ fn too_few_samples_for_the_order_names_both_numbers() {
 fn a_basis_matrix_over_the_memory_limit_is_refused_before_encoding() {
     let dir = tmp("basis_limit");
     // 20 000 samples × 1001 functions is over 2²⁴ values.
-    let path = write(&dir, "long.csv", csv(1, 20_000, curve));
+    let path = write_path(&dir, "long.csv", csv(1, 20_000, curve));
     let file = path.to_str().unwrap();
     let out = vap(&["encode", file, "--order", "1000", "--json"]);
     assert_eq!(out.status.code(), Some(1));
@@ -633,7 +553,7 @@ fn missing_file_and_directory() {
 #[test]
 fn bad_numbers_are_usage_errors() {
     let dir = tmp("bad_numbers");
-    let path = write(&dir, "c.csv", csv(1, 30, curve));
+    let path = write_path(&dir, "c.csv", csv(1, 30, curve));
     let f = path.to_str().unwrap();
     assert_usage_error(
         &["encode", f, "--order", "0"],
@@ -718,7 +638,7 @@ fn edge_cases_that_must_encode() {
         ("many.csv", many, (0..20).map(|c| format!("d{c}")).collect()),
     ];
     for (name, text, want_dims) in &cases {
-        let path = write(&dir, name, text);
+        let path = write_path(&dir, name, text);
         let want: Vec<&str> = want_dims.iter().map(String::as_str).collect();
         for basis in ["nbernstein", "bernstein"] {
             let v = vap_json(&[
@@ -749,7 +669,7 @@ fn edge_cases_that_must_encode() {
         );
     }
     // Large offsets cost no accuracy: the error is that of the same curve without the offset.
-    let plain = write(&dir, "plain.csv", &base);
+    let plain = write_path(&dir, "plain.csv", &base);
     let e0 = vap_json(&[
         "encode",
         plain.to_str().unwrap(),
@@ -774,7 +694,7 @@ fn edge_cases_that_must_encode() {
         "l2 {l0} vs {l1} with a 1e9 offset"
     );
     // No time column, but a sample rate.
-    let path = write(&dir, "rate.csv", "x,y\n0,1\n1,2\n2,3\n3,5\n");
+    let path = write_path(&dir, "rate.csv", "x,y\n0,1\n1,2\n2,3\n3,5\n");
     let v = vap_json(&[
         "encode",
         path.to_str().unwrap(),

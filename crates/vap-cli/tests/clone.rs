@@ -4,33 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-clone")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "vap {args:?}: {err}");
-    assert!(err.is_empty(), "vap {args:?}: stderr {err}");
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use common::{tmp, vap, vap_json};
 
 /// A bundled example written as CSV.
 fn example(dir: &Path, name: &str) -> String {

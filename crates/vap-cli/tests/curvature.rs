@@ -3,35 +3,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-curvature")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    assert!(
-        out.status.success(),
-        "vap {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use common::{tmp, vap, vap_json_any_stderr};
 
 fn csv(
     dir: &Path,
@@ -74,7 +52,7 @@ fn a_circle_has_curvature_one_over_its_radius_raw_and_encoded() {
         }),
         "t,x,y",
     );
-    let v = vap_json(&["curvature", &file, "--order", "20", "--json"]);
+    let v = vap_json_any_stderr(&["curvature", &file, "--order", "20", "--json"]);
     let (raw, enc) = (series(&v, "raw"), series(&v, "encoded"));
     assert_eq!(raw.len(), m);
     assert_eq!(v["t"].as_array().unwrap().len(), m);
@@ -105,14 +83,14 @@ fn a_line_is_straight_and_its_energy_follows_the_formula() {
         (0..m).map(|j| (j as f64 * 0.01, vec![j as f64, 2.0 * j as f64])),
         "t,x,y",
     );
-    let v = vap_json(&["curvature", &file, "--order", "6", "--json"]);
+    let v = vap_json_any_stderr(&["curvature", &file, "--order", "6", "--json"]);
     for k in series(&v, "raw").into_iter().chain(series(&v, "encoded")) {
         assert!(k.abs() < 1e-6, "κ {k}");
     }
     // ½ Σ ‖Δ‖² = ½ · 100 · 5.
     assert!((v["energy"]["raw"].as_f64().unwrap() - 250.0).abs() < 1e-9);
     assert!((v["energy"]["encoded"].as_f64().unwrap() - 250.0).abs() < 1e-6);
-    let summary = vap_json(&[
+    let summary = vap_json_any_stderr(&[
         "curvature",
         &file,
         &file,

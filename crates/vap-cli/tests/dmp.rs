@@ -8,50 +8,11 @@
 // The gains and the duration are exact values in the JSON.
 #![allow(clippy::float_cmp)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-cli-dmp")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
-    path.to_str().unwrap().to_string()
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8(out.stderr.clone()).unwrap()
-}
-
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    assert!(
-        out.status.success() && out.stderr.is_empty(),
-        "vap {args:?}: {} {}",
-        out.status,
-        stderr(&out)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
+use common::{assert_fails, assert_usage_error, num, stderr, tmp, vap, vap_json, write};
 
 /// A CSV `t,x,y` of m rows over 2 s: a minimum-jerk reach from (1, 2) by (40, -15), at rest at
 /// both ends.
@@ -210,63 +171,38 @@ fn text_summary_without_json() {
     assert_eq!(lines.len(), 5, "{text}");
 }
 
-/// Status 1, nothing on stdout, exactly one stderr line `vap: <file>: …problem…`.
-fn assert_refused(args: &[&str], file: &str, problem: &str) {
-    let out = vap(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "not one line: {err:?}");
-    assert!(err.starts_with(&format!("vap: {file}: ")), "{err:?}");
-    assert!(err.contains(problem), "expected {problem:?} in {err:?}");
-}
-
 #[test]
 fn bad_files_are_refused_with_one_line() {
     let dir = tmp("bad_files");
     let missing = dir.join("missing.csv").to_str().unwrap().to_string();
-    assert_refused(
+    assert_fails(
         &["dmp", &missing, "--weights", "5", "--json"],
         &missing,
         "cannot read",
     );
     let bad = write(&dir, "bad.csv", "t,x\n0,1\n1,oops\n2,3\n");
-    assert_refused(&["dmp", &bad, "--weights", "2"], &bad, "line 3, column 2");
+    assert_fails(&["dmp", &bad, "--weights", "2"], &bad, "line 3, column 2");
     let nan = write(&dir, "nan.csv", "t,x\n0,1\n1,NaN\n2,3\n");
-    assert_refused(&["dmp", &nan, "--weights", "2"], &nan, "finite");
+    assert_fails(&["dmp", &nan, "--weights", "2"], &nan, "finite");
     // More weights than samples.
     let short = write(&dir, "short.csv", reach_csv(10));
-    assert_refused(
+    assert_fails(
         &["dmp", &short, "--weights", "50", "--json"],
         &short,
         "50 DMP weights need at least 50 samples, got 10",
     );
     // A demonstration the file does not hold.
-    assert_refused(
+    assert_fails(
         &["dmp", &short, "--weights", "3", "--demo", "2"],
         &short,
         "no demonstration 2",
     );
     // One bad file among good ones fails the command and prints nothing.
     let good = write(&dir, "good.csv", reach_csv(50));
-    assert_refused(
+    assert_fails(
         &["dmp", &good, &bad, "--weights", "3", "--json"],
         &bad,
         "line 3",
-    );
-}
-
-/// Status 2, nothing on stdout, the message mentions `what`.
-fn assert_usage_error(args: &[&str], what: &str) {
-    let out = vap(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        err.contains(what),
-        "vap {args:?}: expected {what:?} in {err:?}"
     );
 }
 

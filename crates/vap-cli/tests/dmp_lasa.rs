@@ -12,32 +12,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 
 use serde_json::Value;
 
-/// The path of one shape's `.mat`, downloading the data set first if needed.
-fn shape(name: &str) -> PathBuf {
-    vap_io::lasa::cache::lasa_files()
-        .unwrap_or_else(|e| panic!("the LASA data set is needed for this test: {e}"));
-    let path = vap_io::lasa::cache::cache_dir()
-        .unwrap()
-        .join("DataSet")
-        .join(format!("{name}.mat"));
-    assert!(path.is_file(), "{} missing", path.display());
-    path
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
+use common::{median, shape};
 
 const WEIGHTS: [usize; 4] = [5, 10, 20, 50];
 

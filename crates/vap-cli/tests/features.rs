@@ -5,71 +5,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-use serde_json::Value;
+use std::path::Path;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-cli-features")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8(out.stderr.clone()).unwrap()
-}
-
-/// Runs `vap args…`, asserts success and an empty stderr, returns stdout.
-fn vap_ok(args: &[&str]) -> String {
-    let out = vap(args);
-    assert!(
-        out.status.success(),
-        "vap {args:?}: {}\n{}",
-        out.status,
-        stderr(&out)
-    );
-    assert!(stderr(&out).is_empty(), "vap {args:?}: {}", stderr(&out));
-    stdout(&out)
-}
-
-fn vap_json(args: &[&str]) -> Value {
-    let text = vap_ok(args);
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("vap {args:?}: not JSON ({e}): {text}"))
-}
-
-/// A CSV `t,<dims>` of `m` rows; dim c at time t is `f(c, t)`.
-fn csv(dims: &[&str], m: usize, f: impl Fn(usize, f64) -> f64) -> String {
-    let mut s = format!("t,{}\n", dims.join(","));
-    for j in 0..m {
-        let t = j as f64 / (m - 1) as f64 * 2.0;
-        s.push_str(&format!("{t}"));
-        for c in 0..dims.len() {
-            s.push_str(&format!(",{}", f(c, t)));
-        }
-        s.push('\n');
-    }
-    s
-}
+use common::{assert_fails, assert_usage_error, csv_named, tmp, vap_json, vap_ok, write};
 
 /// A loop-de-loop in the plane (or its first coordinate), varied by `k`.
 fn curve(k: f64) -> impl Fn(usize, f64) -> f64 {
@@ -82,38 +22,11 @@ fn curve(k: f64) -> impl Fn(usize, f64) -> f64 {
     }
 }
 
-/// Status 1, nothing on stdout, and exactly one stderr line `vap: <file>: …<problem>…`.
-fn assert_fails(args: &[&str], file: &str, problem: &str) {
-    let out = vap(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}: {}", stdout(&out));
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "not one line: {err:?}");
-    assert!(
-        err.starts_with(&format!("vap: {file}: ")),
-        "does not name {file}: {err:?}"
-    );
-    assert!(err.contains(problem), "expected {problem:?} in {err:?}");
-}
-
-fn assert_usage_error(args: &[&str], what: &str) {
-    let out = vap(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        err.contains(what),
-        "vap {args:?}: expected {what:?} in {err:?}"
-    );
-}
-
 #[test]
 fn json_has_the_names_once_and_one_row_per_demonstration() {
     let dir = tmp("json");
-    let a = write(&dir, "a.csv", &csv(&["x", "y"], 300, curve(4.0)));
-    let b = write(&dir, "b.csv", &csv(&["x", "y"], 250, curve(6.0)));
+    let a = write(&dir, "a.csv", csv_named(&["x", "y"], 300, curve(4.0)));
+    let b = write(&dir, "b.csv", csv_named(&["x", "y"], 250, curve(6.0)));
     let v = vap_json(&["features", &a, &b, "--json"]);
     let obj = v.as_object().unwrap();
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
@@ -179,7 +92,11 @@ fn json_has_the_names_once_and_one_row_per_demonstration() {
 #[test]
 fn csv_output_has_a_header_and_a_line_per_row() {
     let dir = tmp("csv");
-    let a = write(&dir, "shape,one.csv", &csv(&["x", "y"], 200, curve(3.0)));
+    let a = write(
+        &dir,
+        "shape,one.csv",
+        csv_named(&["x", "y"], 200, curve(3.0)),
+    );
     let text = vap_ok(&["features", &a, "--label-from-name"]);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 2, "{text}");
@@ -217,7 +134,7 @@ fn embeddings_give_one_point_per_row_with_labels() {
             } else {
                 9.0 + 0.05 * i as f64
             };
-            write(&dir, &name, &csv(&["x", "y"], 300, curve(k)))
+            write(&dir, &name, csv_named(&["x", "y"], 300, curve(k)))
         })
         .collect();
     let mut args = vec!["features"];
@@ -263,14 +180,14 @@ fn embeddings_give_one_point_per_row_with_labels() {
 #[test]
 fn bad_files_fail_with_one_line_each() {
     let dir = tmp("bad");
-    let good = write(&dir, "good.csv", &csv(&["x", "y"], 200, curve(3.0)));
+    let good = write(&dir, "good.csv", csv_named(&["x", "y"], 200, curve(3.0)));
     let bad = write(&dir, "bad.csv", "t,x,y\n0,1,2\n1,oops,3\n");
     assert_fails(&["features", &bad, "--json"], &bad, "oops");
     assert_fails(&["features", &good, &bad, "--embed", "pca"], &bad, "oops");
     let missing = dir.join("missing.csv").to_str().unwrap().to_string();
     assert_fails(&["features", &missing], &missing, "cannot read");
     // Too few samples for the order: the core's message, prefixed with the file.
-    let short = write(&dir, "short.csv", &csv(&["x", "y"], 10, curve(3.0)));
+    let short = write(&dir, "short.csv", csv_named(&["x", "y"], 10, curve(3.0)));
     assert_fails(
         &["features", &short],
         &short,
@@ -280,10 +197,10 @@ fn bad_files_fail_with_one_line_each() {
     let three = write(
         &dir,
         "three.csv",
-        &csv(&["x", "y", "z"], 200, |c, t| t * c as f64),
+        csv_named(&["x", "y", "z"], 200, |c, t| t * c as f64),
     );
     assert_fails(&["features", &good, &three, "--json"], &three, "same dims");
-    let renamed = write(&dir, "renamed.csv", &csv(&["u", "v"], 200, curve(3.0)));
+    let renamed = write(&dir, "renamed.csv", csv_named(&["u", "v"], 200, curve(3.0)));
     assert_fails(&["features", &good, &renamed], &renamed, "has dims (u, v)");
 }
 
@@ -293,7 +210,7 @@ fn one_dimensional_input_has_deviation_columns_only() {
     let one = write(
         &dir,
         "one.csv",
-        &csv(&["angle"], 200, |_, t| (3.0 * t).sin()),
+        csv_named(&["angle"], 200, |_, t| (3.0 * t).sin()),
     );
     let v = vap_json(&["features", &one, "--json"]);
     let names = v["names"].as_array().unwrap();
@@ -307,7 +224,7 @@ fn one_dimensional_input_has_deviation_columns_only() {
     let two = write(
         &dir,
         "two.csv",
-        &csv(&["angle"], 200, |_, t| (5.0 * t).sin()),
+        csv_named(&["angle"], 200, |_, t| (5.0 * t).sin()),
     );
     let e = vap_json(&["features", &one, &two, "--embed", "pca", "--json"]);
     assert_eq!(e.as_array().unwrap().len(), 2);
@@ -322,7 +239,7 @@ fn one_dimensional_input_has_deviation_columns_only() {
 #[test]
 fn bad_combinations_are_usage_errors() {
     let dir = tmp("usage");
-    let a = write(&dir, "a.csv", &csv(&["x", "y"], 200, curve(3.0)));
+    let a = write(&dir, "a.csv", csv_named(&["x", "y"], 200, curve(3.0)));
     assert_usage_error(&["features", &a, "--perplexity", "5"], "--embed tsne");
     assert_usage_error(
         &["features", &a, "--embed", "pca", "--seed", "3"],

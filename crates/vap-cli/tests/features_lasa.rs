@@ -23,21 +23,18 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 
 use serde_json::Value;
 
+use common::lasa_dataset;
+
 const SHAPES: [&str; 4] = ["Sharpc", "Leaf_1", "Sine", "Snake"];
 
-fn dataset() -> PathBuf {
-    vap_io::lasa::cache::lasa_files()
-        .unwrap_or_else(|e| panic!("the LASA data set is needed for this test: {e}"));
-    vap_io::lasa::cache::cache_dir().unwrap().join("DataSet")
-}
-
 fn shape_files(shapes: &[&str]) -> Vec<String> {
-    let dir = dataset();
+    let dir = lasa_dataset();
     shapes
         .iter()
         .map(|s| {
@@ -200,7 +197,7 @@ fn four_lasa_shapes_give_28_rows_and_separate() {
 
 #[test]
 fn all_210_lasa_demonstrations_embed_and_shapes_stay_neighbours() {
-    let dir = dataset();
+    let dir = lasa_dataset();
     let mut shapes: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

@@ -8,22 +8,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::Value;
 
-/// The path of one shape's `.mat`, downloading the data set first if needed.
-fn shape(name: &str) -> PathBuf {
-    vap_io::lasa::cache::lasa_files()
-        .unwrap_or_else(|e| panic!("the LASA data set is needed for this test: {e}"));
-    let path = vap_io::lasa::cache::cache_dir()
-        .unwrap()
-        .join("DataSet")
-        .join(format!("{name}.mat"));
-    assert!(path.is_file(), "{} missing", path.display());
-    path
-}
+use common::shape;
 
 fn encode_all(path: &Path, basis: &str, order: &str) -> Vec<Value> {
     let out = Command::new(env!("CARGO_BIN_EXE_vap"))

@@ -6,48 +6,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 #![allow(clippy::float_cmp)] // the weights are exact literals
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn tmp(test: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("vap-cli-optimize")
-        .join(test);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_owned()
-}
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8(bytes.to_vec()).unwrap()
-}
-
-/// Runs `vap args…`, asserts success and an empty stderr, parses stdout.
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    let err = text(&out.stderr);
-    assert!(out.status.success(), "vap {args:?}: {}\n{err}", out.status);
-    assert!(err.is_empty(), "vap {args:?}: stderr {err}");
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
+use common::{assert_fails, num, stderr, stdout, tmp, vap, vap_json, write};
 
 /// A CSV `t,x,y[,z]` of one demonstration of a turn: demo `k` is shifted, scaled and wobbled.
 fn demo_csv(k: usize, dims: usize, m: usize) -> String {
@@ -77,7 +42,7 @@ fn demo_csv(k: usize, dims: usize, m: usize) -> String {
 /// Three demonstrations (different lengths) as three files.
 fn set(dir: &Path) -> Vec<String> {
     (0..3)
-        .map(|k| write(dir, &format!("demo{k}.csv"), &demo_csv(k, 2, 150 + 20 * k)))
+        .map(|k| write(dir, &format!("demo{k}.csv"), demo_csv(k, 2, 150 + 20 * k)))
         .collect()
 }
 
@@ -202,7 +167,7 @@ fn ablation_runs_table_one() {
 
     let out = vap(&args(&files, &["--order", "10", "--ablation"]));
     assert!(out.status.success());
-    let table = text(&out.stdout);
+    let table = stdout(&out);
     let lines: Vec<&str> = table.lines().collect();
     assert!(lines[0].starts_with("set: 3 demonstrations"), "{table}");
     let header = lines.iter().position(|l| l.contains("κmax demos")).unwrap();
@@ -223,7 +188,7 @@ fn text_summary_and_progress_on_stderr_only() {
     let files = set(&dir);
     let out = vap(&args(&files, &["--order", "10"]));
     assert!(out.status.success());
-    let summary = text(&out.stdout);
+    let summary = stdout(&out);
     for want in [
         "max curvature",
         "energy",
@@ -240,7 +205,7 @@ fn text_summary_and_progress_on_stderr_only() {
     );
     let out = vap(&args(&files, &["--order", "10", "--json", "--progress"]));
     assert!(out.status.success());
-    let err = text(&out.stderr);
+    let err = stderr(&out);
     assert!(err.lines().any(|l| l.contains("done:")), "{err}");
     assert!(
         err.lines().all(|l| l.starts_with("optimize (α = ")),
@@ -248,18 +213,6 @@ fn text_summary_and_progress_on_stderr_only() {
     );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     check_object(&v, 10, 2);
-}
-
-/// Exit 1, nothing on stdout, one stderr line `vap: <file>: …<problem>…`.
-fn assert_fails(args: &[&str], file: &str, problem: &str) {
-    let out = vap(args);
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "vap {args:?}: {err}");
-    assert!(out.stdout.is_empty(), "vap {args:?}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with(&format!("vap: {file}: ")), "{err}");
-    assert!(err.contains(problem), "expected {problem:?} in {err}");
 }
 
 #[test]
@@ -273,7 +226,7 @@ fn bad_files_and_mismatched_dims_are_one_line_errors() {
     assert_fails(&["optimize", &missing, "--json"], &missing, "cannot read");
 
     let mut files = set(&dir);
-    let three = write(&dir, "three.csv", &demo_csv(0, 3, 150));
+    let three = write(&dir, "three.csv", demo_csv(0, 3, 150));
     files.push(three.clone());
     assert_fails(
         &args(&files, &["--json"]),
@@ -282,7 +235,7 @@ fn bad_files_and_mismatched_dims_are_one_line_errors() {
     );
 
     // One dim: no curvature, so α must be 0.
-    let one = write(&dir, "one.csv", &demo_csv(1, 1, 150));
+    let one = write(&dir, "one.csv", demo_csv(1, 1, 150));
     assert_fails(
         &["optimize", &one, "--order", "6", "--json"],
         &one,
@@ -321,7 +274,7 @@ fn bad_options_are_usage_errors() {
         (&["--max-iterations", "x"][..], "iterations"),
     ] {
         let out = vap(&args(&files, extra));
-        let err = text(&out.stderr);
+        let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
         assert!(out.stdout.is_empty(), "{extra:?}");
         assert!(err.contains(what), "{extra:?}: expected {what:?} in {err}");

@@ -9,26 +9,14 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 #![allow(clippy::float_cmp)] // the weights are exact literals
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 use std::time::Instant;
 
 use serde_json::Value;
 
-fn shape(name: &str) -> PathBuf {
-    vap_io::lasa::cache::lasa_files()
-        .unwrap_or_else(|e| panic!("the LASA data set is needed for this test: {e}"));
-    let path = vap_io::lasa::cache::cache_dir()
-        .unwrap()
-        .join("DataSet")
-        .join(format!("{name}.mat"));
-    assert!(path.is_file(), "{} missing", path.display());
-    path
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
+use common::{num, shape};
 
 #[test]
 fn lasa_sets_lose_curvature_and_energy_at_the_papers_weights() {

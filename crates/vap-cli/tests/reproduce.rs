@@ -7,49 +7,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
 
 use serde_json::Value;
 
-const VAP: &str = env!("CARGO_BIN_EXE_vap");
-
-fn vap(args: &[&str]) -> Output {
-    Command::new(VAP).args(args).output().unwrap()
-}
-
-fn vap_json(args: &[&str]) -> Value {
-    let out = vap(args);
-    assert!(
-        out.status.success(),
-        "vap {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn shape(name: &str) -> PathBuf {
-    vap_io::lasa::cache::lasa_files()
-        .unwrap_or_else(|e| panic!("the LASA data set is needed for this test: {e}"));
-    vap_io::lasa::cache::cache_dir()
-        .unwrap()
-        .join("DataSet")
-        .join(format!("{name}.mat"))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let k = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[k]
-    } else {
-        0.5 * (v[k - 1] + v[k])
-    }
-}
+use common::{lasa_dataset, median, vap, vap_json_any_stderr};
 
 #[test]
 fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
-    let sharpc = shape("Sharpc");
+    let sharpc = lasa_dataset().join("Sharpc.mat");
     let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("vap-reproduce");
     let _ = std::fs::remove_dir_all(&out_dir);
     let out = vap(&[
@@ -109,9 +77,9 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
                 .collect(),
         )
     };
-    let nb = vap_json(&["encode", path, "--all-demos", "--order", "20", "--json"]);
+    let nb = vap_json_any_stderr(&["encode", path, "--all-demos", "--order", "20", "--json"]);
     assert_eq!(m20["nbernstein"].as_f64().unwrap(), rmse_of(&nb));
-    let b = vap_json(&[
+    let b = vap_json_any_stderr(&[
         "encode",
         path,
         "--all-demos",
@@ -122,7 +90,7 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         "--json",
     ]);
     assert_eq!(m20["bernstein"].as_f64().unwrap(), rmse_of(&b));
-    let dmp = vap_json(&["dmp", path, "--all-demos", "--weights", "19", "--json"]);
+    let dmp = vap_json_any_stderr(&["dmp", path, "--all-demos", "--weights", "19", "--json"]);
     assert_eq!(m20["dmp_equal"].as_f64().unwrap(), rmse_of(&dmp));
 
     // μ at n = 20 as `vap manipulability` reports it.
@@ -133,7 +101,7 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         .find(|m| m["order"] == 20)
         .unwrap()
         .clone();
-    let mu = vap_json(&[
+    let mu = vap_json_any_stderr(&[
         "manipulability",
         "--basis",
         "bernstein",
@@ -142,7 +110,7 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         "--json",
     ]);
     assert_eq!(row["bernstein"], mu["mu"]);
-    let mu = vap_json(&[
+    let mu = vap_json_any_stderr(&[
         "manipulability",
         "--basis",
         "dmp",
