@@ -159,8 +159,11 @@ try {
   console.log(`UI frame ms during drag: ${report.ui_frame_ms.map((x) => x.toFixed(1)).join(" ")}`);
 
   // The core's bench workload in this build (compare with `cargo bench -p vap-core --bench
-  // encode`: the same m = 1000, n = 30, d = 2 encodings natively).
-  report.speed_probe = await page.evaluate(() => window.vapStudio.speedProbe(50));
+  // encode`: the same m = 1000, n = 30, d = 2 encodings natively). A first, discarded round lets
+  // the engine finish compiling the wasm's hot functions (its first tier is a quick baseline
+  // compiler): measured cold, the fixed-δ figure was 0.88–0.98 ms, warm 0.51 ms.
+  await page.evaluate(() => window.vapStudio.speedProbe(20));
+  report.speed_probe = await page.evaluate(() => window.vapStudio.speedProbe(100));
   check(
     Number.isFinite(report.speed_probe.fixed_delta_ms) && Number.isFinite(report.speed_probe.auto_delta_ms),
     `speed probe in the browser: encode m=1000 n=30 d=2 fixed δ ${report.speed_probe.fixed_delta_ms?.toFixed(3)} ms, auto δ ${report.speed_probe.auto_delta_ms?.toFixed(2)} ms`,
