@@ -22,5 +22,5 @@ port="${PORT:-8080}"
 command -v python3 >/dev/null || vap_apt_install python3 || vap_fail "serving needs python3: sudo apt-get install -y python3"
 echo
 echo "VAP Studio: http://127.0.0.1:${port}/   (Ctrl+C to stop)"
-echo "  ?renderer=gl forces the WebGL2 fallback; without it WebGPU is used where the browser has it."
+echo "  It draws through WebGPU on a hardware adapter, WebGL2 otherwise; ?renderer=gl forces WebGL2, ?renderer=webgpu WebGPU."
 exec python3 -m http.server "$port" --bind 127.0.0.1 --directory dist

@@ -97,7 +97,7 @@ try {
     }
   });
 
-  const query = rendererMode === "gl" ? "?renderer=gl" : "";
+  const query = rendererMode === "gl" ? "?renderer=gl" : "?renderer=webgpu";
   const t0 = Date.now();
   await page.goto(`${origin}${SUB}index.html${query}`);
   await page.waitForFunction(() => window.vapStudio && window.vapStudio.ready, null, { timeout: 90_000 });
@@ -635,8 +635,9 @@ try {
   }
 
   // Renderer choice without ?renderer=gl: a browser without WebGPU, one whose adapter request
-  // gives nothing, and one where WebGPU starts to fail after the page saw an adapter (wgpu's
-  // own request then gets none): all three must end up drawing through WebGL2.
+  // gives nothing, one with only a software adapter (this headless Chromium's own: its WebGPU
+  // never presents a frame), and one where WebGPU fails to start after the page saw a hardware
+  // adapter: all of them must end up drawing through WebGL2.
   const gpuCases = {
     "no navigator.gpu": () => {
       Object.defineProperty(Navigator.prototype, "gpu", { get: () => undefined, configurable: true });
@@ -644,11 +645,12 @@ try {
     "requestAdapter gives null": () => {
       if (navigator.gpu) navigator.gpu.requestAdapter = async () => null;
     },
+    "a fallback (software) adapter, as headless Chromium has": () => {},
     "WebGPU fails after the adapter check": () => {
       if (!navigator.gpu) return;
-      const real = navigator.gpu.requestAdapter.bind(navigator.gpu);
+      // The page's check sees a hardware adapter; wgpu's own request then gets none.
       let calls = 0;
-      navigator.gpu.requestAdapter = async (o) => (calls++ === 0 ? real(o) : null);
+      navigator.gpu.requestAdapter = async () => (calls++ === 0 ? { info: { isFallbackAdapter: false } } : null);
     },
   };
   for (const [what, init] of Object.entries(gpuCases)) {
@@ -664,9 +666,10 @@ try {
     const b = await p.evaluate(() => window.vapStudio.backend());
     const doc = await p.evaluate(() => window.vapStudio.document());
     const canvases = await p.evaluate(() => document.querySelectorAll("canvas").length);
+    const rect = await p.evaluate(() => window.vapStudio.canvasRect());
     check(
-      b === "Gl" && doc.points.length > 2 && canvases === 1 && errors.length === 0,
-      `${what}: the editor draws through WebGL2 (backend ${b}, ${canvases} canvas, ${errors.length} page errors)`,
+      b === "Gl" && doc.points.length > 2 && canvases === 1 && errors.length === 0 && rect.width > 100,
+      `${what}: the editor draws through WebGL2 (backend ${b}, ${canvases} canvas, canvas area ${Math.round(rect.width)} px wide, ${errors.length} page errors)`,
     );
     if (what.startsWith("WebGPU fails")) {
       check(logs.some((l) => l.includes("WebGPU did not start")), "the failed WebGPU start was tried, reported and replaced");

@@ -3,7 +3,9 @@
 // Every path is relative, so the site works from any static host and any sub-path.
 import init, { WebHandle } from "./pkg/vap_app.js";
 
-const canvas = document.getElementById("vap_canvas");
+// Looked up each time: should WebGPU fail to start, the app draws on a fresh canvas (same id)
+// that replaces this one.
+const canvas = () => document.getElementById("vap_canvas");
 const loading = document.getElementById("loading");
 const panicBox = document.getElementById("panic");
 
@@ -12,18 +14,19 @@ function showPanic(message) {
     "VAP Studio stopped because of an internal error. Your work was autosaved: reload the page to continue.\n\n" +
     message;
   panicBox.style.display = "block";
-  canvas.style.display = "none";
+  canvas().style.display = "none";
 }
 
 async function main() {
   const params = new URLSearchParams(window.location.search);
-  // ?renderer=gl forces the WebGL2 fallback; otherwise wgpu uses WebGPU where available.
+  // ?renderer=gl forces WebGL2, ?renderer=webgpu tries WebGPU on any adapter; otherwise the app
+  // uses WebGPU where the browser has a hardware adapter, WebGL2 elsewhere.
   const renderer = params.get("renderer");
   await init({ module_or_path: new URL("./pkg/vap_app_bg.wasm", import.meta.url) });
   const handle = new WebHandle();
-  await handle.start(canvas, renderer);
+  await handle.start(canvas(), renderer);
   const offset = (h) => {
-    const r = canvas.getBoundingClientRect();
+    const r = canvas().getBoundingClientRect();
     return { ...h, x: h.x + r.left, y: h.y + r.top };
   };
   window.vapStudio = {
@@ -77,7 +80,7 @@ async function main() {
     status: () => handle.status() ?? null,
     /** The canvas area in page CSS pixels: {x, y, width, height}. */
     canvasRect: () => {
-      const r = canvas.getBoundingClientRect();
+      const r = canvas().getBoundingClientRect();
       const c = JSON.parse(handle.canvasRect());
       return { x: c.x + r.left, y: c.y + r.top, width: c.width, height: c.height };
     },

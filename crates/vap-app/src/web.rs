@@ -34,17 +34,24 @@ impl WebHandle {
         }
     }
 
-    /// Starts the app on the canvas. `renderer` = "gl" forces the WebGL2 fallback; otherwise
-    /// the app draws through WebGPU where the browser offers an adapter, else through WebGL2
-    /// (egui_glow). Should WebGPU fail to start after all, a fresh canvas takes the old one's
-    /// place (a canvas keeps the first kind of context it gave out) and WebGL2 draws on it.
+    /// Starts the app on the canvas. `renderer` = "gl" forces the WebGL2 fallback and
+    /// "webgpu" tries WebGPU whatever the adapter; otherwise the app draws through WebGPU where
+    /// the browser offers a hardware adapter, else through WebGL2 (egui_glow). A *fallback*
+    /// adapter (the browser's software WebGPU, e.g. headless Chromium's SwiftShader, which may
+    /// never present a frame) counts as none. Should WebGPU fail to start after all, a fresh
+    /// canvas takes the old one's place (a canvas keeps the first kind of context it gave out)
+    /// and WebGL2 draws on it.
     #[wasm_bindgen]
     pub async fn start(
         &self,
         canvas: web_sys::HtmlCanvasElement,
         renderer: Option<String>,
     ) -> Result<(), JsValue> {
-        let webgpu = renderer.as_deref() != Some("gl") && webgpu_adapter_available().await;
+        let webgpu = match renderer.as_deref() {
+            Some("gl") => false,
+            Some("webgpu") => true,
+            _ => hardware_webgpu_adapter().await,
+        };
         if webgpu {
             let fresh = canvas
                 .clone_node()?
@@ -513,8 +520,9 @@ impl WebHandle {
     }
 }
 
-/// Whether `navigator.gpu.requestAdapter()` gives an adapter (without touching any canvas).
-async fn webgpu_adapter_available() -> bool {
+/// Whether `navigator.gpu.requestAdapter()` gives an adapter that is not a fallback (software)
+/// one, without touching any canvas.
+async fn hardware_webgpu_adapter() -> bool {
     let Some(window) = web_sys::window() else {
         return false;
     };
@@ -535,8 +543,21 @@ async fn webgpu_adapter_available() -> bool {
     let Ok(promise) = promise.dyn_into::<js_sys::Promise>() else {
         return false;
     };
-    match wasm_bindgen_futures::JsFuture::from(promise).await {
-        Ok(adapter) => !adapter.is_null() && !adapter.is_undefined(),
-        Err(_) => false,
+    let adapter = match wasm_bindgen_futures::JsFuture::from(promise).await {
+        Ok(adapter) if !adapter.is_null() && !adapter.is_undefined() => adapter,
+        _ => return false,
+    };
+    // `adapter.info.isFallbackAdapter` (current), or `adapter.isFallbackAdapter` (older).
+    let flag = |obj: &JsValue| {
+        js_sys::Reflect::get(obj, &JsValue::from_str("isFallbackAdapter"))
+            .ok()
+            .and_then(|v| v.as_bool())
+    };
+    let info =
+        js_sys::Reflect::get(&adapter, &JsValue::from_str("info")).unwrap_or(JsValue::UNDEFINED);
+    let fallback = flag(&info).or_else(|| flag(&adapter)).unwrap_or(false);
+    if fallback {
+        log::info!("the browser's WebGPU adapter is a software fallback: drawing with WebGL2");
     }
+    !fallback
 }
