@@ -186,9 +186,7 @@ fn factor_panel(
         ws.dependent[c] = false;
         ws.prow[c] = row;
         ws.t[(c - p0, c - p0)] = 1.0 / beta;
-        for other in tail[..(p1 - c - 1) * m].chunks_exact_mut(m) {
-            reflect(col, &mut other[row..], beta);
-        }
+        reflect_many(col, &mut tail[..(p1 - c - 1) * m], m, row, beta);
         row += 1;
     }
     row
@@ -213,7 +211,8 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
             dst[start..].copy_from_slice(&src[start..]);
         }
     }
-    // Row by row: contiguous writes, b sequential read streams.
+    // Row by row: contiguous writes, b sequential read streams. (Copying 8-row tiles instead
+    // measured the same.)
     for (r, row) in ws.vt[..rows * b].chunks_exact_mut(b).enumerate() {
         for (c, x) in row.iter_mut().enumerate() {
             *x = ws.v[c * rows + r];
@@ -270,12 +269,47 @@ fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {
     }
 }
 
-/// y ← y − v (vᵀy)/β.
-#[inline]
-fn reflect(v: &[Real], y: &mut [Real], beta: Real) {
-    let s = dot(v, y) / beta;
-    for (yi, vi) in y.iter_mut().zip(v) {
-        *yi -= s * vi;
+/// Applies H = I − v vᵀ/β to every column of `cols` (column-major, `m` rows each, at most
+/// `PANEL − 1` of them) from row `row` down: y ← y − v (vᵀy)/β.
+///
+/// The dot products of all columns come from one pass over the rows (v read once, not once per
+/// column; the panel, m × 8, does not fit the first-level cache): 3–5 % faster encodings than a
+/// dot and an update per column. Fusing the updates the same way gained nothing. Each dot
+/// product keeps [`dot`]'s eight lanes and summation order, so the result is the same to the
+/// bit as one [`dot`] per column.
+fn reflect_many(v: &[Real], cols: &mut [Real], m: usize, row: usize, beta: Real) {
+    const MAX: usize = PANEL - 1;
+    let count = cols.len() / m;
+    debug_assert!(count <= MAX && v.len() == m - row);
+    if count == 0 {
+        return;
+    }
+    let n = v.len();
+    let mut acc = [[0.0 as Real; 8]; MAX];
+    let body = n - n % 8;
+    for start in (0..body).step_by(8) {
+        let vc = &v[start..start + 8];
+        for (o, a) in acc.iter_mut().enumerate().take(count) {
+            let y = &cols[o * m + row + start..o * m + row + start + 8];
+            for l in 0..8 {
+                a[l] += vc[l] * y[l];
+            }
+        }
+    }
+    let mut scale = [0.0 as Real; MAX];
+    for (o, (a, sc)) in acc.iter().zip(scale.iter_mut()).enumerate().take(count) {
+        let mut s = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+        let y = &cols[o * m + row..(o + 1) * m];
+        for (x, yi) in v[body..].iter().zip(&y[body..]) {
+            s += x * yi;
+        }
+        *sc = s / beta;
+    }
+    for (o, y) in cols.chunks_exact_mut(m).enumerate() {
+        let s = scale[o];
+        for (yi, vi) in y[row..].iter_mut().zip(v) {
+            *yi -= s * vi;
+        }
     }
 }
 
@@ -403,6 +437,37 @@ mod tests {
                 "gradient {}",
                 g.amax()
             );
+        }
+    }
+
+    /// The fused reflector application is bit-for-bit one `dot` and one update per column, for
+    /// every count of columns and row offsets that leave a remainder or none.
+    #[test]
+    fn reflect_many_equals_one_reflection_per_column_to_the_bit() {
+        let m = 43;
+        for count in 0..PANEL {
+            for row in [0usize, 3, 11, 35] {
+                let v: Vec<Real> = (0..m - row).map(|i| ((i * 7 + 1) as Real).sin()).collect();
+                let cols0: Vec<Real> = (0..m * count)
+                    .map(|i| ((i * 13 + 5) as Real * 0.37).cos() * 1e3)
+                    .collect();
+                let beta = 1.7;
+                let mut fused = cols0.clone();
+                reflect_many(&v, &mut fused, m, row, beta);
+                let mut reference = cols0.clone();
+                for y in reference.chunks_exact_mut(m) {
+                    let s = dot(&v, &y[row..]) / beta;
+                    for (yi, vi) in y[row..].iter_mut().zip(&v) {
+                        *yi -= s * vi;
+                    }
+                }
+                let same = fused
+                    .iter()
+                    .zip(&reference)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "count {count}, row {row}");
+                assert_ne!(count > 0, fused == cols0, "count {count}: nothing changed");
+            }
         }
     }
 
