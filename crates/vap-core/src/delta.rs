@@ -135,6 +135,19 @@ pub fn search_delta(
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
 ) -> Result<DeltaResult> {
+    search_delta_fitted(encoder, order, endpoints, t_norm, f, opts).map(|(found, _)| found)
+}
+
+/// As [`search_delta`], also handing back the points fitted at δ* (shifted, for
+/// [`Encoder::encode_fitted`]) when that fit is among the evaluations.
+fn search_delta_fitted(
+    encoder: &mut Encoder,
+    order: usize,
+    endpoints: Endpoints,
+    t_norm: &[Real],
+    f: &DMatrix<Real>,
+    opts: &DeltaSearch,
+) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
     if !(opts.lo.is_finite() && opts.lo > 0.0 && opts.hi.is_finite() && opts.hi > opts.lo) {
         return Err(CoreError::InvalidDelta(opts.lo));
     }
@@ -142,17 +155,24 @@ pub fn search_delta(
     let (a, b) = (opts.lo.log10(), opts.hi.log10());
     let mut evaluated = Vec::with_capacity(grid + opts.refine_minima * opts.max_refine_evals);
     let mut coarse = Vec::new();
+    // The points of every full-data evaluation, parallel to `evaluated`.
+    let mut fitted: Vec<DMatrix<Real>> = Vec::new();
     let eval = |encoder: &mut Encoder,
                 t: &[Real],
                 f: &DMatrix<Real>,
                 x: Real,
-                log: &mut Vec<(Real, Real)>|
+                log: &mut Vec<(Real, Real)>,
+                keep: Option<&mut Vec<DMatrix<Real>>>|
      -> Result<Real> {
         let delta = Real::powf(10.0, x);
-        let e = encoder.l2_error(&Basis::nbernstein(order, delta)?, endpoints, t, f)?;
+        let (e, points) =
+            encoder.l2_error_with_points(&Basis::nbernstein(order, delta)?, endpoints, t, f)?;
         // A non-finite error (cannot happen on checked data) must never win.
         let e = if e.is_finite() { e } else { Real::INFINITY };
         log.push((delta, e));
+        if let Some(keep) = keep {
+            keep.push(points);
+        }
         Ok(e)
     };
     let xs: Vec<Real> = (0..grid)
@@ -162,8 +182,8 @@ pub fn search_delta(
     let mut coarse_encoder = Encoder::new();
     // One evaluation on the grid's data (the subsample, or all samples).
     let mut grid_eval = |x: Real| match &sub {
-        Some((ts, fs)) => eval(&mut coarse_encoder, ts, fs, x, &mut coarse),
-        None => eval(encoder, t_norm, f, x, &mut evaluated),
+        Some((ts, fs)) => eval(&mut coarse_encoder, ts, fs, x, &mut coarse, None),
+        None => eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted)),
     };
     let mut pts = Vec::with_capacity(grid + 4 * opts.densify_cells);
     for &x in &xs {
@@ -209,7 +229,7 @@ pub fn search_delta(
                     (xs[i], ys[i]),
                     opts.coarse_tol_log10,
                     opts.max_refine_evals,
-                    |x| eval(&mut coarse_encoder, ts, fs, x, &mut coarse),
+                    |x| eval(&mut coarse_encoder, ts, fs, x, &mut coarse, None),
                 )?;
                 refined.push((x, y, lo, hi));
             }
@@ -218,7 +238,10 @@ pub fn search_delta(
                 if y0 > first * opts.second_within {
                     continue;
                 }
-                let start = (x0, eval(encoder, t_norm, f, x0, &mut evaluated)?);
+                let start = (
+                    x0,
+                    eval(encoder, t_norm, f, x0, &mut evaluated, Some(&mut fitted))?,
+                );
                 if start.1 <= exact {
                     keep(&mut best, start);
                     continue;
@@ -228,14 +251,14 @@ pub fn search_delta(
                     (x0 + opts.polish_bracket).min(hi),
                 );
                 let mut found = brent(plo, phi, start, opts.tol_log10, opts.polish_evals, |x| {
-                    eval(encoder, t_norm, f, x, &mut evaluated)
+                    eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted))
                 })?;
                 // Stopped against an inner edge of the bracket: the full-data minimum lies
                 // further out (flat, noisy curves), so refine over the whole cell.
                 let edge = 3.0 * opts.tol_log10;
                 if (found.0 - plo <= edge && plo > lo) || (phi - found.0 <= edge && phi < hi) {
                     found = brent(lo, hi, found, opts.tol_log10, opts.max_refine_evals, |x| {
-                        eval(encoder, t_norm, f, x, &mut evaluated)
+                        eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted))
                     })?;
                 }
                 keep(&mut best, found);
@@ -250,18 +273,27 @@ pub fn search_delta(
                 }
                 let (lo, hi) = cell(i);
                 let found = brent(lo, hi, start, opts.tol_log10, opts.max_refine_evals, |x| {
-                    eval(encoder, t_norm, f, x, &mut evaluated)
+                    eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted))
                 })?;
                 keep(&mut best, found);
             }
         }
     }
-    Ok(DeltaResult {
-        delta: Real::powf(10.0, best.0),
-        l2: best.1,
-        evaluated,
-        coarse,
-    })
+    let delta = Real::powf(10.0, best.0);
+    // δ* is one of the full-data evaluations (the same x gives the same δ to the bit).
+    let points = evaluated
+        .iter()
+        .position(|&(d, e)| d.to_bits() == delta.to_bits() && e.to_bits() == best.1.to_bits())
+        .map(|i| fitted.swap_remove(i));
+    Ok((
+        DeltaResult {
+            delta,
+            l2: best.1,
+            evaluated,
+            coarse,
+        },
+        points,
+    ))
 }
 
 /// Local minima of the sampled curve (sorted by x), best first: at most `refine_minima`, and
@@ -313,7 +345,7 @@ pub fn encode_auto(
 ) -> Result<(Encoding, DeltaResult)> {
     let mut encoder = Encoder::new();
     let t = demo.t_norm();
-    let found = search_delta(
+    let (found, points) = search_delta_fitted(
         &mut encoder,
         order,
         endpoints,
@@ -321,12 +353,12 @@ pub fn encode_auto(
         demo.positions(),
         &DeltaSearch::default(),
     )?;
-    let enc = encoder.encode(
-        &Basis::nbernstein(order, found.delta)?,
-        endpoints,
-        &t,
-        demo.positions(),
-    )?;
+    let basis = Basis::nbernstein(order, found.delta)?;
+    // The search already fitted δ*: reuse its points rather than fit once more.
+    let enc = match points {
+        Some(points) => encoder.encode_fitted(&basis, endpoints, &t, demo.positions(), points)?,
+        None => encoder.encode(&basis, endpoints, &t, demo.positions())?,
+    };
     Ok((enc, found))
 }
 
@@ -423,6 +455,62 @@ fn same(a: Real, b: Real) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reusing the search's own fit at δ* changes nothing: `encode_auto` gives, to the bit, the
+    /// encoding a fresh fit at δ* gives — with a subsample (m = 1000) and without (m = 300),
+    /// both endpoint modes, 3 dims, and an exact fit (a straight line, where the search stops
+    /// at its first point).
+    #[test]
+    fn encode_auto_equals_a_fresh_fit_at_the_found_delta() {
+        let line = DMatrix::from_fn(2, 400, |c, j| (c + 1) as Real * j as Real / 399.0);
+        let cases = [
+            crate::synth::bench_turn(2, 1000).1,
+            crate::synth::bench_turn(2, 300).1,
+            crate::synth::bench_turn(3, 1000).1,
+            line,
+        ];
+        for (k, f) in cases.iter().enumerate() {
+            let dims: Vec<String> = (0..f.nrows()).map(|c| format!("x{c}")).collect();
+            let demo = Demonstration::uniform("case", dims, 2.0, f.clone()).unwrap();
+            for endpoints in [Endpoints::Pinned, Endpoints::Paper] {
+                let (enc, found) = encode_auto(&demo, 12, endpoints).unwrap();
+                let t = demo.t_norm();
+                let mut fresh = Encoder::new();
+                let again = search_delta(&mut fresh, 12, endpoints, &t, f, &DeltaSearch::default())
+                    .unwrap();
+                assert_eq!(found, again, "case {k}: the search itself is unchanged");
+                let (_, kept) = search_delta_fitted(
+                    &mut Encoder::new(),
+                    12,
+                    endpoints,
+                    &t,
+                    f,
+                    &DeltaSearch::default(),
+                )
+                .unwrap();
+                assert!(
+                    kept.is_some(),
+                    "case {k}, {endpoints:?}: δ*'s fit was not kept"
+                );
+                let expect = fresh
+                    .encode(
+                        &Basis::nbernstein(12, found.delta).unwrap(),
+                        endpoints,
+                        &t,
+                        f,
+                    )
+                    .unwrap();
+                let bits = |e: &Encoding| {
+                    let mut v: Vec<u64> = e.points().iter().map(|x| x.to_bits()).collect();
+                    let m = e.error();
+                    v.extend([m.l2.to_bits(), m.rmse.to_bits(), m.max.to_bits()]);
+                    v
+                };
+                assert_eq!(bits(&enc), bits(&expect), "case {k}, {endpoints:?}");
+                assert_eq!(enc.basis(), expect.basis());
+            }
+        }
+    }
 
     #[test]
     fn brent_finds_parabola_minimum() {

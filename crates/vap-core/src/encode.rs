@@ -252,8 +252,43 @@ impl Encoder {
     ) -> Result<Encoding> {
         check_inputs(basis, t_norm, f)?;
         let fit = self.fit(basis, endpoints, t_norm, f)?;
-        let error = self.measure(&fit.points_shifted, f);
-        let mut points = fit.points_shifted;
+        self.finish(basis, endpoints, fit.points_shifted, f)
+    }
+
+    /// The [`Encoding`] of points already fitted at this basis by
+    /// [`Encoder::l2_error_with_points`] on the same `t_norm` and `f`: the same result, to the
+    /// bit, as [`Encoder::encode`], without fitting again (the basis is evaluated once more for
+    /// the error measures). The δ search uses it for its best δ.
+    pub(crate) fn encode_fitted(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+        points_shifted: DMatrix<Real>,
+    ) -> Result<Encoding> {
+        check_inputs(basis, t_norm, f)?;
+        if points_shifted.shape() != (f.nrows(), basis.len()) {
+            return Err(CoreError::SizeMismatch {
+                what: "fitted points vs basis functions",
+                expected: basis.len(),
+                got: points_shifted.ncols(),
+            });
+        }
+        self.prepare(basis, t_norm, f)?;
+        self.finish(basis, endpoints, points_shifted, f)
+    }
+
+    /// Error measures against the prepared caches, unshifted points, checks.
+    fn finish(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        points_shifted: DMatrix<Real>,
+        f: &DMatrix<Real>,
+    ) -> Result<Encoding> {
+        let error = self.measure(&points_shifted, f);
+        let mut points = points_shifted;
         unshift(basis, &mut points, f);
         if !(points.iter().all(|v| v.is_finite()) && error.l2.is_finite()) {
             // Only reachable with values near f64::MAX, where differences overflow.
@@ -278,12 +313,42 @@ impl Encoder {
         t_norm: &[Real],
         f: &DMatrix<Real>,
     ) -> Result<Real> {
+        Ok(self.l2_error_with_points(basis, endpoints, t_norm, f)?.0)
+    }
+
+    /// As [`Encoder::l2_error`], also handing back the fitted points, shifted (P − σ·1ᵀ, for
+    /// [`Encoder::encode_fitted`]).
+    pub(crate) fn l2_error_with_points(
+        &mut self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<(Real, DMatrix<Real>)> {
         check_inputs(basis, t_norm, f)?;
         let fit = self.fit(basis, endpoints, t_norm, f)?;
-        Ok(match fit.residual_sq {
+        let l2 = match fit.residual_sq {
             Some(r) => r.max(0.0).sqrt(),
             None => self.measure(&fit.points_shifted, f).l2,
-        })
+        };
+        Ok((l2, fit.points_shifted))
+    }
+
+    /// Evaluates the basis into `cols` and (F − σ)ᵀ into `shifted`, one contiguous column per
+    /// dim: what [`Encoder::fit`] and [`Encoder::measure`] read.
+    fn prepare(&mut self, basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
+        let (d, m) = f.shape();
+        basis.columns_into(t_norm, &mut self.cols)?;
+        resize(&mut self.shifted, m, d);
+        let fs = f.as_slice();
+        let out = self.shifted.as_mut_slice();
+        for (c, col) in out.chunks_exact_mut(m).enumerate() {
+            let s = fs[c];
+            for (j, v) in col.iter_mut().enumerate() {
+                *v = fs[j * d + c] - s;
+            }
+        }
+        Ok(())
     }
 
     fn fit(
@@ -295,21 +360,9 @@ impl Encoder {
     ) -> Result<Fit> {
         let (d, m) = f.shape();
         let n = basis.order();
-        basis.columns_into(t_norm, &mut self.cols)?;
+        self.prepare(basis, t_norm, f)?;
         let power = matches!(basis.kind(), BasisKind::Power);
         let pinned = endpoints == Endpoints::Pinned && !power;
-        // (F − σ)ᵀ, one contiguous column per dim.
-        resize(&mut self.shifted, m, d);
-        {
-            let fs = f.as_slice();
-            let out = self.shifted.as_mut_slice();
-            for (c, col) in out.chunks_exact_mut(m).enumerate() {
-                let s = fs[c];
-                for (j, v) in col.iter_mut().enumerate() {
-                    *v = fs[j * d + c] - s;
-                }
-            }
-        }
         let (first, k) = if pinned { (1, n - 1) } else { (0, n + 1) };
         // [A_inᵀ | (F − σ)ᵀ − ζ′·aₙ (pinned sink)] for QR.
         resize(&mut self.combined, m, k + d);
