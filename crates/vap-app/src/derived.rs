@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use vap_core::basis::{Basis, BasisKind};
-use vap_core::delta::{DeltaResult, DeltaSearch, search_delta};
+use vap_core::delta::{DeltaResult, encode_auto};
 use vap_core::{Demonstration, Encoder, ErrorMeasures, Real};
 
 use crate::document::{DemoData, Document, Family, to_matrix};
@@ -132,27 +132,23 @@ impl Derived {
         let demo = doc.demo.to_demo()?;
         let t_norm = demo.t_norm();
         let f = demo.positions();
-        let mut encoder = Encoder::new();
-        let (kind, auto) = match doc.family {
-            Family::Bernstein => (BasisKind::Bernstein, None),
-            Family::NBernstein if doc.delta_auto => {
-                let found = search_delta(
-                    &mut encoder,
-                    doc.order,
-                    doc.endpoints,
-                    &t_norm,
-                    f,
-                    &DeltaSearch::default(),
-                )
+        let (enc, auto) = if doc.family == Family::NBernstein && doc.delta_auto {
+            // The search's own fit at δ* is the encoding (no second fit).
+            let (enc, found) =
+                encode_auto(&demo, doc.order, doc.endpoints).map_err(|e| e.to_string())?;
+            (enc, Some(found))
+        } else {
+            let kind = match doc.family {
+                Family::Bernstein => BasisKind::Bernstein,
+                Family::NBernstein => BasisKind::NBernstein { delta: doc.delta },
+            };
+            let basis = Basis::new(kind, doc.order).map_err(|e| e.to_string())?;
+            let enc = Encoder::new()
+                .encode(&basis, doc.endpoints, &t_norm, f)
                 .map_err(|e| e.to_string())?;
-                (BasisKind::NBernstein { delta: found.delta }, Some(found))
-            }
-            Family::NBernstein => (BasisKind::NBernstein { delta: doc.delta }, None),
+            (enc, None)
         };
-        let basis = Basis::new(kind, doc.order).map_err(|e| e.to_string())?;
-        let enc = encoder
-            .encode(&basis, doc.endpoints, &t_norm, f)
-            .map_err(|e| e.to_string())?;
+        let basis = enc.basis().clone();
         let cols_samples = basis.columns(&t_norm).map_err(|e| e.to_string())?;
         let grid: Vec<Real> = vap_core::demo::uniform_grid(DISPLAY_SAMPLES);
         let cols_grid = basis.columns(&grid).map_err(|e| e.to_string())?;

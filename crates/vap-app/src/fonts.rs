@@ -13,7 +13,8 @@
 //!
 //! Both families use the same faces: Ubuntu's digits are tabular (all 564 units wide), so
 //! numbers in the monospace readouts still line up. Text outside these ranges (a Cyrillic or CJK
-//! file name) draws as boxes.
+//! file name) is drawn in the browser by the browser's own fonts (eframe's canvas glyph
+//! fallback); natively it draws as boxes.
 
 use std::sync::Arc;
 
