@@ -138,6 +138,17 @@ pub struct Palette {
 }
 
 impl Palette {
+    /// The fill of handle `i` of points 0..=n: the source, the sink, or a VAP.
+    pub fn handle(&self, i: usize, n: usize) -> Color32 {
+        if i == 0 {
+            self.source
+        } else if i == n {
+            self.sink
+        } else {
+            self.vap
+        }
+    }
+
     /// The palette of a dark or light theme.
     pub fn for_theme(dark: bool) -> Self {
         if dark {
@@ -386,13 +397,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             y: at.y,
             visible,
         });
-        let colour = if i == 0 {
-            pal.source
-        } else if i == n {
-            pal.sink
-        } else {
-            pal.vap
-        };
+        let colour = pal.handle(i, n);
         let r = (!app.draw_mode).then(|| {
             let id = ui.scope_id().with(("vap-handle", i));
             let hit = Rect::from_center_size(at, Vec2::splat(2.0 * HANDLE_RADIUS + 4.0));

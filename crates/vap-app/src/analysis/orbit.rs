@@ -307,13 +307,7 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         if !visible {
             continue;
         }
-        let colour = if i == 0 {
-            pal.source
-        } else if i == n {
-            pal.sink
-        } else {
-            pal.vap
-        };
+        let colour = pal.handle(i, n);
         let id = ui.scope_id().with(("orbit-handle", i));
         let hit = Rect::from_center_size(at, Vec2::splat(2.0 * HANDLE_RADIUS + 4.0));
         let r = ui.interact(hit, id, Sense::click_and_drag());
