@@ -16,7 +16,8 @@ fn main() {
     let case = args.get(1).map_or("fixed", String::as_str);
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let delta: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100.0);
-    let (t, f) = demo(2, 1000);
+    let m: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let (t, f) = demo(2, m);
     let basis = Basis::nbernstein(30, delta).expect("basis");
     let mut enc = Encoder::new();
     let start = std::time::Instant::now();
@@ -24,6 +25,27 @@ fn main() {
         match case {
             "basis" => {
                 black_box(basis.columns(black_box(&t)).expect("eval"));
+            }
+            "count" => {
+                let r = search_delta(
+                    &mut enc,
+                    30,
+                    Endpoints::Pinned,
+                    &t,
+                    &f,
+                    &DeltaSearch::default(),
+                )
+                .expect("search");
+                println!(
+                    "{} full + {} coarse, δ = {}",
+                    r.evaluated.len(),
+                    r.coarse.len(),
+                    r.delta
+                );
+                return;
+            }
+            "slope" => {
+                black_box(enc.l2_error_and_slope(&basis, &t, &f).expect("slope"));
             }
             "auto" => {
                 black_box(

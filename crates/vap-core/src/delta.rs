@@ -1,41 +1,59 @@
 //! Automatic δ (SPEC §3, eq. 7): δ* = argmin_δ ‖F − P(δ)·A(δ)‖_F.
 //!
 //! The error curve in log δ is not convex, so a coarse log-grid over [1e-2, 1e5] finds the
-//! basins, and Brent's method (parabolic steps with golden-section safeguards) refines inside
-//! the cells around the best grid points; the two best local minima are refined, since the
-//! curve can have two basins of similar depth. Every evaluation is one QR of the same-size
+//! basins, and the cells around the best ones are refined; the two best basins are refined,
+//! since the curve can have two of similar depth. Every evaluation is one QR of the same-size
 //! design matrix, reusing one [`Encoder`]'s storage.
+//!
+//! # Slopes (pinned endpoints, the default)
+//!
+//! With pinned endpoints every evaluation also gives the exact slope d‖E‖/d log₁₀δ for
+//! O(m·n·d) more work ([`Encoder::l2_error_and_slope`], the envelope theorem). Values and
+//! slopes at both ends of a cell fix a cubic (Hermite), so the grid shows where each basin's
+//! minimum is and how deep it is, including a minimum–maximum pair hidden between two slopes
+//! of one sign. A basin is refined by cubic steps inside its bracket (slopes − and +), which
+//! converge superlinearly, or by Newton steps on the slope when it has no bracket yet
+//! (`descend`). The polish on all samples starts at the subsample's minimum with the
+//! subsample's curvature, so its first step usually lands within the tolerance: 2.4
+//! full-data evaluations per LASA demo instead of Brent's 5.95.
 //!
 //! # Cost
 //!
 //! The grid only has to rank basins, so by default it runs on a subsample of the data (every
-//! s-th sample, both ends kept, about [`DeltaSearch::coarse_samples`] in all): the error curve
-//! of a smooth demonstration sampled at 1000 points barely changes shape when sampled at 250,
-//! and each evaluation costs a quarter. The cells next to the best local minima are then
-//! bisected ([`DeltaSearch::densify_cells`]), so the grid near the best basins is as dense as
-//! a 43-point one, and Brent converges on the subsample (to [`DeltaSearch::coarse_tol_log10`],
-//! 2e-3: the polish converges further, and on LASA the 2e-4 used before cost 1.7 more subsample
-//! evaluations per demo for no difference in the result — `vap-bench accuracy`). Only
-//! the polish runs on all samples: Brent again, started at the subsample's minimum, inside
-//! ±[`DeltaSearch::polish_bracket`] decades, at most [`DeltaSearch::polish_evals`] further
-//! evaluations (widened to the whole cell if it stops against the bracket's edge). The polish
-//! is what the result reports.
+//! s-th sample, both ends kept, at least [`DeltaSearch::coarse_samples`] and
+//! [`DeltaSearch::coarse_per_function`]·(n+1) in all): the error curve of a smooth
+//! demonstration sampled at 1000 points barely changes shape when sampled at 250, and each
+//! evaluation costs a quarter. The cells next to the best basins are then bisected
+//! ([`DeltaSearch::densify_cells`]), the basins ranked again, and refined on the subsample (to
+//! [`DeltaSearch::coarse_tol_log10`], 2e-3). Only the polish runs on all samples, within a
+//! cell's width of the basin, at most [`DeltaSearch::polish_evals`] further evaluations. The
+//! polish is what the result reports.
 //!
-//! The default — 22 coarse points (⅓ decade) plus 4 bisections per refined minimum, the best
-//! local minimum and any other within 1.1× of it refined (1.5× before: on LASA the further
-//! basins that 1.1 drops never won, and dropping them saves 0.95 full-data and 1.4 subsample
-//! evaluations per demo) — is tested to be no worse than a
-//! 41-point full-data grid with refinement
+//! The default — 22 grid points (⅓ decade), one bisected cell on each side of a basin, the
+//! best basin and any other within 1.1× of it refined — is tested to be no worse than a
+//! 41-point full-data grid with Brent's refinement
 //! (`tests::default_search_matches_fine_grid_reference`). On the 210 LASA demonstrations at
-//! n = 10, 20, 30 (630 cases) it matched that reference (1e-6 relative) in all 630, with 5.95
-//! full-data and 32.6 subsample evaluations on average (`vap-bench accuracy` in `tests/lasa`;
-//! 6.9 and 35.7 with the previous 1.5× and 2e-4 subsample tolerance). Tried and rejected there: the previous default (Brent on
-//! all samples after the 22-point grid: 10.5 full evaluations, 4 misses — narrow basins
-//! between grid points, 0.05–1.6 % worse); without the bisections, 4 misses; a 41-point
-//! subsample grid, no misses but 40 % slower; subsamples of 125–200, 1–3 misses (ranking on
-//! too few samples; 200 also fails the noisy synthetic test); 2 or 3 polish evaluations or a
-//! ±0.01–0.02 bracket, 1–101 misses (the subsample's minimum lies up to 0.02 decades from the
-//! full-data one, and 1e-6 needs it within about 0.002).
+//! n = 10, 20, 30 (630 cases) it matched that reference (1e-6 relative) in all 630, with 2.38
+//! full-data and 26.9 subsample evaluations on average, and in all 1050 at n = 5, 8, 15, 25,
+//! 40 (2.41 and 27.1) — `vap-bench accuracy` in `tests/lasa`, `VAP_BENCH_ORDERS` for the
+//! orders. Tried there: 18 grid points, no misses and 3.7 fewer evaluations, kept at 22 for
+//! margin; no bisections, 7 misses at n = 25 and 40 (two basins in one cell of the first
+//! grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at n = 40 (too few samples to rank
+//! basins at high order); 200 samples at n = 30 fails the noisy synthetic test (the noise
+//! makes a basin at δ ≈ 6 that the full data does not have).
+//!
+//! # Brent (the paper's endpoints)
+//!
+//! Without slopes each cell is refined by Brent's method (parabolic steps with golden-section
+//! safeguards) on the subsample, and polished by Brent on all samples, started at the
+//! subsample's minimum, inside ±[`DeltaSearch::polish_bracket`] decades (widened to the whole
+//! cell if it stops against the bracket's edge). On LASA, pinned (`slopes: false`), it needs
+//! 5.95 full-data and 32.6 subsample evaluations per case with two bisected cells per side,
+//! no misses; one bisected cell per side also has none (5.74 and 30.3). Rejected there before:
+//! Brent on all samples after the grid (10.5 full evaluations, 4 misses — narrow basins
+//! between grid points); 2 or 3 polish evaluations or a ±0.01–0.02 bracket, 1–101 misses (the
+//! subsample's minimum lies up to 0.02 decades from the full-data one, and 1e-6 needs it
+//! within about 0.002).
 
 use nalgebra::DMatrix;
 
@@ -69,6 +87,9 @@ pub struct DeltaSearch {
     /// The coarse grid runs on about this many samples (every s-th, ends kept) when the data
     /// has at least twice as many; 0 runs it on all samples. Never fewer than 4(n+1).
     pub coarse_samples: usize,
+    /// The subsample has at least this many samples per basis function (n+1), whatever
+    /// `coarse_samples` says: a higher order needs a finer grid to rank its basins.
+    pub coarse_per_function: usize,
     /// Cells of the grid on each side of each selected local minimum that are bisected (one
     /// more evaluation each, on the grid's data) before the basins are ranked again: the grid's
     /// density near the best basins then matches a grid of twice as many points.
@@ -79,6 +100,11 @@ pub struct DeltaSearch {
     /// With a subsample: most full-data evaluations of the polish per minimum, after the one
     /// at the subsample's minimum.
     pub polish_evals: usize,
+    /// Pinned endpoints: use the analytic slope of the error curve (module docs, "Slopes")
+    /// instead of Brent's values-only steps and the grid bisections. The paper's endpoints
+    /// always use Brent (its points are not a least-squares optimum, so the slope has no
+    /// closed form).
+    pub slopes: bool,
 }
 
 impl Default for DeltaSearch {
@@ -92,10 +118,12 @@ impl Default for DeltaSearch {
             tol_log10: 2e-4,
             coarse_tol_log10: 2e-3,
             max_refine_evals: 12,
-            coarse_samples: 250,
-            densify_cells: 2,
+            coarse_samples: 125,
+            coarse_per_function: 8,
+            densify_cells: 1,
             polish_bracket: 0.05,
             polish_evals: 4,
+            slopes: true,
         }
     }
 }
@@ -151,6 +179,9 @@ fn search_delta_fitted(
     if !(opts.lo.is_finite() && opts.lo > 0.0 && opts.hi.is_finite() && opts.hi > opts.lo) {
         return Err(CoreError::InvalidDelta(opts.lo));
     }
+    if opts.slopes && endpoints == Endpoints::Pinned {
+        return search_slopes(encoder, order, t_norm, f, opts);
+    }
     let grid = opts.grid.max(3);
     let (a, b) = (opts.lo.log10(), opts.hi.log10());
     let mut evaluated = Vec::with_capacity(grid + opts.refine_minima * opts.max_refine_evals);
@@ -178,7 +209,7 @@ fn search_delta_fitted(
     let xs: Vec<Real> = (0..grid)
         .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
         .collect();
-    let sub = subsample(order, t_norm, f, opts.coarse_samples);
+    let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
     // One evaluation on the grid's data (the subsample, or all samples).
     let mut grid_eval = |x: Real| match &sub {
@@ -279,13 +310,23 @@ fn search_delta_fitted(
             }
         }
     }
+    Ok(result(best, evaluated, coarse, fitted))
+}
+
+/// The result for the best point (x, l2) and the points fitted there, looked up among the
+/// full-data evaluations (the same x gives the same δ to the bit).
+fn result(
+    best: (Real, Real),
+    evaluated: Vec<(Real, Real)>,
+    coarse: Vec<(Real, Real)>,
+    mut fitted: Vec<DMatrix<Real>>,
+) -> (DeltaResult, Option<DMatrix<Real>>) {
     let delta = Real::powf(10.0, best.0);
-    // δ* is one of the full-data evaluations (the same x gives the same δ to the bit).
     let points = evaluated
         .iter()
         .position(|&(d, e)| d.to_bits() == delta.to_bits() && e.to_bits() == best.1.to_bits())
         .map(|i| fitted.swap_remove(i));
-    Ok((
+    (
         DeltaResult {
             delta,
             l2: best.1,
@@ -293,7 +334,385 @@ fn search_delta_fitted(
             coarse,
         },
         points,
-    ))
+    )
+}
+
+/// One evaluation of the error curve: x = log₁₀δ, ‖E‖ and its slope d‖E‖/dx.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Probe {
+    x: Real,
+    f: Real,
+    s: Real,
+}
+
+/// The minimiser of the cubic matching values and slopes at `a` and `b`; inside (a.x, b.x)
+/// when a.s < 0 < b.s (Nocedal & Wright, eq. 3.59).
+fn cubic_step(a: Probe, b: Probe) -> Real {
+    let d1 = a.s + b.s - 3.0 * (a.f - b.f) / (a.x - b.x);
+    let d2 = (d1 * d1 - a.s * b.s).max(0.0).sqrt().copysign(b.x - a.x);
+    b.x - (b.x - a.x) * (b.s + d2 - d1) / (b.s - a.s + 2.0 * d2)
+}
+
+/// A local minimum of that cubic strictly inside (a.x, b.x), if it has one: x, the cubic's
+/// value and its curvature there. Slopes of one sign at both ends can hide a minimum–maximum
+/// pair inside a cell; the cubic shows it when the ends' slopes and the values disagree.
+fn cubic_minimum(a: Probe, b: Probe) -> Option<(Real, Real, Real)> {
+    let h = b.x - a.x;
+    if h.is_nan() || h <= 0.0 {
+        return None;
+    }
+    let x = if a.s < 0.0 && b.s > 0.0 {
+        cubic_step(a, b)
+    } else {
+        // p(u) = f_a + h·s_a·u + c2·u² + c3·u³ on u ∈ [0, 1]; p′(u) = 0 where p″ > 0.
+        let c2 = 3.0 * (b.f - a.f) - h * (2.0 * a.s + b.s);
+        let c3 = 2.0 * (a.f - b.f) + h * (a.s + b.s);
+        let u = if c3.abs() <= 1e-12 * c2.abs() {
+            (c2 > 0.0).then(|| -h * a.s / (2.0 * c2))?
+        } else {
+            let disc = c2 * c2 - 3.0 * c3 * h * a.s;
+            if disc <= 0.0 {
+                return None;
+            }
+            // The root with p″ = 2c2 + 6c3·u = 2·sqrt(disc) > 0.
+            (-c2 + disc.sqrt()) / (3.0 * c3)
+        };
+        a.x + u * h
+    };
+    if !(x.is_finite() && x > a.x && x < b.x) {
+        return None;
+    }
+    let value = cubic_value(a, b, x);
+    let u = (x - a.x) / h;
+    let c2 = 3.0 * (b.f - a.f) - h * (2.0 * a.s + b.s);
+    let c3 = 2.0 * (a.f - b.f) + h * (a.s + b.s);
+    let curvature = (2.0 * c2 + 6.0 * c3 * u) / (h * h);
+    (value.is_finite() && curvature > 0.0).then_some((x, value, curvature))
+}
+
+/// That cubic's value at x (Hermite form).
+fn cubic_value(a: Probe, b: Probe, x: Real) -> Real {
+    let h = b.x - a.x;
+    let u = (x - a.x) / h;
+    let (u2, u3) = (u * u, u * u * u);
+    (2.0 * u3 - 3.0 * u2 + 1.0) * a.f
+        + (u3 - 2.0 * u2 + u) * h * a.s
+        + (3.0 * u2 - 2.0 * u3) * b.f
+        + (u3 - u2) * h * b.s
+}
+
+/// Where [`descend`] ended: the best point, and what it learnt of the curve around it.
+#[derive(Debug, Clone, Copy)]
+struct Descent {
+    best: Probe,
+    /// d²‖E‖/dx² near the best point (secant of the slopes), when positive.
+    curvature: Option<Real>,
+}
+
+/// A downhill search on [lo, hi] with values and slopes, from `start` (already evaluated).
+///
+/// With a bracket (a.s < 0 < b.s) every step is the cubic fitted to its ends (falling back to
+/// bisection if that lands outside), and the bracket shrinks to the side the new slope points
+/// to. Without one, a Newton step on the slope with the `curvature` estimate (or `max_step`
+/// downhill when there is none), at most `max_step` long, until two slopes of opposite sign
+/// bracket the minimum. The search stops when the next step would land within `tol` of the
+/// last or the best point, at a bound it is pushed against, or after `max_evals` evaluations.
+#[allow(clippy::too_many_arguments)]
+fn descend(
+    lo: Real,
+    hi: Real,
+    start: Probe,
+    bracket: Option<(Probe, Probe)>,
+    curvature: Option<Real>,
+    max_step: Real,
+    tol: Real,
+    max_evals: usize,
+    mut eval: impl FnMut(Real) -> Result<Probe>,
+) -> Result<Descent> {
+    let mut best = start;
+    let mut bracket = bracket;
+    if let Some((a, b)) = bracket {
+        for p in [a, b] {
+            if p.f < best.f {
+                best = p;
+            }
+        }
+    }
+    let mut cur = start;
+    let mut curvature = curvature.filter(|c| *c > 0.0 && c.is_finite());
+    for _ in 0..max_evals {
+        if cur.s == 0.0 {
+            break;
+        }
+        let x = match bracket {
+            Some((a, b)) => {
+                let x = cubic_step(a, b);
+                if x.is_finite() && x > a.x && x < b.x {
+                    x
+                } else {
+                    0.5 * (a.x + b.x)
+                }
+            }
+            None => {
+                let step = match curvature {
+                    Some(c) => -cur.s / c,
+                    None => -max_step * cur.s.signum(),
+                };
+                (cur.x + step.clamp(-max_step, max_step)).clamp(lo, hi)
+            }
+        };
+        if (x - cur.x).abs() < tol || (x - best.x).abs() < tol {
+            break;
+        }
+        let p = eval(x)?;
+        if p.f < best.f {
+            best = p;
+        }
+        bracket = match bracket {
+            Some((a, b)) => {
+                if p.s < 0.0 {
+                    Some((p, b))
+                } else {
+                    Some((a, p))
+                }
+            }
+            None if cur.s * p.s < 0.0 => Some(if cur.x < p.x { (cur, p) } else { (p, cur) }),
+            None => None,
+        };
+        let c = (p.s - cur.s) / (p.x - cur.x);
+        if c > 0.0 && c.is_finite() {
+            curvature = Some(c);
+        }
+        cur = p;
+    }
+    Ok(Descent { best, curvature })
+}
+
+/// Where the grid says a minimum is: inside a cell whose slopes change from − to + (the cubic
+/// through its ends estimates it), or at a grid point that is a local minimum of the values
+/// with no such cell next to it (the ends of the range, slopes blurred by rounding).
+#[derive(Debug, Clone, Copy)]
+enum Basin {
+    /// Cell i (between points i and i+1), the cubic's minimum and curvature there.
+    Cell(usize, Real, Option<Real>),
+    Point(usize),
+}
+
+/// The basins of a sampled curve (sorted by x), best first by their estimated minimum: at most
+/// `refine_minima`, and only those within `second_within` of the best.
+fn slope_basins(pts: &[Probe], opts: &DeltaSearch) -> Vec<(Real, Basin)> {
+    let n = pts.len();
+    let inside = |i: usize| {
+        if i + 1 >= n {
+            return None;
+        }
+        let (p, q) = (pts[i], pts[i + 1]);
+        match cubic_minimum(p, q) {
+            Some((x, value, curvature)) => Some((x, value.min(p.f).min(q.f), Some(curvature))),
+            // Slopes − then + always bracket a minimum, however poor the cubic.
+            None if p.s < 0.0 && q.s > 0.0 => Some((0.5 * (p.x + q.x), p.f.min(q.f), None)),
+            None => None,
+        }
+    };
+    let mut basins: Vec<(Real, Basin)> = Vec::new();
+    for i in 0..n {
+        let cell = inside(i);
+        if let Some((x, est, curvature)) = cell {
+            basins.push((est, Basin::Cell(i, x, curvature)));
+        }
+        let local =
+            (i == 0 || pts[i].f <= pts[i - 1].f) && (i + 1 == n || pts[i].f <= pts[i + 1].f);
+        if local && cell.is_none() && !(i > 0 && inside(i - 1).is_some()) {
+            basins.push((pts[i].f, Basin::Point(i)));
+        }
+    }
+    basins.sort_by(|p, q| p.0.total_cmp(&q.0));
+    basins.truncate(opts.refine_minima.max(1));
+    let first = basins.first().map_or(Real::INFINITY, |b| b.0);
+    // (The first always stays, even when its estimate is negative or ∞.)
+    let mut k = 0;
+    basins.retain(|b| {
+        k += 1;
+        k == 1 || b.0 <= first * opts.second_within
+    });
+    basins
+}
+
+/// The slope-guided search (module docs, "Slopes"); pinned endpoints only.
+fn search_slopes(
+    encoder: &mut Encoder,
+    order: usize,
+    t_norm: &[Real],
+    f: &DMatrix<Real>,
+    opts: &DeltaSearch,
+) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
+    let grid = opts.grid.max(3);
+    let (a, b) = (opts.lo.log10(), opts.hi.log10());
+    let mut evaluated = Vec::with_capacity(opts.refine_minima * (opts.polish_evals + 1));
+    let mut coarse = Vec::new();
+    let mut fitted: Vec<DMatrix<Real>> = Vec::new();
+    let eval = |encoder: &mut Encoder,
+                t: &[Real],
+                f: &DMatrix<Real>,
+                x: Real,
+                log: &mut Vec<(Real, Real)>,
+                keep: Option<&mut Vec<DMatrix<Real>>>|
+     -> Result<Probe> {
+        let delta = Real::powf(10.0, x);
+        let (e, s, points) =
+            encoder.l2_slope_with_points(&Basis::nbernstein(order, delta)?, t, f)?;
+        // A non-finite error (cannot happen on checked data) must never win.
+        let e = if e.is_finite() { e } else { Real::INFINITY };
+        log.push((delta, e));
+        if let Some(keep) = keep {
+            keep.push(points);
+        }
+        Ok(Probe { x, f: e, s })
+    };
+    let xs: Vec<Real> = (0..grid)
+        .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
+        .collect();
+    let sub = subsample(order, t_norm, f, opts);
+    let mut coarse_encoder = Encoder::new();
+    let mut grid_eval = |x: Real| match &sub {
+        Some((ts, fs)) => eval(&mut coarse_encoder, ts, fs, x, &mut coarse, None),
+        None => eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted)),
+    };
+    let mut pts = Vec::with_capacity(grid);
+    for &x in &xs {
+        pts.push(grid_eval(x)?);
+    }
+    // Below this the fit is exact to rounding: any δ is as good, refining chases noise.
+    let exact = 1e-12 * f.norm();
+    if sub.is_none()
+        && let Some(p) = pts.iter().find(|p| p.f <= exact)
+    {
+        return Ok(result((p.x, p.f), evaluated, coarse, fitted));
+    }
+    let mut basins = slope_basins(&pts, opts);
+    if opts.densify_cells > 0 {
+        // Bisect the cells around each selected basin (two minima can share one cell, slopes
+        // of one sign at both ends), then rank again on the denser grid.
+        let k = opts.densify_cells;
+        let mut cells: Vec<usize> = basins
+            .iter()
+            .flat_map(|&(_, basin)| {
+                let (i, j) = match basin {
+                    Basin::Cell(i, ..) => (i, i + 1),
+                    Basin::Point(i) => (i, i),
+                };
+                i.saturating_sub(k)..(j + k).min(grid - 1)
+            })
+            .collect();
+        cells.sort_unstable();
+        cells.dedup();
+        for c in cells {
+            pts.push(grid_eval(0.5 * (xs[c] + xs[c + 1]))?);
+        }
+        pts.sort_by(|p, q| p.x.total_cmp(&q.x));
+        basins = slope_basins(&pts, opts);
+    }
+    // Refine each on the grid's data; (descent, cell) per basin.
+    let mut refined = Vec::with_capacity(basins.len());
+    let grid_tol = if sub.is_some() {
+        opts.coarse_tol_log10
+    } else {
+        opts.tol_log10
+    };
+    let last = pts.len() - 1;
+    for &(_, basin) in &basins {
+        let (lo, hi, start, bracket, curvature) = match basin {
+            Basin::Cell(i, _, _) if pts[i].s < 0.0 && pts[i + 1].s > 0.0 => {
+                let (p, q) = (pts[i], pts[i + 1]);
+                (p.x, q.x, if p.f <= q.f { p } else { q }, Some((p, q)), None)
+            }
+            Basin::Cell(i, x, curvature) => {
+                // A minimum hidden between slopes of one sign: look where the cubic puts it,
+                // then bracket it with the end whose slope points the other way.
+                let (p, q) = (pts[i], pts[i + 1]);
+                let r = grid_eval(x)?;
+                let bracket = if p.s < 0.0 && r.s > 0.0 {
+                    Some((p, r))
+                } else if r.s < 0.0 && q.s > 0.0 {
+                    Some((r, q))
+                } else {
+                    None
+                };
+                (p.x, q.x, r, bracket, curvature)
+            }
+            Basin::Point(i) => {
+                let (l, r) = (pts[i.saturating_sub(1)], pts[(i + 1).min(last)]);
+                // The parabola through the three values: a first Newton step of the right size
+                // (the slopes alone give no scale).
+                let curvature = (i > 0 && i < last).then(|| {
+                    let p = pts[i];
+                    2.0 * ((r.f - p.f) / (r.x - p.x) - (p.f - l.f) / (p.x - l.x)) / (r.x - l.x)
+                });
+                (l.x, r.x, pts[i], None, curvature)
+            }
+        };
+        let width = hi - lo;
+        let found = descend(
+            lo,
+            hi,
+            start,
+            bracket,
+            curvature,
+            0.5 * width,
+            grid_tol,
+            opts.max_refine_evals,
+            &mut grid_eval,
+        )?;
+        // The polish may leave the cell by at most its width on either side.
+        refined.push((found, (lo - width).max(a), (hi + width).min(b)));
+    }
+    let mut best = (Real::NAN, Real::INFINITY);
+    let keep = |best: &mut (Real, Real), p: Probe| {
+        if p.f < best.1 || best.0.is_nan() {
+            *best = (p.x, p.f);
+        }
+    };
+    match &sub {
+        None => {
+            for (found, _, _) in &refined {
+                keep(&mut best, found.best);
+            }
+        }
+        Some(_) => {
+            let top = refined
+                .iter()
+                .fold(Real::INFINITY, |acc, r| acc.min(r.0.best.f));
+            for &(found, lo, hi) in &refined {
+                if found.best.f > top * opts.second_within {
+                    continue;
+                }
+                let x0 = found.best.x;
+                let start = eval(encoder, t_norm, f, x0, &mut evaluated, Some(&mut fitted))?;
+                if start.f <= exact {
+                    keep(&mut best, start);
+                    continue;
+                }
+                // The subsample's curvature, in the full data's units (‖E‖ scales with the
+                // number of samples; the shape of the curve barely does).
+                let curvature = found
+                    .curvature
+                    .map(|c| c * start.f / found.best.f.max(Real::MIN_POSITIVE));
+                let polished = descend(
+                    lo,
+                    hi,
+                    start,
+                    None,
+                    curvature,
+                    opts.polish_bracket,
+                    opts.tol_log10,
+                    opts.polish_evals,
+                    |x| eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted)),
+                )?;
+                keep(&mut best, polished.best);
+            }
+        }
+    }
+    Ok(result(best, evaluated, coarse, fitted))
 }
 
 /// Local minima of the sampled curve (sorted by x), best first: at most `refine_minima`, and
@@ -317,17 +736,20 @@ fn subsample(
     order: usize,
     t: &[Real],
     f: &DMatrix<Real>,
-    target: usize,
+    opts: &DeltaSearch,
 ) -> Option<(Vec<Real>, DMatrix<Real>)> {
     let m = t.len();
-    if target == 0 {
+    if opts.coarse_samples == 0 {
         return None;
     }
-    let target = target.max(4 * (order + 1));
+    let target = opts
+        .coarse_samples
+        .max(opts.coarse_per_function.max(4) * (order + 1));
     if m < 2 * target {
         return None;
     }
-    let stride = m.div_ceil(target);
+    // At least `target` samples (a stride rounded up would give 200 for a target of 248).
+    let stride = m / target;
     let mut idx: Vec<usize> = (0..m).step_by(stride).collect();
     if idx.last() != Some(&(m - 1)) {
         idx.push(m - 1);
@@ -625,6 +1047,7 @@ mod tests {
             max_refine_evals: 12,
             coarse_samples: 0,
             densify_cells: 0,
+            slopes: false,
             ..DeltaSearch::default()
         };
         let mut enc = Encoder::new();

@@ -222,8 +222,10 @@ pub struct Encoder {
     combined: DMatrix<Real>,
     /// Residuals (F − P·A)ᵀ, m × d, for the error measures.
     residual: DMatrix<Real>,
-    /// Per-sample squared residual norms.
+    /// Per-sample squared residual norms (or, for the slope, Σ_i z_i(t − i/n)²).
     row_sq: Vec<Real>,
+    /// One column of ∂A/∂δ (the slope).
+    scratch: Vec<Real>,
     ws: LsWorkspace,
 }
 
@@ -334,6 +336,90 @@ impl Encoder {
         Ok((l2, fit.points_shifted))
     }
 
+    /// ‖F − P·A‖_F of the pinned encoding at this N-Bernstein basis and the slope d‖E‖/d log₁₀δ
+    /// of the error curve there (what the δ search steps with).
+    pub fn l2_error_and_slope(
+        &mut self,
+        basis: &Basis,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<(Real, Real)> {
+        let (l2, slope, _) = self.l2_slope_with_points(basis, t_norm, f)?;
+        Ok((l2, slope))
+    }
+
+    /// As [`Encoder::l2_error_and_slope`], also handing back the fitted points, shifted.
+    ///
+    /// The pinned points are the least-squares optimum for this δ, so by the envelope theorem
+    /// the slope needs no derivative of the points: with E = F − P·A,
+    /// d‖E‖²/dδ = −2⟨E, P·∂A/∂δ⟩. In the softmax form of the basis (see [`crate::basis`])
+    /// ∂z_i/∂δ = z_i(g_i − ḡ) with g_i = −(t − i/n)²/2 and ḡ = Σ_k z_k g_k, so the slope costs
+    /// O(m·n·d) on top of the fit (the QR is O(m·n²)). Each column of ∂A/∂δ is formed once
+    /// and dotted with every dim's residual.
+    pub(crate) fn l2_slope_with_points(
+        &mut self,
+        basis: &Basis,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<(Real, Real, DMatrix<Real>)> {
+        let Some(delta) = basis.kind().delta() else {
+            return Err(CoreError::Numerical(
+                "the error slope needs an N-Bernstein basis",
+            ));
+        };
+        check_inputs(basis, t_norm, f)?;
+        let fit = self.fit(basis, Endpoints::Pinned, t_norm, f)?;
+        let l2 = fit.residual_sq.unwrap_or(0.0).max(0.0).sqrt();
+        let m = f.ncols();
+        let n = basis.order();
+        self.residual_into(&fit.points_shifted);
+        // G_j = Σ_i z_ij (t_j − i/n)² (= −2ḡ).
+        self.row_sq.clear();
+        self.row_sq.resize(m, 0.0);
+        let cols = self.cols.as_slice();
+        for (i, col) in cols.chunks_exact(m).enumerate() {
+            let c = i as Real / n as Real;
+            for ((g, &z), &t) in self.row_sq.iter_mut().zip(col).zip(t_norm) {
+                let u = t - c;
+                *g += z * u * u;
+            }
+        }
+        // −2·∂z_i/∂δ = z_i((t − i/n)² − G), one column at a time, dotted with each residual:
+        // d‖E‖²/dδ = −2 Σ_c Σ_i P_ci ⟨∂z_i/∂δ, E_c⟩ = Σ_c Σ_i P_ci ⟨−2∂z_i/∂δ, E_c⟩.
+        self.scratch.clear();
+        self.scratch.resize(m, 0.0);
+        let residual = self.residual.as_slice();
+        let mut d_sq = 0.0;
+        for (i, col) in cols.chunks_exact(m).enumerate() {
+            let p = fit.points_shifted.column(i);
+            if p.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let c = i as Real / n as Real;
+            for (((w, &z), &t), &g) in self
+                .scratch
+                .iter_mut()
+                .zip(col)
+                .zip(t_norm)
+                .zip(&self.row_sq)
+            {
+                let u = t - c;
+                *w = z * (u * u - g);
+            }
+            for (&pc, e) in p.iter().zip(residual.chunks_exact(m)) {
+                d_sq += pc * crate::linalg::dot(&self.scratch, e);
+            }
+        }
+        // d‖E‖/d log₁₀δ = (d‖E‖²/dδ)·δ·ln 10 / (2‖E‖).
+        let slope = if l2 > 0.0 {
+            d_sq * delta * std::f64::consts::LN_10 / (2.0 * l2)
+        } else {
+            0.0
+        };
+        let slope = if slope.is_finite() { slope } else { 0.0 };
+        Ok((l2, slope, fit.points_shifted))
+    }
+
     /// Evaluates the basis into `cols` and (F − σ)ᵀ into `shifted`, one contiguous column per
     /// dim: what [`Encoder::fit`] and [`Encoder::measure`] read.
     fn prepare(&mut self, basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
@@ -420,13 +506,33 @@ impl Encoder {
         })
     }
 
-    /// Error measures of the shifted points against the shifted data (uses the cached Aᵀ and
-    /// (F − σ)ᵀ): Eᵀ = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ as one matrix product.
+    /// Error measures of the shifted points against the shifted data (the residual of
+    /// [`Encoder::residual_into`]).
     fn measure(&mut self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
         let m = f.ncols();
-        resize(&mut self.residual, m, f.nrows());
+        self.residual_into(points_shifted);
+        self.row_sq.clear();
+        self.row_sq.resize(m, 0.0);
+        for col in self.residual.as_slice().chunks_exact(m) {
+            for (s, e) in self.row_sq.iter_mut().zip(col) {
+                *s += e * e;
+            }
+        }
+        let sum: Real = self.row_sq.iter().sum();
+        let max = self.row_sq.iter().fold(0.0, |a: Real, &b| a.max(b));
+        ErrorMeasures {
+            l2: sum.sqrt(),
+            rmse: (sum / m as Real).sqrt(),
+            max: max.sqrt(),
+        }
+    }
+
+    /// Eᵀ = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ into `residual` (m × d), from the cached Aᵀ and (F − σ)ᵀ.
+    fn residual_into(&mut self, points_shifted: &DMatrix<Real>) {
+        let (m, d) = self.shifted.shape();
+        resize(&mut self.residual, m, d);
         self.residual.copy_from(&self.shifted);
-        if f.nrows() < 8 {
+        if d < 8 {
             // Eᵀ[:, c] −= Σ_i Aᵀ[:, i]·P[c, i]: d·(n+1) contiguous axpys (a general product
             // with a few columns spends its time packing).
             let cols = self.cols.as_slice();
@@ -441,20 +547,6 @@ impl Encoder {
         } else {
             self.residual
                 .gemm(-1.0, &self.cols, &points_shifted.transpose(), 1.0);
-        }
-        self.row_sq.clear();
-        self.row_sq.resize(m, 0.0);
-        for col in self.residual.as_slice().chunks_exact(m) {
-            for (s, e) in self.row_sq.iter_mut().zip(col) {
-                *s += e * e;
-            }
-        }
-        let sum: Real = self.row_sq.iter().sum();
-        let max = self.row_sq.iter().fold(0.0, |a: Real, &b| a.max(b));
-        ErrorMeasures {
-            l2: sum.sqrt(),
-            rmse: (sum / m as Real).sqrt(),
-            max: max.sqrt(),
         }
     }
 }
@@ -543,4 +635,51 @@ fn check_finite(what: &'static str, f: &DMatrix<Real>) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic slope d‖E‖/d log₁₀δ agrees with finite differences of the error curve, from
+    /// Bernstein-like δ = 0.05 to banded δ = 3e4, at n = 6, 15, 30, on 2 and 3 dims: to 1e-5 of
+    /// |slope| + ‖E‖ (measured: 1e-10–2e-7 relative, up to 8e-5 at n = 30 and small δ, where
+    /// cond(A) ≈ 1e8 blurs both sides).
+    #[test]
+    fn error_slope_matches_finite_differences() {
+        let cases = [
+            crate::synth::bench_turn(2, 400),
+            crate::synth::bench_turn(3, 700),
+        ];
+        let mut enc = Encoder::new();
+        for (t, f) in &cases {
+            for &n in &[6usize, 15, 30] {
+                for &x in &[-1.3, 0.0, 1.0, 2.0, 2.6, 3.3, 4.5] {
+                    let basis = Basis::nbernstein(n, Real::powf(10.0, x)).unwrap();
+                    let (l2, slope, _) = enc.l2_slope_with_points(&basis, t, f).unwrap();
+                    let mut at = |x: Real| {
+                        enc.l2_error(
+                            &Basis::nbernstein(n, Real::powf(10.0, x)).unwrap(),
+                            Endpoints::Pinned,
+                            t,
+                            f,
+                        )
+                        .unwrap()
+                    };
+                    // Richardson's extrapolation of two central differences (error O(h⁴));
+                    // smaller steps drown in the rounding of ‖E‖ at small δ.
+                    let h = 0.01;
+                    let d = |at: &mut dyn FnMut(Real) -> Real, h: Real| {
+                        (at(x + h) - at(x - h)) / (2.0 * h)
+                    };
+                    let fd = (4.0 * d(&mut at, h / 2.0) - d(&mut at, h)) / 3.0;
+                    assert!(
+                        (slope - fd).abs() <= 1e-5 * (fd.abs() + l2),
+                        "n={n} log δ={x}: slope {slope} vs difference {fd} (l2 {l2})"
+                    );
+                    assert_eq!(l2, at(x), "the value is the plain fit's");
+                }
+            }
+        }
+    }
 }

@@ -180,6 +180,7 @@ fn accuracy(demos: &[Demonstration]) {
         max_refine_evals: 12,
         coarse_samples: 0,
         densify_cells: 0,
+        slopes: false,
         ..DeltaSearch::default()
     };
     // VAP_BENCH_TRIAL="field=value,…" tries other settings (grid, coarse_samples,
@@ -197,16 +198,29 @@ fn accuracy(demos: &[Demonstration]) {
         match k {
             "grid" => trial.grid = x as usize,
             "coarse_samples" => trial.coarse_samples = x as usize,
+            "coarse_per_function" => trial.coarse_per_function = x as usize,
             "coarse_tol_log10" => trial.coarse_tol_log10 = x,
             "polish_evals" => trial.polish_evals = x as usize,
             "polish_bracket" => trial.polish_bracket = x,
             "densify_cells" => trial.densify_cells = x as usize,
             "second_within" => trial.second_within = x,
             "refine_minima" => trial.refine_minima = x as usize,
+            "max_refine_evals" => trial.max_refine_evals = x as usize,
+            "tol_log10" => trial.tol_log10 = x,
+            "slopes" => trial.slopes = x != 0.0,
             other => panic!("unknown setting {other}"),
         }
     }
-    let cases: Vec<(usize, &Demonstration)> = [10usize, 20, 30]
+    // VAP_BENCH_ORDERS="5,15,…" tries other orders than n = 10, 20, 30.
+    let orders: Vec<usize> = std::env::var("VAP_BENCH_ORDERS").map_or_else(
+        |_| vec![10, 20, 30],
+        |v| {
+            v.split(',')
+                .map(|n| n.trim().parse().expect("an order"))
+                .collect()
+        },
+    );
+    let cases: Vec<(usize, &Demonstration)> = orders
         .iter()
         .flat_map(|&n| demos.iter().map(move |d| (n, d)))
         .collect();
@@ -220,6 +234,16 @@ fn accuracy(demos: &[Demonstration]) {
             let d = search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &trial).expect("default");
             let worse = d.l2 / r.l2 - 1.0;
             let miss = d.l2 > r.l2 * (1.0 + 1e-6) + 1e-12 * f.norm();
+            if miss {
+                eprintln!(
+                    "miss: {} n={n}: δ {:.6e} l2 {:.9e} vs reference δ {:.6e} l2 {:.9e}",
+                    demo.name(),
+                    d.delta,
+                    d.l2,
+                    r.delta,
+                    r.l2
+                );
+            }
             (miss, worse, d.evaluated.len(), d.coarse.len())
         })
         .collect();
