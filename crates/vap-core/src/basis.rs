@@ -34,6 +34,11 @@
 //! log-sum-exp, written in the Gaussian-centred form
 //! s_i = ln C(n,i) + i·(ln t − ln(1−t)) − δ(i/n − t)²/2 (= κ_i + iℓ − δt²/2), whose exponents
 //! stay small near the maximum even at δ = 1e6 (κ_i + iℓ would cancel terms of size 1e6).
+//!
+//! On a sorted grid (every demonstration's, every decoding grid) the walk runs for all
+//! samples at once, a column at a time ([`Basis::sweep`]): each step is then a loop over
+//! contiguous samples that vectorises, and the matrix is written column by column instead of
+//! a strided row per sample — 35 µs instead of 62 µs for m = 1000, n = 30.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -227,16 +232,120 @@ impl Basis {
             *out = DMatrix::zeros(t.len(), self.len());
         }
         let m = t.len();
+        let data = out.as_mut_slice();
+        // The walk's samples: a contiguous run of a sorted grid (the ends, t = 0 or 1 and
+        // within ~1e-300 of them, take the per-sample path).
+        let run = self.walk_run(t);
+        let (j0, j1) = run.as_ref().map_or((m, m), |(j0, q)| (*j0, j0 + q.len()));
         let mut z = vec![0.0; self.len()];
         let mut hint = 0;
-        let data = out.as_mut_slice();
-        for (j, &tj) in t.iter().enumerate() {
-            hint = self.eval_at(tj, &mut z, hint);
+        for j in (0..j0).chain(j1..m) {
+            hint = self.eval_at(t[j], &mut z, hint);
             for (col, &v) in data.chunks_exact_mut(m).zip(&z) {
                 col[j] = v;
             }
         }
+        if let Some((j0, q)) = run {
+            self.sweep(&q, data, m, j0);
+        }
         Ok(())
+    }
+
+    /// The samples that [`Basis::sweep`] can take — those where the ratio walk applies, when
+    /// they are one contiguous run of a non-decreasing grid: the first one's index and every
+    /// one's q. `None` when there are none, the grid is not sorted or the basis has no walk.
+    fn walk_run(&self, t: &[Real]) -> Option<(usize, Vec<Real>)> {
+        if self.ratio.is_empty() || !t.windows(2).all(|w| w[0] <= w[1]) {
+            return None;
+        }
+        let j0 = t.iter().position(|&tj| self.walk_ratio(tj).is_some())?;
+        let mut q = Vec::with_capacity(t.len() - j0);
+        let mut rest = t[j0..].iter();
+        for &tj in rest.by_ref() {
+            match self.walk_ratio(tj) {
+                Some(v) => q.push(v),
+                None => break,
+            }
+        }
+        // Past the run every sample must be off the walk (it is, on a sorted grid: the walk
+        // fails only near the ends); otherwise the samples go one by one.
+        rest.all(|&tj| self.walk_ratio(tj).is_none())
+            .then_some((j0, q))
+    }
+
+    /// The ratio walk of every sample at once, column by column (module docs): the q of a
+    /// sorted run of samples (from [`Basis::walk_run`]), written to rows j0.. of the
+    /// column-major m-row `data`.
+    ///
+    /// On a sorted grid q, and with it the index of each sample's largest value, never
+    /// decreases along the samples. So in column i the samples whose top lies below i are a
+    /// prefix, those with top i a middle run, and those above a suffix: an upward sweep over the
+    /// columns multiplies the prefix by E_{i−1}·q from column i−1, a downward sweep multiplies
+    /// the suffix by 1/(E_i·q) from column i+1, each a plain loop over contiguous samples that
+    /// the compiler vectorises. The values are those of [`Basis::softmax_walk`] up to the
+    /// order of rounding (products of the same factors, a sum in another order).
+    fn sweep(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
+        /// Values below this (relative to the maximum, 1) are set to 0, as in the walk.
+        const TINY: Real = 1e-300;
+        let n = self.order;
+        let len = q.len();
+        let mut tops = Vec::with_capacity(len);
+        let mut top = 0;
+        for &qj in q {
+            top = self.walk_top(qj, top);
+            tops.push(top);
+        }
+        let qi: Vec<Real> = q.iter().map(|v| 1.0 / v).collect();
+        // first[i]: the first sample whose top is ≥ i (tops never decrease); first[n+1] = len.
+        let mut first = vec![len; n + 2];
+        let mut j = 0;
+        for (i, f) in first.iter_mut().enumerate().take(n + 1) {
+            while j < len && tops[j] < i {
+                j += 1;
+            }
+            *f = j;
+        }
+        let flush = |v: Real| if v < TINY { 0.0 } else { v };
+        // Upwards: column i holds 1 where top = i and E_{i−1}·q times column i−1 where top < i.
+        for i in 0..=n {
+            let (before, rest) = data.split_at_mut(i * m);
+            let col = &mut rest[j0..j0 + len];
+            let (lo, hi) = (first[i], first[i + 1]);
+            if i > 0 {
+                let prev = &before[(i - 1) * m + j0..(i - 1) * m + j0 + len];
+                let e = self.ratio[i - 1];
+                for ((o, &p), &qj) in col[..lo].iter_mut().zip(&prev[..lo]).zip(&q[..lo]) {
+                    *o = flush(p * (e * qj));
+                }
+            }
+            col[lo..hi].fill(1.0);
+        }
+        // Downwards: where top > i, column i is column i+1 over E_i·q; then the normaliser.
+        let mut sum = vec![0.0; len];
+        for (s, &v) in sum.iter_mut().zip(&data[n * m + j0..n * m + j0 + len]) {
+            *s = v;
+        }
+        for i in (0..n).rev() {
+            let (head, next) = data.split_at_mut((i + 1) * m);
+            let col = &mut head[i * m + j0..i * m + j0 + len];
+            let next = &next[j0..j0 + len];
+            let lo = first[i + 1];
+            let e = self.ratio_inv[i];
+            for ((o, &p), &qj) in col[lo..].iter_mut().zip(&next[lo..]).zip(&qi[lo..]) {
+                *o = flush(p * (e * qj));
+            }
+            for (s, &v) in sum.iter_mut().zip(col.iter()) {
+                *s += v;
+            }
+        }
+        for s in &mut sum {
+            *s = 1.0 / *s;
+        }
+        for col in data.chunks_exact_mut(m) {
+            for (v, &inv) in col[j0..j0 + len].iter_mut().zip(&sum) {
+                *v *= inv;
+            }
+        }
     }
 
     /// Values and analytic first and second derivatives in normalised time.
@@ -295,25 +404,27 @@ impl Basis {
             .unwrap_or_else(|| self.softmax_direct(t, z))
     }
 
-    /// The ratio walk (module docs); `None` where it does not apply.
-    fn softmax_walk(&self, t: Real, z: &mut [Real], hint: usize) -> Option<usize> {
-        /// Values below this (relative to the maximum, 1) are set to 0.
+    /// The walk's q = t/(1−t)·exp(δt/n − ℓ₀) at t ∈ (0, 1); `None` where the walk does not
+    /// apply (no walk for this basis, or q not safely inside the normal range).
+    fn walk_ratio(&self, t: Real) -> Option<Real> {
+        /// q must lie in (TINY, 1/TINY).
         const TINY: Real = 1e-300;
-        let n = self.order;
-        if self.ratio.is_empty() {
+        if self.ratio.is_empty() || !(t > 0.0 && t < 1.0) {
             return None;
         }
-        let w = self.delta_or_zero() * t / n as Real - self.ell0;
+        let w = self.delta_or_zero() * t / self.order as Real - self.ell0;
         // (Also rejects a NaN w.)
         if w.is_nan() || w.abs() > 700.0 {
             return None;
         }
         let q = t / (1.0 - t) * w.exp();
-        if !(q > TINY && q < 1.0 / TINY) {
-            return None;
-        }
-        let qi = 1.0 / q;
-        // The maximum: the first i with E_i·q < 1 (E is decreasing), searched from the hint.
+        (q > TINY && q < 1.0 / TINY).then_some(q)
+    }
+
+    /// The index of the largest value at this q: the first i with E_i·q < 1 (E is
+    /// decreasing), searched from the hint.
+    fn walk_top(&self, q: Real, hint: usize) -> usize {
+        let n = self.order;
         let mut top = hint.min(n);
         while top < n && self.ratio[top] * q >= 1.0 {
             top += 1;
@@ -321,6 +432,17 @@ impl Basis {
         while top > 0 && self.ratio[top - 1] * q < 1.0 {
             top -= 1;
         }
+        top
+    }
+
+    /// The ratio walk (module docs); `None` where it does not apply.
+    fn softmax_walk(&self, t: Real, z: &mut [Real], hint: usize) -> Option<usize> {
+        /// Values below this (relative to the maximum, 1) are set to 0.
+        const TINY: Real = 1e-300;
+        let n = self.order;
+        let q = self.walk_ratio(t)?;
+        let qi = 1.0 / q;
+        let top = self.walk_top(q, hint);
         z[top] = 1.0;
         // Two multiplication chains per direction: the even steps advance by the product of
         // two ratios (computed off the chain), the odd ones hang off the even ones, so the
@@ -638,6 +760,44 @@ mod tests {
         // The walk must serve most of these cases (it is the fast path).
         assert!(walked > 3000, "walk used {walked} times");
         assert!(worst <= 1.0, "worst error/tolerance {worst}");
+    }
+
+    /// The column sweep (sorted grids) gives the per-sample walk's values up to the order of
+    /// rounding: within 64 ulp (the normaliser's sum in another order, a product per step
+    /// associated differently), zeros where the walk has zeros; the unsorted grid and the
+    /// samples off the walk go one by one, so they agree exactly.
+    #[test]
+    fn column_sweep_matches_the_walk_per_sample() {
+        let mut sorted = grid();
+        sorted.extend((0..1000).map(|j| j as Real / 999.0));
+        sorted.sort_by(Real::total_cmp);
+        let mut swept = 0;
+        for &n in &[1usize, 2, 5, 30, 200] {
+            for &delta in &[1e-3, 1.0, 100.0, 1e4, 1e6] {
+                let b = Basis::nbernstein(n, delta).unwrap();
+                for t in [&sorted, &grid()] {
+                    let c = b.columns(t).unwrap();
+                    if b.walk_run(t).is_some() {
+                        swept += 1;
+                    }
+                    let mut z = vec![0.0; n + 1];
+                    let mut hint = 0;
+                    for (j, &tj) in t.iter().enumerate() {
+                        hint = b.eval_at(tj, &mut z, hint);
+                        for (i, &expect) in z.iter().enumerate() {
+                            let got = c[(j, i)];
+                            let ok = if expect < 1e-290 {
+                                got < 1e-290
+                            } else {
+                                (got - expect).abs() <= 64.0 * Real::EPSILON * expect
+                            };
+                            assert!(ok, "n={n} δ={delta} t={tj} i={i}: {got:e} vs {expect:e}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(swept >= 15, "the sweep served {swept} grids");
     }
 
     /// Where the walk applies for the bases the δ search uses.
