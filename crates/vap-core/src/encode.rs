@@ -224,8 +224,6 @@ pub struct Encoder {
     residual: DMatrix<Real>,
     /// Per-sample squared residual norms (or, for the slope, Σ_i z_i(t − i/n)²).
     row_sq: Vec<Real>,
-    /// One column of ∂A/∂δ (the slope).
-    scratch: Vec<Real>,
     ws: LsWorkspace,
 }
 
@@ -372,8 +370,12 @@ impl Encoder {
         let l2 = fit.residual_sq.unwrap_or(0.0).max(0.0).sqrt();
         let m = f.ncols();
         let n = basis.order();
-        self.residual_into(&fit.points_shifted);
+        let d = f.nrows();
+        let points = &fit.points_shifted;
+        // One pass over the columns: the residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ, and
         // G_j = Σ_i z_ij (t_j − i/n)² (= −2ḡ).
+        resize(&mut self.residual, m, d);
+        self.residual.copy_from(&self.shifted);
         self.row_sq.clear();
         self.row_sq.resize(m, 0.0);
         let cols = self.cols.as_slice();
@@ -383,31 +385,38 @@ impl Encoder {
                 let u = t - c;
                 *g += z * u * u;
             }
+            for (dim, res) in self.residual.as_mut_slice().chunks_exact_mut(m).enumerate() {
+                let p = points[(dim, i)];
+                if p != 0.0 {
+                    for (r, &z) in res.iter_mut().zip(col) {
+                        *r -= z * p;
+                    }
+                }
+            }
         }
-        // −2·∂z_i/∂δ = z_i((t − i/n)² − G), one column at a time, dotted with each residual:
-        // d‖E‖²/dδ = −2 Σ_c Σ_i P_ci ⟨∂z_i/∂δ, E_c⟩ = Σ_c Σ_i P_ci ⟨−2∂z_i/∂δ, E_c⟩.
-        self.scratch.clear();
-        self.scratch.resize(m, 0.0);
+        // −2·∂z_i/∂δ = z_i((t − i/n)² − G), formed on the fly and dotted with two dims'
+        // residuals at a time: d‖E‖²/dδ = −2 Σ_c Σ_i P_ci ⟨∂z_i/∂δ, E_c⟩.
         let residual = self.residual.as_slice();
+        let g = &self.row_sq[..];
         let mut d_sq = 0.0;
         for (i, col) in cols.chunks_exact(m).enumerate() {
-            let p = fit.points_shifted.column(i);
-            if p.iter().all(|&v| v == 0.0) {
-                continue;
-            }
             let c = i as Real / n as Real;
-            for (((w, &z), &t), &g) in self
-                .scratch
-                .iter_mut()
-                .zip(col)
-                .zip(t_norm)
-                .zip(&self.row_sq)
-            {
-                let u = t - c;
-                *w = z * (u * u - g);
-            }
-            for (&pc, e) in p.iter().zip(residual.chunks_exact(m)) {
-                d_sq += pc * crate::linalg::dot(&self.scratch, e);
+            for pair in (0..d).step_by(2) {
+                let (p0, p1) = (
+                    points[(pair, i)],
+                    if pair + 1 < d {
+                        points[(pair + 1, i)]
+                    } else {
+                        0.0
+                    },
+                );
+                if p0 == 0.0 && p1 == 0.0 {
+                    continue;
+                }
+                let e0 = &residual[pair * m..(pair + 1) * m];
+                let e1 = &residual[(pair + 1).min(d - 1) * m..((pair + 1).min(d - 1) + 1) * m];
+                let (s0, s1) = slope_dots(col, t_norm, g, c, e0, e1);
+                d_sq += p0 * s0 + p1 * s1;
             }
         }
         // d‖E‖/d log₁₀δ = (d‖E‖²/dδ)·δ·ln 10 / (2‖E‖).
@@ -566,6 +575,44 @@ impl Encoder {
 /// ```
 pub fn encode(demo: &Demonstration, basis: &Basis, endpoints: Endpoints) -> Result<Encoding> {
     Encoder::new().encode(basis, endpoints, &demo.t_norm(), demo.positions())
+}
+
+/// Σ_j w_j·e0_j and Σ_j w_j·e1_j with w_j = z_j((t_j − c)² − g_j), eight lanes each (so the
+/// loop vectorises and pipelines; the sums are reassociated).
+fn slope_dots(
+    z: &[Real],
+    t: &[Real],
+    g: &[Real],
+    c: Real,
+    e0: &[Real],
+    e1: &[Real],
+) -> (Real, Real) {
+    const L: usize = 8;
+    let (mut a0, mut a1) = ([0.0; L], [0.0; L]);
+    let m = z.len();
+    let body = m - m % L;
+    for start in (0..body).step_by(L) {
+        let (z, t, g) = (
+            &z[start..start + L],
+            &t[start..start + L],
+            &g[start..start + L],
+        );
+        let (x0, x1) = (&e0[start..start + L], &e1[start..start + L]);
+        for l in 0..L {
+            let u = t[l] - c;
+            let w = z[l] * (u * u - g[l]);
+            a0[l] += w * x0[l];
+            a1[l] += w * x1[l];
+        }
+    }
+    let (mut s0, mut s1): (Real, Real) = (a0.iter().sum(), a1.iter().sum());
+    for j in body..m {
+        let u = t[j] - c;
+        let w = z[j] * (u * u - g[j]);
+        s0 += w * e0[j];
+        s1 += w * e1[j];
+    }
+    (s0, s1)
 }
 
 fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {

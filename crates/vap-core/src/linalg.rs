@@ -221,9 +221,24 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
     let v = DMatrixView::from_slice(&ws.v[..rows * b], rows, b);
     let vt = DMatrixView::from_slice(&ws.vt[..rows * b], b, rows);
     // T of the forward product H₀H₁⋯ (LAPACK dlarft): T[..i, i] = −τ_i·T[..i, ..i]·(Vᵀv_i)[..i].
+    // nalgebra hands a product to `matrixmultiply` only when every side exceeds 5; below
+    // that its fallback is a slow axpy loop, so small panels (the last one) and the last
+    // columns (the right-hand sides alone) take dot products and axpys here instead.
+    let small = b <= 5 || nc <= 5;
     grow(&mut ws.gram, b * b);
     let mut gram = DMatrixViewMut::from_slice(&mut ws.gram[..b * b], b, b);
-    gram.gemm(1.0, &vt, &v, 0.0);
+    if small {
+        for i in 0..b {
+            for l in 0..b {
+                gram[(l, i)] = dot(
+                    &ws.v[l * rows..(l + 1) * rows],
+                    &ws.v[i * rows..(i + 1) * rows],
+                );
+            }
+        }
+    } else {
+        gram.gemm(1.0, &vt, &v, 0.0);
+    }
     for i in 1..b {
         let tau = ws.t[(i, i)];
         if tau == 0.0 {
@@ -241,8 +256,16 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
     grow(&mut ws.y2, b * nc);
     let mut y = DMatrixViewMut::from_slice(&mut ws.y[..b * nc], b, nc);
     let mut y2 = DMatrixViewMut::from_slice(&mut ws.y2[..b * nc], b, nc);
-    let mut c_view = w.view_mut((row0, p1), (rows, nc));
-    y.gemm(1.0, &vt, &c_view, 0.0);
+    if small {
+        for col in 0..nc {
+            let c = &w.as_slice()[(p1 + col) * m + row0..(p1 + col + 1) * m];
+            for l in 0..b {
+                y[(l, col)] = dot(&ws.v[l * rows..(l + 1) * rows], c);
+            }
+        }
+    } else {
+        y.gemm(1.0, &vt, &w.view((row0, p1), (rows, nc)), 0.0);
+    }
     // y2 = Tᵀ·y (T upper triangular, so Tᵀ lower).
     for col in 0..nc {
         for i in 0..b {
@@ -253,7 +276,19 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
             y2[(i, col)] = s;
         }
     }
-    c_view.gemm(-1.0, &v, &y2, 1.0);
+    if small {
+        for col in 0..nc {
+            let c = &mut w.as_mut_slice()[(p1 + col) * m + row0..(p1 + col + 1) * m];
+            for l in 0..b {
+                let s = y2[(l, col)];
+                for (ci, vi) in c.iter_mut().zip(&ws.v[l * rows..(l + 1) * rows]) {
+                    *ci -= s * vi;
+                }
+            }
+        }
+    } else {
+        w.view_mut((row0, p1), (rows, nc)).gemm(-1.0, &v, &y2, 1.0);
+    }
 }
 
 /// Makes `buf` at least `len` long (never shrinks: the panels reuse it).
