@@ -464,7 +464,12 @@ impl Encoder {
         {
             let cols = self.cols.as_slice();
             let (design, rhs) = self.combined.as_mut_slice().split_at_mut(m * k);
-            design.copy_from_slice(&cols[first * m..(first + k) * m]);
+            // Values below 1e-150 (of a partition of unity) change no sum in f64, but their
+            // products are subnormal, and x86 takes a microcode assist for each: the QR at
+            // δ ≥ 1e4, where most entries are that small, ran 2.2× slower. Zero them.
+            for (d, &c) in design.iter_mut().zip(&cols[first * m..(first + k) * m]) {
+                *d = if c < 1e-150 { 0.0 } else { c };
+            }
             let last = &cols[n * m..(n + 1) * m];
             for (r, s) in rhs
                 .chunks_exact_mut(m)
@@ -687,6 +692,36 @@ fn check_finite(what: &'static str, f: &DMatrix<Real>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pinned fit's error equals an SVD least-squares solve of the same system on the
+    /// exact basis values, from Bernstein-like δ to δ = 1e5, where most entries lie below the
+    /// 1e-150 that the QR's copy zeroes.
+    #[test]
+    fn pinned_error_matches_svd_least_squares_at_every_delta() {
+        let (t, f) = crate::synth::bench_turn(2, 400);
+        let (d, m) = f.shape();
+        let n = 30;
+        let mut enc = Encoder::new();
+        for &delta in &[0.1, 100.0, 1e4, 1e5] {
+            let basis = Basis::nbernstein(n, delta).unwrap();
+            let cols = basis.columns(&t).unwrap();
+            let tiny = cols.iter().filter(|&&v| v > 0.0 && v < 1e-150).count();
+            let design = cols.columns(1, n - 1).into_owned();
+            let rhs = DMatrix::from_fn(m, d, |j, c| {
+                f[(c, j)] - f[(c, 0)] - cols[(j, n)] * (f[(c, m - 1)] - f[(c, 0)])
+            });
+            let x = design.clone().svd(true, true).solve(&rhs, 1e-15).unwrap();
+            let svd_l2 = (&rhs - &design * x).norm();
+            let l2 = enc.l2_error(&basis, Endpoints::Pinned, &t, &f).unwrap();
+            assert!(
+                (l2 - svd_l2).abs() <= 1e-9 * svd_l2,
+                "δ = {delta} ({tiny} entries below 1e-150): QR {l2} vs SVD {svd_l2}"
+            );
+            if delta >= 1e4 {
+                assert!(tiny > m, "δ = {delta}: only {tiny} tiny entries");
+            }
+        }
+    }
 
     /// The analytic slope d‖E‖/d log₁₀δ agrees with finite differences of the error curve, from
     /// Bernstein-like δ = 0.05 to banded δ = 3e4, at n = 6, 15, 30, on 2 and 3 dims: to 1e-5 of
