@@ -98,6 +98,8 @@ pub struct Basis {
     ratio_inv: Vec<Real>,
     /// The shift ℓ₀ of the walk.
     ell0: Real,
+    /// ln E_i = a_i + ℓ₀, i = 0…n−1 (with the walk).
+    log_ratio: Vec<Real>,
 }
 
 /// Basis values and, when asked for, the first and second derivatives in normalised time.
@@ -152,12 +154,13 @@ impl Basis {
             })
             .collect();
         let ell0 = -0.5 * (a[0] + a[order - 1]);
-        let (mut ratio, mut ratio_inv) = (Vec::new(), Vec::new());
+        let (mut ratio, mut ratio_inv, mut log_ratio) = (Vec::new(), Vec::new(), Vec::new());
         if matches!(kind, BasisKind::Power) || a.iter().any(|ai| (ai + ell0).abs() > 700.0) {
             // No walk: the direct formula serves every sample.
         } else {
-            ratio = a.iter().map(|ai| (ai + ell0).exp()).collect();
-            ratio_inv = a.iter().map(|ai| (-(ai + ell0)).exp()).collect();
+            log_ratio = a.iter().map(|ai| ai + ell0).collect();
+            ratio = log_ratio.iter().map(|l: &Real| l.exp()).collect();
+            ratio_inv = log_ratio.iter().map(|l: &Real| (-l).exp()).collect();
         }
         Ok(Self {
             kind,
@@ -167,6 +170,7 @@ impl Basis {
             ratio,
             ratio_inv,
             ell0,
+            log_ratio,
         })
     }
 
@@ -227,6 +231,18 @@ impl Basis {
 
     /// Aᵀ into a caller-owned m × (n+1) matrix (reused across δ evaluations).
     pub fn columns_into(&self, t: &[Real], out: &mut DMatrix<Real>) -> Result<()> {
+        self.columns_and_ratios_into(t, out).map(|_| ())
+    }
+
+    /// As [`Basis::columns_into`], also handing back the walk's ratios when the column sweep
+    /// served the grid: (j0, q) with q_j for samples j0.. j0 + q.len(), where consecutive
+    /// values are z_{i+1}(t_j) = z_i(t_j)·E_i·q_j (see [`Basis::log_ratio`]); the samples
+    /// outside that run are t = 0, 1 or within ~1e-300 of them.
+    pub(crate) fn columns_and_ratios_into(
+        &self,
+        t: &[Real],
+        out: &mut DMatrix<Real>,
+    ) -> Result<Option<(usize, Vec<Real>)>> {
         check_grid(t)?;
         if out.shape() != (t.len(), self.len()) {
             *out = DMatrix::zeros(t.len(), self.len());
@@ -245,10 +261,15 @@ impl Basis {
                 col[j] = v;
             }
         }
-        if let Some((j0, q)) = run {
-            self.sweep(&q, data, m, j0);
+        if let Some((j0, q)) = &run {
+            self.sweep(q, data, m, *j0);
         }
-        Ok(())
+        Ok(run)
+    }
+
+    /// ln E_i (i = 0…n−1), the factors of the ratio walk; empty when the basis has none.
+    pub(crate) fn log_ratio(&self) -> &[Real] {
+        &self.log_ratio
     }
 
     /// The samples that [`Basis::sweep`] can take — those where the ratio walk applies, when

@@ -7,8 +7,10 @@
 //!   ‖F − σa₀ − ζaₙ − P_in·A_in‖_F.
 //! - [`Endpoints::Paper`]: P = F·A⁺ (eq. 4), then σ and ζ overwritten by the end samples.
 //!
-//! Either way one Householder QR of the m × k design matrix serves all d dims (they are the
-//! right-hand sides). The data is shifted by σ first: the Bernstein family sums to one, so the
+//! Either way one QR factorisation of the m × k design matrix serves all d dims (they are the
+//! right-hand sides): for pinned N-Bernstein fits up to δ = 400 the Krylov one, O(m·k)
+//! (`linalg::krylov_least_squares`, which checks itself), otherwise Householder,
+//! O(m·k²). The data is shifted by σ first: the Bernstein family sums to one, so the
 //! shift moves every point by σ exactly and keeps large offsets (1e9) from eating digits.
 //!
 //! The power basis has no endpoint interpolation; it is always fitted by plain least squares
@@ -18,7 +20,9 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::basis::{Basis, BasisKind};
-use crate::linalg::{LsWorkspace, solve_least_squares_combined};
+use crate::linalg::{
+    KrylovWorkspace, LsSolution, LsWorkspace, krylov_least_squares, solve_least_squares_combined,
+};
 use crate::{CoreError, Demonstration, Real, Result};
 
 /// How the end points σ and ζ are chosen.
@@ -225,7 +229,22 @@ pub struct Encoder {
     /// Per-sample squared residual norms (or, for the slope, Σ_i z_i(t − i/n)²).
     row_sq: Vec<Real>,
     ws: LsWorkspace,
+    /// The basis' walk ratios from the last evaluation (first sample, q per sample).
+    ratios: Option<(usize, Vec<Real>)>,
+    /// The Krylov solver's inputs: x per sample and the columns' log scales.
+    x: Vec<Real>,
+    log_scale: Vec<Real>,
+    krylov: KrylovWorkspace,
+    /// The Krylov path is never tried ([`Encoder::householder_only`]).
+    householder_only: bool,
+    /// Fits solved by the Krylov path and by Householder QR.
+    fits: (usize, usize),
 }
+
+/// The Krylov solver ([`krylov_least_squares`]) is tried up to this δ; above it the Gaussian
+/// factor spreads the walk's ratios over so many decades that Lanczos loses orthogonality (on
+/// LASA from δ ≈ 1000 at n = 40, 1600 at n = 20–30, 2500 at n = 10), and Householder serves.
+const KRYLOV_MAX_DELTA: Real = 400.0;
 
 /// What one least-squares fit produced, before error measures.
 struct Fit {
@@ -240,6 +259,20 @@ impl Encoder {
     /// A fresh encoder.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An encoder that fits by Householder QR only, never trying the Krylov path (for
+    /// comparisons; the results agree to rounding).
+    pub fn householder_only() -> Self {
+        Self {
+            householder_only: true,
+            ..Self::default()
+        }
+    }
+
+    /// How many fits so far went through the Krylov path and how many through Householder QR.
+    pub fn solver_counts(&self) -> (usize, usize) {
+        self.fits
     }
 
     /// Encodes `f` (d × m, finite) at normalised times `t_norm` (m values in [0, 1]).
@@ -433,7 +466,7 @@ impl Encoder {
     /// dim: what [`Encoder::fit`] and [`Encoder::measure`] read.
     fn prepare(&mut self, basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
         let (d, m) = f.shape();
-        basis.columns_into(t_norm, &mut self.cols)?;
+        self.ratios = basis.columns_and_ratios_into(t_norm, &mut self.cols)?;
         resize(&mut self.shifted, m, d);
         let fs = f.as_slice();
         let out = self.shifted.as_mut_slice();
@@ -498,7 +531,16 @@ impl Encoder {
                 residual_sq: Some(r),
             });
         }
-        let sol = solve_least_squares_combined(&mut self.combined, k, &mut self.ws);
+        let sol = match self.krylov_fit(basis, pinned, k, d) {
+            Some(sol) => {
+                self.fits.0 += 1;
+                sol
+            }
+            None => {
+                self.fits.1 += 1;
+                solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
+            }
+        };
         for c in 0..d {
             for i in 0..k {
                 shifted[(c, first + i)] = sol.x[(i, c)];
@@ -518,6 +560,64 @@ impl Encoder {
             points_shifted: shifted,
             residual_sq: Some(sol.residual_sq),
         })
+    }
+
+    /// The pinned inner points by [`krylov_least_squares`] where it applies (N-Bernstein or
+    /// Bernstein, δ ≤ [`KRYLOV_MAX_DELTA`], the column sweep served the grid, and no sample
+    /// outside the sweep or with a vanishing first inner column has inner values that count);
+    /// `None` sends the fit to Householder. Reads the right-hand sides from `combined`.
+    fn krylov_fit(
+        &mut self,
+        basis: &Basis,
+        pinned: bool,
+        k: usize,
+        d: usize,
+    ) -> Option<LsSolution> {
+        if self.householder_only
+            || !pinned
+            || k < 2
+            || basis.kind().delta().unwrap_or(0.0) > KRYLOV_MAX_DELTA
+        {
+            return None;
+        }
+        let log_ratio = basis.log_ratio();
+        let (j0, q) = self.ratios.as_ref()?;
+        let (j0, j1) = (*j0, j0 + q.len());
+        let m = self.cols.nrows();
+        if log_ratio.len() < k + 1 || q.is_empty() {
+            return None;
+        }
+        let cols = self.cols.as_slice();
+        let design = &cols[m..(k + 1) * m];
+        // Outside the sweep (t = 0, 1 and within ~1e-300 of them) the inner values must be
+        // negligible (the QR zeroes them too); inside, u = a₁ must not have underflowed.
+        let outside = (0..j0).chain(j1..m);
+        if outside
+            .clone()
+            .any(|j| design.chunks_exact(m).any(|c| c[j] >= 1e-150))
+        {
+            return None;
+        }
+        if design[j0..j1].iter().any(|&u| u < 1e-290) {
+            return None;
+        }
+        // a_{1+i} = a₁ ⊙ qⁱ·Π_{l=1..i} E_l; x = q/ρ with ρ the middle sample's q.
+        let rho = q[q.len() / 2];
+        let log_rho = rho.ln();
+        self.x.clear();
+        self.x.resize(m, 0.0);
+        for (x, &qj) in self.x[j0..j1].iter_mut().zip(q) {
+            *x = qj / rho;
+        }
+        self.log_scale.clear();
+        let mut s = 0.0;
+        self.log_scale.push(0.0);
+        for &l in &log_ratio[1..k] {
+            s += log_rho + l;
+            self.log_scale.push(s);
+        }
+        let rhs = &self.combined.as_slice()[k * m..(k + d) * m];
+        krylov_least_squares(design, &self.x, &self.log_scale, rhs, &mut self.krylov)
     }
 
     /// Error measures of the shifted points against the shifted data (the residual of
@@ -692,6 +792,66 @@ fn check_finite(what: &'static str, f: &DMatrix<Real>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Krylov path gives Householder's fit, on smooth, sharp and noisy curves, n = 3…60,
+    /// δ = 0.01…1000, m from 70 to 3000: the error to 1e-8 and the fitted curve to 1e-7 of the
+    /// data (measured: 4e-10 and 4e-12 up to n = 30; 1.7e-9 and 5.7e-9 at n = 45, where
+    /// cond(A) puts both methods' rounding there). It serves at least 9 in 10 of the fits with
+    /// n ≤ 30 and δ ≤ 400; above, and where its checks fail, Householder does.
+    #[test]
+    fn krylov_fits_equal_householder_fits() {
+        let mut curves = vec![
+            crate::synth::bench_turn(2, 1000),
+            crate::synth::bench_turn(3, 3000),
+            crate::synth::bench_turn(2, 70),
+        ];
+        let (t, mut noisy) = crate::synth::bench_turn(2, 500);
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        for v in noisy.iter_mut() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            *v += 0.01 * ((state >> 11) as Real / (1u64 << 53) as Real - 0.5);
+        }
+        curves.push((t, noisy));
+        let mut fast = Encoder::new();
+        let mut reference = Encoder::householder_only();
+        let (mut eligible, mut served) = (0, 0);
+        for (t, f) in &curves {
+            for &n in &[3usize, 5, 10, 20, 30, 45, 60] {
+                if t.len() < 2 * (n + 1) {
+                    continue;
+                }
+                for &delta in &[0.01, 0.3, 3.0, 30.0, 100.0, 250.0, 400.0, 1000.0] {
+                    let basis = Basis::nbernstein(n, delta).unwrap();
+                    let before = fast.solver_counts().0;
+                    let a = fast.encode(&basis, Endpoints::Pinned, t, f).unwrap();
+                    if n <= 30 && delta <= KRYLOV_MAX_DELTA {
+                        eligible += 1;
+                        served += fast.solver_counts().0 - before;
+                    }
+                    let b = reference.encode(&basis, Endpoints::Pinned, t, f).unwrap();
+                    let (ea, eb) = (a.error().l2, b.error().l2);
+                    let scale = f.norm();
+                    let curve = (a.decode(t).unwrap() - b.decode(t).unwrap()).norm();
+                    let m = t.len();
+                    assert!(
+                        (ea - eb).abs() <= 1e-8 * eb + 1e-13 * scale,
+                        "n={n} δ={delta} m={m}: error {ea} vs Householder {eb}"
+                    );
+                    assert!(
+                        curve <= 1e-7 * scale,
+                        "n={n} δ={delta} m={m}: curves differ by {curve} (data {scale})"
+                    );
+                }
+            }
+        }
+        assert!(
+            10 * served >= 9 * eligible,
+            "Krylov served {served} of {eligible} fits with n ≤ 30, δ ≤ 400"
+        );
+        assert_eq!(reference.solver_counts().0, 0);
+    }
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
     /// exact basis values, from Bernstein-like δ to δ = 1e5, where most entries lie below the

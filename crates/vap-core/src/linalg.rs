@@ -14,6 +14,17 @@
 //! which pick AVX2/FMA/AVX-512 kernels at run time on x86-64 (no target flags, plain code on
 //! wasm32). Rounding behaviour is that of Householder QR: backward stable, no squaring of the
 //! condition number.
+//!
+//! # Krylov (N-Bernstein, pinned)
+//!
+//! [`krylov_least_squares`] solves the same problem in O(m·k) for the N-Bernstein basis, whose
+//! columns are a Krylov sequence (each the previous times a per-sample ratio): Lanczos builds
+//! the orthonormal basis and R comes from its tridiagonal matrix. It checks its own result and
+//! declines when Lanczos has lost orthogonality or a column is nearly dependent; the encoder
+//! then uses Householder. On the 210 LASA demonstrations (n = 5…40, δ = 0.01…1000, 30 870
+//! fits, `vap-bench krylov`) it served 88 % of the fits with δ ≤ 400, and its errors differ
+//! from Householder's by at most 2.2e-7 relative (n = 40, both signs: the conditioning, not
+//! the method; below 1e-9 up to n = 30).
 
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 
@@ -289,6 +300,218 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
     } else {
         w.view_mut((row0, p1), (rows, nc)).gemm(-1.0, &v, &y2, 1.0);
     }
+}
+
+/// Reusable storage for [`krylov_least_squares`].
+#[derive(Debug, Default, Clone)]
+pub struct KrylovWorkspace {
+    q_prev: Vec<Real>,
+    q: Vec<Real>,
+    w: Vec<Real>,
+    /// The first two Lanczos vectors (the last one is checked against them).
+    q0: Vec<Real>,
+    q1: Vec<Real>,
+    /// Q·Qᵀ·B, m × r.
+    proj: Vec<Real>,
+    /// The residual B − M·X of the coefficients found, one column at a time.
+    e: Vec<Real>,
+    alpha: Vec<Real>,
+    beta: Vec<Real>,
+    /// Qᵀ·B, k × r (row-major by step).
+    gamma: Vec<Real>,
+    /// R̂, k × k column-major, each column scaled to unit norm.
+    r_hat: Vec<Real>,
+    lambda: Vec<Real>,
+}
+
+/// Least squares min_X ‖B − M·X‖_F for a Vandermonde-like design in O(m·k): column i of M
+/// (m × k, column-major) is u ⊙ xⁱ · e^{s_i} up to rounding, u its first column, x ≥ 0 a
+/// weight per row and s = `log_scale` (s₀ = 0). That is the N-Bernstein basis: its columns
+/// are consecutive ratios of one another (module docs of [`crate::basis`]).
+///
+/// The columns span the Krylov space of diag(x) from u, so Lanczos' three-term recurrence
+/// (the Stieltjes procedure for the discrete inner product; Reichel, "Fast QR decomposition
+/// of Vandermonde-like matrices and polynomial least squares approximation", SIAM J. Matrix
+/// Anal. Appl. 12, 1991) gives an orthonormal basis Q of the column space one vector at a
+/// time, with M = Q·R. R needs no products with M: column i+1 of R is the tridiagonal
+/// Lanczos matrix times column i. Then R·X = Qᵀ·B as in Householder QR. The work is ≈ 14
+/// flops per entry instead of Householder's 2k, and no k-column matrix is written.
+///
+/// Lanczos without reorthogonalisation is exact only while its vectors stay orthogonal, and
+/// the recurrence stands for M only where u does not underflow; so the result is checked and
+/// `None` returned (the caller falls back to Householder) unless: the last vector is
+/// orthogonal to the first two to 1e-10; R's diagonal spans less than 1e13 (no column is
+/// nearly dependent, where Householder's rank rule should decide); and the residual of the
+/// coefficients found, B − M·X with the given M, matches the projection's, B − Q·Qᵀ·B, to
+/// 1e-9 (so X reaches the Krylov space's optimum, and Q spans M's columns).
+pub(crate) fn krylov_least_squares(
+    design: &[Real],
+    x: &[Real],
+    log_scale: &[Real],
+    rhs: &[Real],
+    ws: &mut KrylovWorkspace,
+) -> Option<LsSolution> {
+    let m = x.len();
+    let k = log_scale.len();
+    if k < 2 || m < k || design.len() != m * k || !rhs.len().is_multiple_of(m) {
+        return None;
+    }
+    let r = rhs.len() / m;
+    let u = &design[..m];
+    let nu = norm2(u);
+    if !(nu.is_finite() && nu > 0.0) {
+        return None;
+    }
+    for buf in [&mut ws.q_prev, &mut ws.q, &mut ws.w, &mut ws.q0, &mut ws.q1] {
+        buf.clear();
+        buf.resize(m, 0.0);
+    }
+    ws.proj.clear();
+    ws.proj.resize(m * r, 0.0);
+    ws.gamma.clear();
+    ws.gamma.resize(k * r, 0.0);
+    ws.alpha.clear();
+    ws.beta.clear();
+    let inv = 1.0 / nu;
+    for (q, &v) in ws.q.iter_mut().zip(u) {
+        *q = v * inv;
+    }
+    let mut beta = 0.0;
+    for step in 0..k {
+        for (c, (b, p)) in rhs
+            .chunks_exact(m)
+            .zip(ws.proj.chunks_exact_mut(m))
+            .enumerate()
+        {
+            let g = dot(&ws.q, b);
+            ws.gamma[step * r + c] = g;
+            for (pj, &qj) in p.iter_mut().zip(&ws.q) {
+                *pj += g * qj;
+            }
+        }
+        if step == 0 {
+            ws.q0.copy_from_slice(&ws.q);
+        } else if step == 1 {
+            ws.q1.copy_from_slice(&ws.q);
+        }
+        if step + 1 == k {
+            break;
+        }
+        // w = x ⊙ q − β·q_prev − α·q, β′ = ‖w‖, q ← w/β′.
+        for ((w, &xj), (&qj, &pj)) in ws.w.iter_mut().zip(x).zip(ws.q.iter().zip(&ws.q_prev)) {
+            *w = xj * qj - beta * pj;
+        }
+        let a = dot(&ws.q, &ws.w);
+        for (w, &qj) in ws.w.iter_mut().zip(&ws.q) {
+            *w -= a * qj;
+        }
+        let b = norm2(&ws.w);
+        if !(b.is_finite() && b > 0.0 && a.is_finite()) {
+            return None;
+        }
+        ws.alpha.push(a);
+        ws.beta.push(b);
+        std::mem::swap(&mut ws.q_prev, &mut ws.q);
+        let inv = 1.0 / b;
+        for (q, &w) in ws.q.iter_mut().zip(&ws.w) {
+            *q = w * inv;
+        }
+        beta = b;
+    }
+    if k >= 3 && (dot(&ws.q, &ws.q0).abs() > 1e-10 || dot(&ws.q, &ws.q1).abs() > 1e-10) {
+        return None;
+    }
+    // R̂: column 0 = e₀, column i = J·(column i−1), normalised (J tridiagonal: α on the
+    // diagonal, β_p between p−1 and p); λ_i = ln of column i's scale in M = Q·R̂·diag(e^λ).
+    ws.r_hat.clear();
+    ws.r_hat.resize(k * k, 0.0);
+    ws.lambda.clear();
+    ws.r_hat[0] = 1.0;
+    let mut log_rho = 0.0;
+    ws.lambda.push(nu.ln() + log_scale[0]);
+    for i in 1..k {
+        let (prev, cur) = ws.r_hat.split_at_mut(i * k);
+        let prev = &prev[(i - 1) * k..];
+        let cur = &mut cur[..k];
+        for p in 0..=i {
+            let mut v = 0.0;
+            if p >= 1 {
+                v += ws.beta[p - 1] * prev[p - 1];
+            }
+            if p < i {
+                v += ws.alpha[p] * prev[p];
+                if p + 1 < i {
+                    v += ws.beta[p] * prev[p + 1];
+                }
+            }
+            cur[p] = v;
+        }
+        let rho = norm2(&cur[..=i]);
+        if !(rho.is_finite() && rho > 0.0) {
+            return None;
+        }
+        for v in &mut cur[..=i] {
+            *v /= rho;
+        }
+        log_rho += rho.ln();
+        ws.lambda.push(nu.ln() + log_scale[i] + log_rho);
+    }
+    let diag = |i: usize| ws.lambda[i] + ws.r_hat[i * k + i].abs().ln();
+    let (lo, hi) = (0..k).fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), i| {
+        let d = diag(i);
+        (lo.min(d), hi.max(d))
+    });
+    let spread = hi - lo;
+    if spread.is_nan() || spread > 13.0 * std::f64::consts::LN_10 {
+        return None;
+    }
+    // R̂·ĉ = γ, X_i = ĉ_i·e^{−λ_i}.
+    let mut sol = DMatrix::zeros(k, r);
+    for c in 0..r {
+        for i in (0..k).rev() {
+            let mut s = ws.gamma[i * r + c];
+            for l in i + 1..k {
+                s -= ws.r_hat[l * k + i] * sol[(l, c)];
+            }
+            sol[(i, c)] = s / ws.r_hat[i * k + i];
+        }
+        for i in 0..k {
+            sol[(i, c)] *= (-ws.lambda[i]).exp();
+        }
+    }
+    if !sol.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // The residual of these coefficients on the given M, against the projection's.
+    let (mut residual_sq, mut projected_sq, mut rhs_sq) = (0.0, 0.0, 0.0);
+    ws.e.clear();
+    ws.e.resize(m, 0.0);
+    for (c, (b, p)) in rhs.chunks_exact(m).zip(ws.proj.chunks_exact(m)).enumerate() {
+        ws.e.copy_from_slice(b);
+        for (i, col) in design.chunks_exact(m).enumerate() {
+            let xi = sol[(i, c)];
+            for (e, &v) in ws.e.iter_mut().zip(col) {
+                *e -= xi * v;
+            }
+        }
+        residual_sq += dot(&ws.e, &ws.e);
+        rhs_sq += dot(b, b);
+        projected_sq += b
+            .iter()
+            .zip(p)
+            .map(|(bj, pj)| (bj - pj) * (bj - pj))
+            .sum::<Real>();
+    }
+    let floor = 1e-26 * rhs_sq;
+    let mismatch = (residual_sq - projected_sq).abs();
+    if mismatch.is_nan() || mismatch > 1e-9 * projected_sq + floor {
+        return None;
+    }
+    Some(LsSolution {
+        x: sol,
+        residual_sq,
+        rank_deficient: 0,
+    })
 }
 
 /// Makes `buf` at least `len` long (never shrinks: the panels reuse it).

@@ -8,6 +8,7 @@
 //! vap-bench kernel                             fixed and automatic δ at m = 1000, n = 30, d = 2
 //! vap-bench sweep OUT.json                     fixed-δ time over m = 10³…10⁶ and n = 5…100
 //! vap-bench accuracy                           default δ search vs the SPEC §3 reference
+//! vap-bench krylov                             Krylov fits vs Householder fits on LASA
 //! ```
 //!
 //! `--threads 1` runs the demos one after the other on this thread; `--threads 0` (all cores)
@@ -166,6 +167,54 @@ fn fixed_time(n: usize, m: usize, budget: f64) -> f64 {
                 .expect("encodes"),
         );
     })
+}
+
+/// The encoder's Krylov path against Householder QR on every LASA demo at n = 5…40 and
+/// δ = 1e-2…1e3 (4 per decade): the largest relative difference of the
+/// errors, of the fitted curves (relative to the data), and the share of fits Krylov served.
+fn krylov(demos: &[Demonstration]) {
+    let rows: Vec<(Real, Real, usize, usize)> = demos
+        .par_iter()
+        .flat_map_iter(|demo| {
+            let t = demo.t_norm();
+            let f = demo.positions().clone();
+            let mut fast = Encoder::new();
+            let mut reference = Encoder::householder_only();
+            let mut out = Vec::new();
+            for n in [5usize, 10, 15, 20, 25, 30, 40] {
+                for k in 0..=20 {
+                    let delta = Real::powf(10.0, -2.0 + 0.25 * k as Real);
+                    let basis = Basis::nbernstein(n, delta).expect("basis");
+                    let before = fast.solver_counts().0;
+                    let a = fast.encode(&basis, Endpoints::Pinned, &t, &f).expect("fit");
+                    let served = fast.solver_counts().0 - before;
+                    let b = reference.encode(&basis, Endpoints::Pinned, &t, &f).expect("fit");
+                    let signed = (a.error().l2 - b.error().l2) / b.error().l2.max(1e-300);
+                    let err = signed.abs();
+                    let curve = (a.decode(&t).expect("decode") - b.decode(&t).expect("decode"))
+                        .norm()
+                        / f.norm();
+                    if std::env::var("VAP_BENCH_VERBOSE").is_ok() && (err > 1e-9 || curve > 1e-9) {
+                        eprintln!(
+                            "{} n={n} δ={delta:.3e}: error {signed:.1e}, curve {curve:.1e}, krylov {served}",
+                            demo.name()
+                        );
+                    }
+                    out.push((err, curve, served, usize::from(delta <= 400.0)));
+                }
+            }
+            out
+        })
+        .collect();
+    let worst_err = rows.iter().map(|r| r.0).fold(0.0, Real::max);
+    let worst_curve = rows.iter().map(|r| r.1).fold(0.0, Real::max);
+    let served: usize = rows.iter().map(|r| r.2).sum();
+    let eligible: usize = rows.iter().map(|r| r.3).sum();
+    println!(
+        "{{\"task\": \"krylov\", \"fits\": {}, \"eligible\": {eligible}, \"krylov\": {served}, \
+         \"worst_error_rel\": {worst_err:e}, \"worst_curve_rel\": {worst_curve:e}}}",
+        rows.len()
+    );
 }
 
 /// The default δ search against SPEC §3's reference (a 41-point log-grid on all samples plus
@@ -362,6 +411,7 @@ fn main() {
             print!("{json}");
         }
         "accuracy" => accuracy(&demos()),
+        "krylov" => krylov(&demos()),
         other => {
             eprintln!("vap-bench: unknown task {other}");
             std::process::exit(2);
