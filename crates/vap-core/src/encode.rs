@@ -8,7 +8,7 @@
 //! - [`Endpoints::Paper`]: P = F·A⁺ (eq. 4), then σ and ζ overwritten by the end samples.
 //!
 //! Either way one QR factorisation of the m × k design matrix serves all d dims (they are the
-//! right-hand sides): for pinned N-Bernstein fits up to δ = 400 the Krylov one, O(m·k)
+//! right-hand sides): for pinned N-Bernstein fits up to δ = 1000 the Krylov one, O(m·k)
 //! (`linalg::krylov_least_squares`, which checks itself), otherwise Householder,
 //! O(m·k²). The data is shifted by σ first: the Bernstein family sums to one, so the
 //! shift moves every point by σ exactly and keeps large offsets (1e9) from eating digits.
@@ -241,10 +241,11 @@ pub struct Encoder {
     fits: (usize, usize),
 }
 
-/// The Krylov solver ([`krylov_least_squares`]) is tried up to this δ; above it the Gaussian
-/// factor spreads the walk's ratios over so many decades that Lanczos loses orthogonality (on
-/// LASA from δ ≈ 1000 at n = 40, 1600 at n = 20–30, 2500 at n = 10), and Householder serves.
-const KRYLOV_MAX_DELTA: Real = 400.0;
+/// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
+/// ratios over so many decades that Lanczos loses orthogonality and its checks nearly always
+/// decline (on LASA it served 19 578 fits up to δ = 1000 and only 210 more with no limit), so
+/// Householder is used at once.
+pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 
 /// What one least-squares fit produced, before error measures.
 struct Fit {
@@ -496,13 +497,7 @@ impl Encoder {
         resize(&mut self.combined, m, k + d);
         {
             let cols = self.cols.as_slice();
-            let (design, rhs) = self.combined.as_mut_slice().split_at_mut(m * k);
-            // Values below 1e-150 (of a partition of unity) change no sum in f64, but their
-            // products are subnormal, and x86 takes a microcode assist for each: the QR at
-            // δ ≥ 1e4, where most entries are that small, ran 2.2× slower. Zero them.
-            for (d, &c) in design.iter_mut().zip(&cols[first * m..(first + k) * m]) {
-                *d = if c < 1e-150 { 0.0 } else { c };
-            }
+            let rhs = &mut self.combined.as_mut_slice()[m * k..];
             let last = &cols[n * m..(n + 1) * m];
             for (r, s) in rhs
                 .chunks_exact_mut(m)
@@ -538,6 +533,13 @@ impl Encoder {
             }
             None => {
                 self.fits.1 += 1;
+                // Values below 1e-150 (of a partition of unity) change no sum in f64, but
+                // their products are subnormal, and x86 takes a microcode assist for each: the
+                // QR at δ ≥ 1e4, where most entries are that small, ran 2.2× slower. Zero them.
+                let cols = &self.cols.as_slice()[first * m..(first + k) * m];
+                for (d, &c) in self.combined.as_mut_slice()[..m * k].iter_mut().zip(cols) {
+                    *d = if c < 1e-150 { 0.0 } else { c };
+                }
                 solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
             }
         };
@@ -794,10 +796,10 @@ mod tests {
     use super::*;
 
     /// The Krylov path gives Householder's fit, on smooth, sharp and noisy curves, n = 3…60,
-    /// δ = 0.01…1000, m from 70 to 3000: the error to 1e-8 and the fitted curve to 1e-7 of the
+    /// δ = 0.01…1e4, m from 70 to 3000: the error to 1e-8 and the fitted curve to 1e-7 of the
     /// data (measured: 4e-10 and 4e-12 up to n = 30; 1.7e-9 and 5.7e-9 at n = 45, where
     /// cond(A) puts both methods' rounding there). It serves at least 9 in 10 of the fits with
-    /// n ≤ 30 and δ ≤ 400; above, and where its checks fail, Householder does.
+    /// n ≤ 30 and δ ≤ 1000; above, and where its checks fail, Householder does.
     #[test]
     fn krylov_fits_equal_householder_fits() {
         let mut curves = vec![
@@ -822,7 +824,7 @@ mod tests {
                 if t.len() < 2 * (n + 1) {
                     continue;
                 }
-                for &delta in &[0.01, 0.3, 3.0, 30.0, 100.0, 250.0, 400.0, 1000.0] {
+                for &delta in &[0.01, 0.3, 3.0, 30.0, 100.0, 250.0, 400.0, 1000.0, 1e4] {
                     let basis = Basis::nbernstein(n, delta).unwrap();
                     let before = fast.solver_counts().0;
                     let a = fast.encode(&basis, Endpoints::Pinned, t, f).unwrap();
@@ -848,7 +850,7 @@ mod tests {
         }
         assert!(
             10 * served >= 9 * eligible,
-            "Krylov served {served} of {eligible} fits with n ≤ 30, δ ≤ 400"
+            "Krylov served {served} of {eligible} fits with n ≤ 30, δ ≤ {KRYLOV_MAX_DELTA}"
         );
         assert_eq!(reference.solver_counts().0, 0);
     }

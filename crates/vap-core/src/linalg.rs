@@ -21,10 +21,11 @@
 //! columns are a Krylov sequence (each the previous times a per-sample ratio): Lanczos builds
 //! the orthonormal basis and R comes from its tridiagonal matrix. It checks its own result and
 //! declines when Lanczos has lost orthogonality or a column is nearly dependent; the encoder
-//! then uses Householder. On the 210 LASA demonstrations (n = 5…40, δ = 0.01…1000, 30 870
-//! fits, `vap-bench krylov`) it served 88 % of the fits with δ ≤ 400, and its errors differ
-//! from Householder's by at most 2.2e-7 relative (n = 40, both signs: the conditioning, not
-//! the method; below 1e-9 up to n = 30).
+//! then uses Householder. On the 210 LASA demonstrations (n = 5…40, 21 values of δ from 1e-2
+//! to 1e5, 30 870 fits, `vap-bench krylov`) it served 19 578 of the 22 050 fits with
+//! δ ≤ 1000 (89 %). Its errors and fitted curves differ from Householder's by less than 1e-9
+//! (relative) up to n = 30, and by at most 1.9e-7 and 3.9e-8 at n = 40, in both directions:
+//! there cond(A) puts both methods' rounding at that level.
 
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 

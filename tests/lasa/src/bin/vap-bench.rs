@@ -21,6 +21,7 @@ use std::time::Instant;
 use vap_core::basis::Basis;
 use vap_core::delta::{DeltaSearch, encode_auto, search_delta};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
+use vap_core::encode::KRYLOV_MAX_DELTA;
 use vap_core::encode::{Encoder, Endpoints};
 use vap_core::{Demonstration, Real};
 
@@ -170,7 +171,7 @@ fn fixed_time(n: usize, m: usize, budget: f64) -> f64 {
 }
 
 /// The encoder's Krylov path against Householder QR on every LASA demo at n = 5…40 and
-/// δ = 1e-2…1e3 (4 per decade): the largest relative difference of the
+/// δ = 1e-2…1e5 (21 values): the largest relative difference of the
 /// errors, of the fitted curves (relative to the data), and the share of fits Krylov served.
 fn krylov(demos: &[Demonstration]) {
     let rows: Vec<(Real, Real, usize, usize)> = demos
@@ -183,7 +184,7 @@ fn krylov(demos: &[Demonstration]) {
             let mut out = Vec::new();
             for n in [5usize, 10, 15, 20, 25, 30, 40] {
                 for k in 0..=20 {
-                    let delta = Real::powf(10.0, -2.0 + 0.25 * k as Real);
+                    let delta = Real::powf(10.0, -2.0 + 0.35 * k as Real);
                     let basis = Basis::nbernstein(n, delta).expect("basis");
                     let before = fast.solver_counts().0;
                     let a = fast.encode(&basis, Endpoints::Pinned, &t, &f).expect("fit");
@@ -200,7 +201,7 @@ fn krylov(demos: &[Demonstration]) {
                             demo.name()
                         );
                     }
-                    out.push((err, curve, served, usize::from(delta <= 400.0)));
+                    out.push((err, curve, served, usize::from(delta <= KRYLOV_MAX_DELTA)));
                 }
             }
             out
@@ -278,8 +279,17 @@ fn accuracy(demos: &[Demonstration]) {
         .map(|&(n, demo)| {
             let t = demo.t_norm();
             let f = demo.positions();
+            // The reference fits by Householder only, so the Krylov path is checked too.
             let mut enc = Encoder::new();
-            let r = search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &reference).expect("ref");
+            let r = search_delta(
+                &mut Encoder::householder_only(),
+                n,
+                Endpoints::Pinned,
+                &t,
+                f,
+                &reference,
+            )
+            .expect("ref");
             let d = search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &trial).expect("default");
             let worse = d.l2 / r.l2 - 1.0;
             let miss = d.l2 > r.l2 * (1.0 + 1e-6) + 1e-12 * f.norm();
