@@ -114,6 +114,12 @@ def main():
     qr_madds = sum(2 * (m - c) * (n - 1 + 2 - c) for c in range(n - 1))
     k["fixed_qr_madds"] = qr_madds
     k["fixed_madd_per_s"] = qr_madds / k["fixed_s"]
+    # The fit itself runs the Krylov path (vap_core::linalg::krylov_least_squares): per sample
+    # and Lanczos step ≈ 6 multiply-adds plus 2 per dim (projection and its update), and the
+    # residual check d per column: ≈ m(n − 1)(6 + 3d) in all.
+    krylov_madds = m * (n - 1) * (6 + 3 * 2)
+    k["fixed_krylov_madds"] = krylov_madds
+    k["fixed_krylov_madd_per_s"] = krylov_madds / k["fixed_s"]
     result = {
         "machine": {"nproc": os.cpu_count(), "cpu": cpu_model(), "load_avg": os.getloadavg()},
         "scalar_madd_per_s": fma,
@@ -137,8 +143,11 @@ def main():
     )
     print(
         f"throughput: {k['fixed_samples_x_basis_per_s']:.3e} samples×basis/s fixed δ "
-        f"({k['basis_samples_x_basis_per_s']:.3e} basis alone); QR {k['fixed_madd_per_s']:.3e} madd/s "
-        f"vs scalar f64 multiply-add rate {fma:.3e}/s ({k['fixed_madd_per_s'] / fma:.2f}×)"
+        f"({k['basis_samples_x_basis_per_s']:.3e} basis alone); scalar f64 multiply-add rate "
+        f"{fma:.3e}/s; a Householder QR's {qr_madds / 1e6:.2f} M madd in the fixed-δ time: "
+        f"{k['fixed_madd_per_s']:.3e}/s ({k['fixed_madd_per_s'] / fma:.2f}× scalar); the Krylov "
+        f"fit's own {krylov_madds / 1e6:.2f} M: {k['fixed_krylov_madd_per_s']:.3e}/s "
+        f"({k['fixed_krylov_madd_per_s'] / fma:.2f}×)"
     )
 
 
