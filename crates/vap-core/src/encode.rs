@@ -239,6 +239,8 @@ pub struct Encoder {
     householder_only: bool,
     /// Fits solved by the Krylov path and by Householder QR.
     fits: (usize, usize),
+    /// The last fit was the Krylov one (its residual is in `krylov`).
+    last_fit_krylov: bool,
 }
 
 /// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
@@ -406,10 +408,17 @@ impl Encoder {
         let n = basis.order();
         let d = f.nrows();
         let points = &fit.points_shifted;
-        // One pass over the columns: the residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ, and
-        // G_j = Σ_i z_ij (t_j − i/n)² (= −2ḡ).
+        // One pass over the columns: the residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ (unless the
+        // Krylov fit left it), and G_j = Σ_i z_ij (t_j − i/n)² (= −2ḡ).
         resize(&mut self.residual, m, d);
-        self.residual.copy_from(&self.shifted);
+        let have_residual = self.last_fit_krylov;
+        if have_residual {
+            self.residual
+                .as_mut_slice()
+                .copy_from_slice(&self.krylov.residual()[..m * d]);
+        } else {
+            self.residual.copy_from(&self.shifted);
+        }
         self.row_sq.clear();
         self.row_sq.resize(m, 0.0);
         let cols = self.cols.as_slice();
@@ -418,6 +427,9 @@ impl Encoder {
             for ((g, &z), &t) in self.row_sq.iter_mut().zip(col).zip(t_norm) {
                 let u = t - c;
                 *g += z * u * u;
+            }
+            if have_residual {
+                continue;
             }
             for (dim, res) in self.residual.as_mut_slice().chunks_exact_mut(m).enumerate() {
                 let p = points[(dim, i)];
@@ -489,6 +501,7 @@ impl Encoder {
     ) -> Result<Fit> {
         let (d, m) = f.shape();
         let n = basis.order();
+        self.last_fit_krylov = false;
         self.prepare(basis, t_norm, f)?;
         let power = matches!(basis.kind(), BasisKind::Power);
         let pinned = endpoints == Endpoints::Pinned && !power;
@@ -526,7 +539,9 @@ impl Encoder {
                 residual_sq: Some(r),
             });
         }
-        let sol = match self.krylov_fit(basis, pinned, k, d) {
+        let krylov = self.krylov_fit(basis, pinned, k, d);
+        self.last_fit_krylov = krylov.is_some();
+        let sol = match krylov {
             Some(sol) => {
                 self.fits.0 += 1;
                 sol

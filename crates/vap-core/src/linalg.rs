@@ -13,7 +13,8 @@
 //! C ← C − V·(Tᵀ·(Vᵀ·C)): two matrix products, which nalgebra hands to `matrixmultiply` and
 //! which pick AVX2/FMA/AVX-512 kernels at run time on x86-64 (no target flags, plain code on
 //! wasm32). Rounding behaviour is that of Householder QR: backward stable, no squaring of the
-//! condition number.
+//! condition number. Rows below a panel's profile (where it and every column before it are
+//! zero) are left out of its reflectors: at large δ the N-Bernstein design is nearly banded.
 //!
 //! # Krylov (N-Bernstein, pinned)
 //!
@@ -59,6 +60,8 @@ pub struct LsWorkspace {
     dependent: Vec<bool>,
     /// The row where reflector c starts (the number of independent columns before c).
     prow: Vec<usize>,
+    /// The row below which columns ..=c are zero (and stay zero).
+    limit: Vec<usize>,
 }
 
 /// The solution of min_X ‖B − M·X‖_F.
@@ -120,6 +123,17 @@ pub fn solve_least_squares_combined(
     ws.dependent.resize(k, true);
     ws.prow.clear();
     ws.prow.resize(k, m);
+    // The profile: no reflector of columns ..=c reaches below row limit[c] (the last nonzero
+    // row of those columns), since a reflector only mixes rows where its column or an earlier
+    // one was nonzero. Bases at large δ are nearly banded, and with entries below 1e-150
+    // zeroed the reflectors there span a fraction of the rows.
+    ws.limit.clear();
+    let mut lim = 0;
+    for col in w.as_slice()[..m * k].chunks_exact(m) {
+        let last = col.iter().rposition(|&v| v != 0.0).map_or(0, |j| j + 1);
+        lim = lim.max(last);
+        ws.limit.push(lim);
+    }
     let mut max_norm: Real = 0.0;
     let mut rank = 0;
     let mut p0 = 0;
@@ -184,7 +198,8 @@ fn factor_panel(
             break;
         }
         let (head, tail) = a.split_at_mut((c + 1) * m);
-        let col = &mut head[c * m + row..];
+        let lim = ws.limit[c].max(row);
+        let col = &mut head[c * m + row..c * m + lim];
         let norm = norm2(col);
         *max_norm = max_norm.max(norm);
         if norm <= 1e-13 * *max_norm || norm == 0.0 {
@@ -208,12 +223,16 @@ fn factor_panel(
 /// right of it: C ← (I − V T Vᵀ)ᵀ C = C − V·(Tᵀ·(Vᵀ·C)).
 fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mut LsWorkspace) {
     let (m, total) = w.shape();
-    let (b, rows, nc) = (p1 - p0, m - row0, total - p1);
+    // Rows from limit[p1 − 1] down are zero in every reflector of the panel.
+    let (b, rows, nc) = (p1 - p0, ws.limit[p1 - 1].max(row0) - row0, total - p1);
+    if rows == 0 {
+        return;
+    }
     // V with explicit zeros above each reflector's first entry, and its transpose.
     grow(&mut ws.v, rows * b);
     grow(&mut ws.vt, rows * b);
     for c in 0..b {
-        let src = &w.as_slice()[(p0 + c) * m + row0..(p0 + c + 1) * m];
+        let src = &w.as_slice()[(p0 + c) * m + row0..(p0 + c) * m + row0 + rows];
         let dst = &mut ws.v[c * rows..(c + 1) * rows];
         if ws.dependent[p0 + c] {
             dst.fill(0.0);
@@ -303,6 +322,13 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
     }
 }
 
+impl KrylovWorkspace {
+    /// B − M·X of the last solve that succeeded, m × r column-major.
+    pub(crate) fn residual(&self) -> &[Real] {
+        &self.e
+    }
+}
+
 /// Reusable storage for [`krylov_least_squares`].
 #[derive(Debug, Default, Clone)]
 pub struct KrylovWorkspace {
@@ -314,7 +340,7 @@ pub struct KrylovWorkspace {
     q1: Vec<Real>,
     /// Q·Qᵀ·B, m × r.
     proj: Vec<Real>,
-    /// The residual B − M·X of the coefficients found, one column at a time.
+    /// The residual B − M·X of the coefficients found, m × r.
     e: Vec<Real>,
     alpha: Vec<Real>,
     beta: Vec<Real>,
@@ -486,16 +512,21 @@ pub(crate) fn krylov_least_squares(
     // The residual of these coefficients on the given M, against the projection's.
     let (mut residual_sq, mut projected_sq, mut rhs_sq) = (0.0, 0.0, 0.0);
     ws.e.clear();
-    ws.e.resize(m, 0.0);
-    for (c, (b, p)) in rhs.chunks_exact(m).zip(ws.proj.chunks_exact(m)).enumerate() {
-        ws.e.copy_from_slice(b);
+    ws.e.resize(m * r, 0.0);
+    for (c, ((b, p), e)) in rhs
+        .chunks_exact(m)
+        .zip(ws.proj.chunks_exact(m))
+        .zip(ws.e.chunks_exact_mut(m))
+        .enumerate()
+    {
+        e.copy_from_slice(b);
         for (i, col) in design.chunks_exact(m).enumerate() {
             let xi = sol[(i, c)];
-            for (e, &v) in ws.e.iter_mut().zip(col) {
-                *e -= xi * v;
+            for (ej, &v) in e.iter_mut().zip(col) {
+                *ej -= xi * v;
             }
         }
-        residual_sq += dot(&ws.e, &ws.e);
+        residual_sq += dot(e, e);
         rhs_sq += dot(b, b);
         projected_sq += b
             .iter()
@@ -539,7 +570,7 @@ fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {
 fn reflect_many(v: &[Real], cols: &mut [Real], m: usize, row: usize, beta: Real) {
     const MAX: usize = PANEL - 1;
     let count = cols.len() / m;
-    debug_assert!(count <= MAX && v.len() == m - row);
+    debug_assert!(count <= MAX && v.len() <= m - row);
     if count == 0 {
         return;
     }
@@ -695,6 +726,38 @@ mod tests {
                 g.amax() < 1e-10 * b0.amax() * m0.amax() * m as Real,
                 "gradient {}",
                 g.amax()
+            );
+        }
+    }
+
+    /// A banded design (each column zero outside a window that moves down with the column,
+    /// like N-Bernstein at large δ once tiny entries are zeroed): the QR that skips the zero
+    /// rows below each panel's profile solves it as nalgebra's dense QR does, with dependent
+    /// and all-zero columns among them.
+    #[test]
+    fn banded_solve_skips_zero_rows_and_matches_dense_qr() {
+        for &(m, k, r, w) in &[(300usize, 29usize, 2usize, 30usize), (120, 20, 3, 12)] {
+            let m0 = DMatrix::from_fn(m, k, |j, i| {
+                let centre = (i * m) / k;
+                if j + w < centre || j > centre + w || i == k / 2 {
+                    0.0
+                } else {
+                    1.0 + ((i * 7 + j * 3) as Real * 0.11).sin()
+                }
+            });
+            let b0 = DMatrix::from_fn(m, r, |j, c| ((j * (c + 3)) as Real * 0.23).cos());
+            let (mut mm, mut b) = (m0.clone(), b0.clone());
+            let sol = solve_least_squares(&mut mm, &mut b, &mut LsWorkspace::default());
+            assert_eq!(sol.rank_deficient, 1, "the all-zero column is dependent");
+            let res = &b0 - &m0 * &sol.x;
+            let direct = res.norm_squared();
+            let svd = m0.clone().svd(true, true).solve(&b0, 1e-12).unwrap();
+            let best = (&b0 - &m0 * svd).norm_squared();
+            assert!(
+                (direct - best).abs() <= 1e-10 * best
+                    && (sol.residual_sq - best).abs() <= 1e-10 * best,
+                "m={m} k={k}: residual {direct} (reported {}) vs SVD {best}",
+                sol.residual_sq
             );
         }
     }
