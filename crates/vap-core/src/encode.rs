@@ -548,12 +548,14 @@ impl Encoder {
             }
             None => {
                 self.fits.1 += 1;
-                // Values below 1e-150 (of a partition of unity) change no sum in f64, but
-                // their products are subnormal, and x86 takes a microcode assist for each: the
-                // QR at δ ≥ 1e4, where most entries are that small, ran 2.2× slower. Zero them.
+                // Entries below 1e-20 (of a partition of unity) perturb A by far less than
+                // the QR's own rounding (‖ΔA‖ ≤ 1e-20·√(mk) against ε‖A‖), but zeroed they cost
+                // nothing: their products are no longer subnormal (x86 takes a microcode assist
+                // for each; fits at δ ≥ 1e4 ran 2.2× slower), and at large δ the design turns
+                // banded, whose zero rows the QR skips.
                 let cols = &self.cols.as_slice()[first * m..(first + k) * m];
                 for (d, &c) in self.combined.as_mut_slice()[..m * k].iter_mut().zip(cols) {
-                    *d = if c < 1e-150 { 0.0 } else { c };
+                    *d = if c < 1e-20 { 0.0 } else { c };
                 }
                 solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
             }
@@ -611,7 +613,7 @@ impl Encoder {
         let outside = (0..j0).chain(j1..m);
         if outside
             .clone()
-            .any(|j| design.chunks_exact(m).any(|c| c[j] >= 1e-150))
+            .any(|j| design.chunks_exact(m).any(|c| c[j] >= 1e-20))
         {
             return None;
         }
@@ -872,7 +874,7 @@ mod tests {
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
     /// exact basis values, from Bernstein-like δ to δ = 1e5, where most entries lie below the
-    /// 1e-150 that the QR's copy zeroes.
+    /// 1e-20 that the QR's copy zeroes.
     #[test]
     fn pinned_error_matches_svd_least_squares_at_every_delta() {
         let (t, f) = crate::synth::bench_turn(2, 400);
@@ -882,7 +884,7 @@ mod tests {
         for &delta in &[0.1, 100.0, 1e4, 1e5] {
             let basis = Basis::nbernstein(n, delta).unwrap();
             let cols = basis.columns(&t).unwrap();
-            let tiny = cols.iter().filter(|&&v| v > 0.0 && v < 1e-150).count();
+            let tiny = cols.iter().filter(|&&v| v > 0.0 && v < 1e-20).count();
             let design = cols.columns(1, n - 1).into_owned();
             let rhs = DMatrix::from_fn(m, d, |j, c| {
                 f[(c, j)] - f[(c, 0)] - cols[(j, n)] * (f[(c, m - 1)] - f[(c, 0)])
@@ -892,7 +894,7 @@ mod tests {
             let l2 = enc.l2_error(&basis, Endpoints::Pinned, &t, &f).unwrap();
             assert!(
                 (l2 - svd_l2).abs() <= 1e-9 * svd_l2,
-                "δ = {delta} ({tiny} entries below 1e-150): QR {l2} vs SVD {svd_l2}"
+                "δ = {delta} ({tiny} entries below 1e-20): QR {l2} vs SVD {svd_l2}"
             );
             if delta >= 1e4 {
                 assert!(tiny > m, "δ = {delta}: only {tiny} tiny entries");

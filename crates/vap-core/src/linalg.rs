@@ -125,7 +125,7 @@ pub fn solve_least_squares_combined(
     ws.prow.resize(k, m);
     // The profile: no reflector of columns ..=c reaches below row limit[c] (the last nonzero
     // row of those columns), since a reflector only mixes rows where its column or an earlier
-    // one was nonzero. Bases at large δ are nearly banded, and with entries below 1e-150
+    // one was nonzero. Bases at large δ are nearly banded, and with entries below 1e-20
     // zeroed the reflectors there span a fraction of the rows.
     ws.limit.clear();
     let mut lim = 0;
