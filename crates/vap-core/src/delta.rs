@@ -182,8 +182,8 @@ fn search_delta_fitted(
     if opts.slopes && endpoints == Endpoints::Pinned {
         return search_slopes(encoder, order, t_norm, f, opts);
     }
-    let grid = opts.grid.max(3);
-    let (a, b) = (opts.lo.log10(), opts.hi.log10());
+    let (_, _, xs) = log_grid(opts);
+    let grid = xs.len();
     let mut evaluated = Vec::with_capacity(grid + opts.refine_minima * opts.max_refine_evals);
     let mut coarse = Vec::new();
     // The points of every full-data evaluation, parallel to `evaluated`.
@@ -206,9 +206,6 @@ fn search_delta_fitted(
         }
         Ok(e)
     };
-    let xs: Vec<Real> = (0..grid)
-        .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
-        .collect();
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
     // One evaluation on the grid's data (the subsample, or all samples).
@@ -311,6 +308,16 @@ fn search_delta_fitted(
         }
     }
     Ok(result(best, evaluated, coarse, fitted))
+}
+
+/// The coarse grid: log₁₀ of the range's ends and `grid` (≥ 3) evenly spaced points between.
+fn log_grid(opts: &DeltaSearch) -> (Real, Real, Vec<Real>) {
+    let grid = opts.grid.max(3);
+    let (a, b) = (opts.lo.log10(), opts.hi.log10());
+    let xs = (0..grid)
+        .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
+        .collect();
+    (a, b, xs)
 }
 
 /// The result for the best point (x, l2) and the points fitted there, looked up among the
@@ -546,8 +553,8 @@ fn search_slopes(
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
 ) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
-    let grid = opts.grid.max(3);
-    let (a, b) = (opts.lo.log10(), opts.hi.log10());
+    let (a, b, xs) = log_grid(opts);
+    let grid = xs.len();
     let mut evaluated = Vec::with_capacity(opts.refine_minima * (opts.polish_evals + 1));
     let mut coarse = Vec::new();
     let mut fitted: Vec<DMatrix<Real>> = Vec::new();
@@ -569,9 +576,6 @@ fn search_slopes(
         }
         Ok(Probe { x, f: e, s })
     };
-    let xs: Vec<Real> = (0..grid)
-        .map(|i| a + (b - a) * i as Real / (grid - 1) as Real)
-        .collect();
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
     let mut grid_eval = |x: Real| match &sub {
