@@ -20,6 +20,9 @@ fn main() {
     let (t, f) = demo(2, m);
     let basis = Basis::nbernstein(30, delta).expect("basis");
     let mut enc = Encoder::new();
+    let search = |enc: &mut Encoder| {
+        search_delta(enc, 30, Endpoints::Pinned, &t, &f, &DeltaSearch::default()).expect("search")
+    };
     let start = std::time::Instant::now();
     for _ in 0..iters {
         match case {
@@ -27,15 +30,7 @@ fn main() {
                 black_box(basis.columns(black_box(&t)).expect("eval"));
             }
             "count" => {
-                let r = search_delta(
-                    &mut enc,
-                    30,
-                    Endpoints::Pinned,
-                    &t,
-                    &f,
-                    &DeltaSearch::default(),
-                )
-                .expect("search");
+                let r = search(&mut enc);
                 println!(
                     "{} full + {} coarse, δ = {}",
                     r.evaluated.len(),
@@ -48,17 +43,7 @@ fn main() {
                 black_box(enc.l2_error_and_slope(&basis, &t, &f).expect("slope"));
             }
             "auto" => {
-                black_box(
-                    search_delta(
-                        &mut enc,
-                        30,
-                        Endpoints::Pinned,
-                        &t,
-                        &f,
-                        &DeltaSearch::default(),
-                    )
-                    .expect("search"),
-                );
+                black_box(search(&mut enc));
             }
             _ => {
                 black_box(enc.encode(&basis, Endpoints::Pinned, &t, &f).expect("enc"));

@@ -198,13 +198,7 @@ fn search_delta_fitted(
         let delta = Real::powf(10.0, x);
         let (e, points) =
             encoder.l2_error_with_points(&Basis::nbernstein(order, delta)?, endpoints, t, f)?;
-        // A non-finite error (cannot happen on checked data) must never win.
-        let e = if e.is_finite() { e } else { Real::INFINITY };
-        log.push((delta, e));
-        if let Some(keep) = keep {
-            keep.push(points);
-        }
-        Ok(e)
+        Ok(record(delta, e, points, log, keep))
     };
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
@@ -308,6 +302,23 @@ fn search_delta_fitted(
         }
     }
     Ok(result(best, evaluated, coarse, fitted))
+}
+
+/// Logs one evaluation (δ, ‖E‖) and, for a full-data one, keeps its points; returns the error,
+/// ∞ if it is not finite (cannot happen on checked data, and must never win).
+fn record(
+    delta: Real,
+    e: Real,
+    points: DMatrix<Real>,
+    log: &mut Vec<(Real, Real)>,
+    keep: Option<&mut Vec<DMatrix<Real>>>,
+) -> Real {
+    let e = if e.is_finite() { e } else { Real::INFINITY };
+    log.push((delta, e));
+    if let Some(keep) = keep {
+        keep.push(points);
+    }
+    e
 }
 
 /// The coarse grid: log₁₀ of the range's ends and `grid` (≥ 3) evenly spaced points between.
@@ -568,13 +579,11 @@ fn search_slopes(
         let delta = Real::powf(10.0, x);
         let (e, s, points) =
             encoder.l2_slope_with_points(&Basis::nbernstein(order, delta)?, t, f)?;
-        // A non-finite error (cannot happen on checked data) must never win.
-        let e = if e.is_finite() { e } else { Real::INFINITY };
-        log.push((delta, e));
-        if let Some(keep) = keep {
-            keep.push(points);
-        }
-        Ok(Probe { x, f: e, s })
+        Ok(Probe {
+            x,
+            f: record(delta, e, points, log, keep),
+            s,
+        })
     };
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
