@@ -32,10 +32,11 @@ fn main() {
             "count" => {
                 let r = search(&mut enc);
                 println!(
-                    "{} full + {} coarse, δ = {}",
+                    "{} full + {} coarse, δ = {}, solvers (krylov, householder) {:?}",
                     r.evaluated.len(),
                     r.coarse.len(),
-                    r.delta
+                    r.delta,
+                    enc.solver_counts()
                 );
                 return;
             }

@@ -327,6 +327,8 @@ impl Basis {
             *f = j;
         }
         let flush = |v: Real| if v < TINY { 0.0 } else { v };
+        // The normaliser Σ_i z̃_i, summed as the values are made (1 for each sample's top).
+        let mut sum = vec![1.0; len];
         // Upwards: column i holds 1 where top = i and E_{i−1}·q times column i−1 where top < i.
         for i in 0..=n {
             let (before, rest) = data.split_at_mut(i * m);
@@ -335,27 +337,34 @@ impl Basis {
             if i > 0 {
                 let prev = &before[(i - 1) * m + j0..(i - 1) * m + j0 + len];
                 let e = self.ratio[i - 1];
-                for ((o, &p), &qj) in col[..lo].iter_mut().zip(&prev[..lo]).zip(&q[..lo]) {
-                    *o = flush(p * (e * qj));
+                for (((o, s), &p), &qj) in col[..lo]
+                    .iter_mut()
+                    .zip(&mut sum[..lo])
+                    .zip(&prev[..lo])
+                    .zip(&q[..lo])
+                {
+                    let v = flush(p * (e * qj));
+                    *o = v;
+                    *s += v;
                 }
             }
             col[lo..hi].fill(1.0);
         }
-        // Downwards: where top > i, column i is column i+1 over E_i·q; then the normaliser.
-        let mut sum = vec![0.0; len];
-        for (s, &v) in sum.iter_mut().zip(&data[n * m + j0..n * m + j0 + len]) {
-            *s = v;
-        }
+        // Downwards: where top > i, column i is column i+1 over E_i·q.
         for i in (0..n).rev() {
             let (head, next) = data.split_at_mut((i + 1) * m);
             let col = &mut head[i * m + j0..i * m + j0 + len];
             let next = &next[j0..j0 + len];
             let lo = first[i + 1];
             let e = self.ratio_inv[i];
-            for ((o, &p), &qj) in col[lo..].iter_mut().zip(&next[lo..]).zip(&qi[lo..]) {
-                *o = flush(p * (e * qj));
-            }
-            for (s, &v) in sum.iter_mut().zip(col.iter()) {
+            for (((o, s), &p), &qj) in col[lo..]
+                .iter_mut()
+                .zip(&mut sum[lo..])
+                .zip(&next[lo..])
+                .zip(&qi[lo..])
+            {
+                let v = flush(p * (e * qj));
+                *o = v;
                 *s += v;
             }
         }

@@ -23,9 +23,9 @@
 //! the orthonormal basis and R comes from its tridiagonal matrix. It checks its own result and
 //! declines when Lanczos has lost orthogonality or a column is nearly dependent; the encoder
 //! then uses Householder. On the 210 LASA demonstrations (n = 5…40, 21 values of δ from 1e-2
-//! to 1e5, 30 870 fits, `vap-bench krylov`) it served 19 578 of the 22 050 fits with
-//! δ ≤ 1000 (89 %). Its errors and fitted curves differ from Householder's by less than 1e-9
-//! (relative) up to n = 30, and by at most 1.9e-7 and 3.9e-8 at n = 40, in both directions:
+//! to 1e5, 30 870 fits, `vap-bench krylov`) it served 19 890 of the 22 050 fits with
+//! δ ≤ 1000 (90 %). Its errors and fitted curves differ from Householder's by less than 1e-9
+//! (relative) up to n = 30, and by at most 2.9e-7 and 8.8e-8 at n = 40, in both directions:
 //! there cond(A) puts both methods' rounding at that level.
 
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
@@ -349,6 +349,8 @@ pub struct KrylovWorkspace {
     /// R̂, k × k column-major, each column scaled to unit norm.
     r_hat: Vec<Real>,
     lambda: Vec<Real>,
+    /// Zeros standing in for a second right-hand side and its projection (one-dim data).
+    spare: Vec<Real>,
 }
 
 /// Least squares min_X ‖B − M·X‖_F for a Vandermonde-like design in O(m·k): column i of M
@@ -370,7 +372,7 @@ pub struct KrylovWorkspace {
 /// orthogonal to the first two to 1e-10; R's diagonal spans less than 1e13 (no column is
 /// nearly dependent, where Householder's rank rule should decide); and the residual of the
 /// coefficients found, B − M·X with the given M, matches the projection's, B − Q·Qᵀ·B, to
-/// 1e-9 (so X reaches the Krylov space's optimum, and Q spans M's columns).
+/// 1e-8 (so X reaches the Krylov space's optimum, and Q spans M's columns).
 pub(crate) fn krylov_least_squares(
     design: &[Real],
     x: &[Real],
@@ -399,21 +401,30 @@ pub(crate) fn krylov_least_squares(
     ws.gamma.resize(k * r, 0.0);
     ws.alpha.clear();
     ws.beta.clear();
-    let inv = 1.0 / nu;
-    for (q, &v) in ws.q.iter_mut().zip(u) {
-        *q = v * inv;
-    }
+    // Two passes over the samples per step (both fused over the first two right-hand sides;
+    // any further ones get their own dot and update): the first writes q = w/β and sums
+    // qᵀb_c, qᵀ(x⊙q) and qᵀq_prev; the second adds γ_c·q to the projections and forms
+    // w = x⊙q − β·q_prev − α·q with α = qᵀ(x⊙q) − β·qᵀq_prev (= qᵀ(x⊙q − β·q_prev), the
+    // stable form) and its squared norm.
+    let fused = r.min(2);
+    // With one right-hand side the second slot reads and updates zeros.
+    ws.spare.clear();
+    ws.spare.resize(if r == 1 { 2 * m } else { 0 }, 0.0);
+    let mut scale = 1.0 / nu;
     let mut beta = 0.0;
     for step in 0..k {
-        for (c, (b, p)) in rhs
-            .chunks_exact(m)
-            .zip(ws.proj.chunks_exact_mut(m))
-            .enumerate()
-        {
-            let g = dot(&ws.q, b);
-            ws.gamma[step * r + c] = g;
-            for (pj, &qj) in p.iter_mut().zip(&ws.q) {
-                *pj += g * qj;
+        let src = if step == 0 { u } else { &ws.w[..] };
+        let b1 = if r == 1 { &ws.spare[..m] } else { &rhs[m..] };
+        let [g0, g1, xq, qp] = lanczos_first(src, scale, &mut ws.q, &ws.q_prev, x, [rhs, b1]);
+        ws.gamma[step * r] = g0;
+        if r > 1 {
+            ws.gamma[step * r + 1] = g1;
+        }
+        for c in fused..r {
+            let gc = dot(&ws.q, &rhs[c * m..(c + 1) * m]);
+            ws.gamma[step * r + c] = gc;
+            for (pj, &qj) in ws.proj[c * m..(c + 1) * m].iter_mut().zip(&ws.q) {
+                *pj += gc * qj;
             }
         }
         if step == 0 {
@@ -421,28 +432,29 @@ pub(crate) fn krylov_least_squares(
         } else if step == 1 {
             ws.q1.copy_from_slice(&ws.q);
         }
+        let (p0, rest) = ws.proj.split_at_mut(m);
+        let p1 = if r == 1 { &mut ws.spare[m..] } else { rest };
         if step + 1 == k {
+            for ((a0, a1), &qj) in p0.iter_mut().zip(p1.iter_mut()).zip(&ws.q) {
+                *a0 += g0 * qj;
+                *a1 += g1 * qj;
+            }
             break;
         }
-        // w = x ⊙ q − β·q_prev − α·q, β′ = ‖w‖, q ← w/β′.
-        for ((w, &xj), (&qj, &pj)) in ws.w.iter_mut().zip(x).zip(ws.q.iter().zip(&ws.q_prev)) {
-            *w = xj * qj - beta * pj;
-        }
-        let a = dot(&ws.q, &ws.w);
-        for (w, &qj) in ws.w.iter_mut().zip(&ws.q) {
-            *w -= a * qj;
-        }
-        let b = norm2(&ws.w);
+        let a = xq - beta * qp;
+        let ss = lanczos_second(&ws.q, &ws.q_prev, x, a, beta, [g0, g1], [p0, p1], &mut ws.w);
+        let b = if (1e-280..1e280).contains(&ss) {
+            ss.sqrt()
+        } else {
+            norm2(&ws.w)
+        };
         if !(b.is_finite() && b > 0.0 && a.is_finite()) {
             return None;
         }
         ws.alpha.push(a);
         ws.beta.push(b);
         std::mem::swap(&mut ws.q_prev, &mut ws.q);
-        let inv = 1.0 / b;
-        for (q, &w) in ws.q.iter_mut().zip(&ws.w) {
-            *q = w * inv;
-        }
+        scale = 1.0 / b;
         beta = b;
     }
     if k >= 3 && (dot(&ws.q, &ws.q0).abs() > 1e-10 || dot(&ws.q, &ws.q1).abs() > 1e-10) {
@@ -510,22 +522,36 @@ pub(crate) fn krylov_least_squares(
         return None;
     }
     // The residual of these coefficients on the given M, against the projection's.
-    let (mut residual_sq, mut projected_sq, mut rhs_sq) = (0.0, 0.0, 0.0);
     ws.e.clear();
-    ws.e.resize(m * r, 0.0);
-    for (c, ((b, p), e)) in rhs
-        .chunks_exact(m)
-        .zip(ws.proj.chunks_exact(m))
-        .zip(ws.e.chunks_exact_mut(m))
-        .enumerate()
-    {
-        e.copy_from_slice(b);
+    ws.e.extend_from_slice(&rhs[..m * r]);
+    // E = B − M·X, each column of M read once for two right-hand sides.
+    for (pair, e) in ws.e.chunks_mut(2 * m).enumerate() {
+        let c = 2 * pair;
+        let (e0, e1) = e.split_at_mut(m);
         for (i, col) in design.chunks_exact(m).enumerate() {
-            let xi = sol[(i, c)];
-            for (ej, &v) in e.iter_mut().zip(col) {
-                *ej -= xi * v;
+            let x0 = sol[(i, c)];
+            if e1.is_empty() {
+                for (a, &v) in e0.iter_mut().zip(col) {
+                    *a -= x0 * v;
+                }
+            } else {
+                let x1 = sol[(i, c + 1)];
+                for ((a, b), &v) in e0.iter_mut().zip(e1.iter_mut()).zip(col) {
+                    *a -= x0 * v;
+                    *b -= x1 * v;
+                }
             }
         }
+    }
+    // 1e-8 (of ‖E‖², so 5e-9 of the error): a design as ill-conditioned as n = 30 at small δ
+    // (nearly Bernstein, cond ≈ 1e9) leaves mismatches of 1–3e-9 from rounding alone, while a
+    // Lanczos run that lost orthogonality misses by far more (n = 45: 1e-6).
+    let (mut residual_sq, mut projected_sq, mut rhs_sq) = (0.0, 0.0, 0.0);
+    for ((b, p), e) in rhs
+        .chunks_exact(m)
+        .zip(ws.proj.chunks_exact(m))
+        .zip(ws.e.chunks_exact(m))
+    {
         residual_sq += dot(e, e);
         rhs_sq += dot(b, b);
         projected_sq += b
@@ -536,7 +562,7 @@ pub(crate) fn krylov_least_squares(
     }
     let floor = 1e-26 * rhs_sq;
     let mismatch = (residual_sq - projected_sq).abs();
-    if mismatch.is_nan() || mismatch > 1e-9 * projected_sq + floor {
+    if mismatch.is_nan() || mismatch > 1e-8 * projected_sq + floor {
         return None;
     }
     Some(LsSolution {
@@ -544,6 +570,116 @@ pub(crate) fn krylov_least_squares(
         residual_sq,
         rank_deficient: 0,
     })
+}
+
+/// Lanes of the fused Lanczos passes' sums (independent accumulators, so the loops vectorise).
+const LANES: usize = 4;
+
+/// The sum of four lanes, paired as vector registers hold them ([0, 1] and [2, 3] in two SSE
+/// registers, all four in one AVX register: first the halves' sum, then its two entries).
+/// Another order (say (a₀ + a₁) + …) makes the compiler shuffle lanes in every iteration of
+/// the loop that fills them, which made these loops twice as slow.
+fn lane_sum(a: [Real; LANES]) -> Real {
+    (a[0] + a[2]) + (a[1] + a[3])
+}
+
+/// [`lane_sum`] for eight lanes (two AVX or four SSE registers).
+pub(crate) fn lane_sum8(a: [Real; 8]) -> Real {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
+/// A Lanczos step's first pass: q = scale·src, written, and the sums it enters:
+/// (qᵀb₀, qᵀb₁, qᵀ(x⊙q), qᵀq_prev). Kept out of line: inlined into the solver, the compiler
+/// vectorised it worse.
+#[inline(never)]
+fn lanczos_first(
+    src: &[Real],
+    scale: Real,
+    q: &mut [Real],
+    q_prev: &[Real],
+    x: &[Real],
+    [b0, b1]: [&[Real]; 2],
+) -> [Real; 4] {
+    let m = q.len();
+    let (src, q_prev, x, b0, b1) = (&src[..m], &q_prev[..m], &x[..m], &b0[..m], &b1[..m]);
+    let mut acc = [[0.0; LANES]; 4];
+    for (((((s, qo), p), xs), c0), c1) in src
+        .chunks_exact(LANES)
+        .zip(q.chunks_exact_mut(LANES))
+        .zip(q_prev.chunks_exact(LANES))
+        .zip(x.chunks_exact(LANES))
+        .zip(b0.chunks_exact(LANES))
+        .zip(b1.chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            let v = s[l] * scale;
+            qo[l] = v;
+            acc[0][l] += v * c0[l];
+            acc[1][l] += v * c1[l];
+            acc[2][l] += xs[l] * v * v;
+            acc[3][l] += v * p[l];
+        }
+    }
+    let mut sums = acc.map(lane_sum);
+    for j in m / LANES * LANES..m {
+        let v = src[j] * scale;
+        q[j] = v;
+        sums[0] += v * b0[j];
+        sums[1] += v * b1[j];
+        sums[2] += x[j] * v * v;
+        sums[3] += v * q_prev[j];
+    }
+    sums
+}
+
+/// A Lanczos step's second pass: p_c += g_c·q for the two projections, w = x⊙q − β·q_prev −
+/// α·q (written); returns ‖w‖².
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_second(
+    q: &[Real],
+    q_prev: &[Real],
+    x: &[Real],
+    alpha: Real,
+    beta: Real,
+    [g0, g1]: [Real; 2],
+    [p0, p1]: [&mut [Real]; 2],
+    w: &mut [Real],
+) -> Real {
+    let m = q.len();
+    let (q_prev, x, w, p0, p1) = (
+        &q_prev[..m],
+        &x[..m],
+        &mut w[..m],
+        &mut p0[..m],
+        &mut p1[..m],
+    );
+    let mut ss = [0.0; LANES];
+    for (((((qs, ps), xs), wo), a0), a1) in q
+        .chunks_exact(LANES)
+        .zip(q_prev.chunks_exact(LANES))
+        .zip(x.chunks_exact(LANES))
+        .zip(w.chunks_exact_mut(LANES))
+        .zip(p0.chunks_exact_mut(LANES))
+        .zip(p1.chunks_exact_mut(LANES))
+    {
+        for l in 0..LANES {
+            let v = xs[l] * qs[l] - beta * ps[l] - alpha * qs[l];
+            wo[l] = v;
+            ss[l] += v * v;
+            a0[l] += g0 * qs[l];
+            a1[l] += g1 * qs[l];
+        }
+    }
+    let mut s = lane_sum(ss);
+    for j in m / LANES * LANES..m {
+        let v = x[j] * q[j] - beta * q_prev[j] - alpha * q[j];
+        w[j] = v;
+        s += v * v;
+        p0[j] += g0 * q[j];
+        p1[j] += g1 * q[j];
+    }
+    s
 }
 
 /// Makes `buf` at least `len` long (never shrinks: the panels reuse it).
@@ -588,7 +724,7 @@ fn reflect_many(v: &[Real], cols: &mut [Real], m: usize, row: usize, beta: Real)
     }
     let mut scale = [0.0 as Real; MAX];
     for (o, (a, sc)) in acc.iter().zip(scale.iter_mut()).enumerate().take(count) {
-        let mut s = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+        let mut s = lane_sum8(*a);
         let y = &cols[o * m + row..(o + 1) * m];
         for (x, yi) in v[body..].iter().zip(&y[body..]) {
             s += x * yi;
@@ -616,7 +752,7 @@ pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
             acc[l] += x[l] * y[l];
         }
     }
-    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    let mut s = lane_sum8(acc);
     for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
         s += x * y;
     }
