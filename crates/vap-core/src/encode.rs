@@ -389,8 +389,8 @@ impl Encoder {
     /// the slope needs no derivative of the points: with E = F − P·A,
     /// d‖E‖²/dδ = −2⟨E, P·∂A/∂δ⟩. In the softmax form of the basis (see [`crate::basis`])
     /// ∂z_i/∂δ = z_i(g_i − ḡ) with g_i = −(t − i/n)²/2 and ḡ = Σ_k z_k g_k, so the slope costs
-    /// O(m·n·d) on top of the fit (the QR is O(m·n²)). Each column of ∂A/∂δ is formed once
-    /// and dotted with every dim's residual.
+    /// O(m·n·d) on top of the fit (the QR is O(m·n²)): one pass over each column of A, and
+    /// one over the samples (see the comments below).
     pub(crate) fn l2_slope_with_points(
         &mut self,
         basis: &Basis,
@@ -409,62 +409,65 @@ impl Encoder {
         let n = basis.order();
         let d = f.nrows();
         let points = &fit.points_shifted;
-        // One pass over the columns: the residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ (unless the
-        // Krylov fit left it), and G_j = Σ_i z_ij (t_j − i/n)² (= −2ḡ).
+        // The residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ, from the Krylov fit when it served.
         resize(&mut self.residual, m, d);
-        let have_residual = self.last_fit_krylov;
-        if have_residual {
+        if self.last_fit_krylov {
             self.residual
                 .as_mut_slice()
                 .copy_from_slice(&self.krylov.residual()[..m * d]);
         } else {
-            self.residual.copy_from(&self.shifted);
+            self.residual_into(points);
         }
+        // −2·∂z_i/∂δ = z_i((t − i/n)² − G) with G = Σ_i z_i(t − i/n)², so
+        // d‖E‖²/dδ = Σ_c [Σ_i P_ci⟨z_i(t − i/n)², E_c⟩ − ⟨G ⊙ R_c, E_c⟩], R = (F − σ)ᵀ − E
+        // the fitted curve (Σ_i P_ci z_i = R_c). One pass per column forms z_i(t − i/n)², adds
+        // it to G and dots it with two dims' residuals at a time.
         self.row_sq.clear();
         self.row_sq.resize(m, 0.0);
-        let cols = self.cols.as_slice();
-        for (i, col) in cols.chunks_exact(m).enumerate() {
-            let c = i as Real / n as Real;
-            for ((g, &z), &t) in self.row_sq.iter_mut().zip(col).zip(t_norm) {
-                let u = t - c;
-                *g += z * u * u;
-            }
-            if have_residual {
-                continue;
-            }
-            for (dim, res) in self.residual.as_mut_slice().chunks_exact_mut(m).enumerate() {
-                let p = points[(dim, i)];
-                if p != 0.0 {
-                    for (r, &z) in res.iter_mut().zip(col) {
-                        *r -= z * p;
-                    }
-                }
-            }
-        }
-        // −2·∂z_i/∂δ = z_i((t − i/n)² − G), formed on the fly and dotted with two dims'
-        // residuals at a time: d‖E‖²/dδ = −2 Σ_c Σ_i P_ci ⟨∂z_i/∂δ, E_c⟩.
         let residual = self.residual.as_slice();
-        let g = &self.row_sq[..];
+        let cols = self.cols.as_slice();
         let mut d_sq = 0.0;
         for (i, col) in cols.chunks_exact(m).enumerate() {
             let c = i as Real / n as Real;
             for pair in (0..d).step_by(2) {
-                let (p0, p1) = (
-                    points[(pair, i)],
-                    if pair + 1 < d {
-                        points[(pair + 1, i)]
-                    } else {
-                        0.0
-                    },
-                );
-                if p0 == 0.0 && p1 == 0.0 {
-                    continue;
-                }
+                let p0 = points[(pair, i)];
+                let p1 = if pair + 1 < d {
+                    points[(pair + 1, i)]
+                } else {
+                    0.0
+                };
                 let e0 = &residual[pair * m..(pair + 1) * m];
                 let e1 = &residual[(pair + 1).min(d - 1) * m..((pair + 1).min(d - 1) + 1) * m];
-                let (s0, s1) = slope_dots(col, t_norm, g, c, e0, e1);
+                let (s0, s1) = if pair == 0 {
+                    slope_dots::<true>(col, t_norm, c, &mut self.row_sq, e0, e1)
+                } else if p0 == 0.0 && p1 == 0.0 {
+                    continue;
+                } else {
+                    slope_dots::<false>(col, t_norm, c, &mut self.row_sq, e0, e1)
+                };
                 d_sq += p0 * s0 + p1 * s1;
             }
+        }
+        let g = &self.row_sq[..];
+        for (e, sh) in residual
+            .chunks_exact(m)
+            .zip(self.shifted.as_slice().chunks_exact(m))
+        {
+            let mut acc = [0.0; 8];
+            for ((e, sh), g) in e
+                .chunks_exact(8)
+                .zip(sh.chunks_exact(8))
+                .zip(g.chunks_exact(8))
+            {
+                for l in 0..8 {
+                    acc[l] += g[l] * (sh[l] - e[l]) * e[l];
+                }
+            }
+            let mut sum = lane_sum8(acc);
+            for j in m / 8 * 8..m {
+                sum += g[j] * (sh[j] - e[j]) * e[j];
+            }
+            d_sq -= sum;
         }
         // d‖E‖/d log₁₀δ = (d‖E‖²/dδ)·δ·ln 10 / (2‖E‖).
         let slope = if l2 > 0.0 {
@@ -712,38 +715,45 @@ pub fn encode(demo: &Demonstration, basis: &Basis, endpoints: Endpoints) -> Resu
     Encoder::new().encode(basis, endpoints, &demo.t_norm(), demo.positions())
 }
 
-/// Σ_j w_j·e0_j and Σ_j w_j·e1_j with w_j = z_j((t_j − c)² − g_j), eight lanes each (so the
-/// loop vectorises and pipelines; the sums are reassociated).
-fn slope_dots(
+/// Σ_j w_j·e0_j and Σ_j w_j·e1_j with w_j = z_j(t_j − c)², also adding w to `g` when
+/// `ADD` is set; eight lanes each (so the loop vectorises and pipelines; the sums are
+/// reassociated).
+fn slope_dots<const ADD: bool>(
     z: &[Real],
     t: &[Real],
-    g: &[Real],
     c: Real,
+    g: &mut [Real],
     e0: &[Real],
     e1: &[Real],
 ) -> (Real, Real) {
     const L: usize = 8;
-    let (mut a0, mut a1) = ([0.0; L], [0.0; L]);
     let m = z.len();
-    let body = m - m % L;
-    for start in (0..body).step_by(L) {
-        let (z, t, g) = (
-            &z[start..start + L],
-            &t[start..start + L],
-            &g[start..start + L],
-        );
-        let (x0, x1) = (&e0[start..start + L], &e1[start..start + L]);
+    let (t, g, e0, e1) = (&t[..m], &mut g[..m], &e0[..m], &e1[..m]);
+    let (mut a0, mut a1) = ([0.0; L], [0.0; L]);
+    for ((((z, t), g), x0), x1) in z
+        .chunks_exact(L)
+        .zip(t.chunks_exact(L))
+        .zip(g.chunks_exact_mut(L))
+        .zip(e0.chunks_exact(L))
+        .zip(e1.chunks_exact(L))
+    {
         for l in 0..L {
             let u = t[l] - c;
-            let w = z[l] * (u * u - g[l]);
+            let w = z[l] * (u * u);
+            if ADD {
+                g[l] += w;
+            }
             a0[l] += w * x0[l];
             a1[l] += w * x1[l];
         }
     }
     let (mut s0, mut s1) = (lane_sum8(a0), lane_sum8(a1));
-    for j in body..m {
+    for j in m / L * L..m {
         let u = t[j] - c;
-        let w = z[j] * (u * u - g[j]);
+        let w = z[j] * (u * u);
+        if ADD {
+            g[j] += w;
+        }
         s0 += w * e0[j];
         s1 += w * e1[j];
     }
