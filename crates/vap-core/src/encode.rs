@@ -483,6 +483,7 @@ impl Encoder {
     /// dim: what [`Encoder::fit`] and [`Encoder::measure`] read.
     fn prepare(&mut self, basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
         let (d, m) = f.shape();
+        self.last_fit_krylov = false;
         self.ratios = basis.columns_and_ratios_into(t_norm, &mut self.cols)?;
         resize(&mut self.shifted, m, d);
         let fs = f.as_slice();
@@ -645,12 +646,19 @@ impl Encoder {
 
     /// Error measures of the shifted points against the shifted data (the residual of
     /// [`Encoder::residual_into`]).
+    /// After a Krylov fit its residual is used as it is: for d < 8 [`Encoder::residual_into`]
+    /// forms the same one, to the bit (the same products, subtracted in the same order).
     fn measure(&mut self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
-        let m = f.ncols();
-        self.residual_into(points_shifted);
+        let (d, m) = f.shape();
+        let residual = if self.last_fit_krylov && d < 8 {
+            &self.krylov.residual()[..m * d]
+        } else {
+            self.residual_into(points_shifted);
+            self.residual.as_slice()
+        };
         self.row_sq.clear();
         self.row_sq.resize(m, 0.0);
-        for col in self.residual.as_slice().chunks_exact(m) {
+        for col in residual.chunks_exact(m) {
             for (s, e) in self.row_sq.iter_mut().zip(col) {
                 *s += e * e;
             }
@@ -671,12 +679,16 @@ impl Encoder {
         self.residual.copy_from(&self.shifted);
         if d < 8 {
             // Eᵀ[:, c] −= Σ_i Aᵀ[:, i]·P[c, i]: contiguous axpys, two dims per read of a
-            // column (a general product with a few columns spends its time packing).
+            // column (a general product with a few columns spends its time packing). The
+            // sink's column goes first, as in the pinned fit's right-hand side, so a Krylov
+            // fit's residual comes out the same to the bit (column 0's shifted point is 0).
             let cols = self.cols.as_slice();
+            let n = cols.len() / m - 1;
             for (pair, res) in self.residual.as_mut_slice().chunks_mut(2 * m).enumerate() {
                 let c = 2 * pair;
                 let (r0, r1) = res.split_at_mut(m);
-                for (i, col) in cols.chunks_exact(m).enumerate() {
+                for i in std::iter::once(n).chain(0..n) {
+                    let col = &cols[i * m..(i + 1) * m];
                     let p0 = points_shifted[(c, i)];
                     if r1.is_empty() {
                         for (r, a) in r0.iter_mut().zip(col) {
@@ -895,6 +907,35 @@ mod tests {
             "Krylov served {served} of {eligible} fits with n ≤ 30, δ ≤ {KRYLOV_MAX_DELTA}"
         );
         assert_eq!(reference.solver_counts().0, 0);
+    }
+
+    /// A Krylov fit's error measures come from its own residual; measuring the same points
+    /// afresh (as `encode_fitted` does) gives them to the bit, in 1, 2 and 3 dims.
+    #[test]
+    fn krylov_residual_equals_the_measured_one_to_the_bit() {
+        for d in 1..=3 {
+            let (t, f) = crate::synth::bench_turn(d, 600);
+            let basis = Basis::nbernstein(20, 100.0).unwrap();
+            let mut enc = Encoder::new();
+            let direct = enc.encode(&basis, Endpoints::Pinned, &t, &f).unwrap();
+            let (_, points) = enc
+                .l2_error_with_points(&basis, Endpoints::Pinned, &t, &f)
+                .unwrap();
+            assert_eq!(
+                enc.solver_counts(),
+                (2, 0),
+                "d = {d}: Krylov served both fits"
+            );
+            let again = enc
+                .encode_fitted(&basis, Endpoints::Pinned, &t, &f, points)
+                .unwrap();
+            let bits = |e: &Encoding| {
+                let m = e.error();
+                [m.l2.to_bits(), m.rmse.to_bits(), m.max.to_bits()]
+            };
+            assert_eq!(bits(&direct), bits(&again), "d = {d}");
+            assert_eq!(direct.points(), again.points());
+        }
     }
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
