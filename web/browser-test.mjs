@@ -163,7 +163,9 @@ try {
   // the engine finish compiling the wasm's hot functions (its first tier is a quick baseline
   // compiler): measured cold, the fixed-δ figure was 0.88–0.98 ms, warm 0.51 ms.
   await page.evaluate(() => window.vapStudio.speedProbe(20));
-  report.speed_probe = await page.evaluate(() => window.vapStudio.speedProbe(100));
+  // 300 repetitions in 10 batches (the median batch is reported): 30 per batch keeps the
+  // page clock's 0.1 ms steps below 2 % of a fixed-δ batch.
+  report.speed_probe = await page.evaluate(() => window.vapStudio.speedProbe(300));
   check(
     Number.isFinite(report.speed_probe.fixed_delta_ms) && Number.isFinite(report.speed_probe.auto_delta_ms),
     `speed probe in the browser: encode m=1000 n=30 d=2 fixed δ ${report.speed_probe.fixed_delta_ms?.toFixed(3)} ms, auto δ ${report.speed_probe.auto_delta_ms?.toFixed(2)} ms`,

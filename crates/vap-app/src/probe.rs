@@ -12,7 +12,7 @@ use vap_core::synth::bench_turn;
 
 use crate::derived::now_secs;
 
-/// Mean milliseconds per encoding.
+/// Milliseconds per encoding: the median over [`BATCHES`] timed batches of each batch's mean.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SpeedProbe {
     /// Encode at fixed δ = 100 (m = 1000, n = 30, d = 2).
@@ -23,19 +23,32 @@ pub struct SpeedProbe {
     pub reps: usize,
 }
 
-/// Runs each encoding `reps` times (at least once) after one warm-up run.
+/// Timed batches per encoding. A browser shares the machine with its own compositor and
+/// rasteriser threads, whose bursts land in some batches; the median leaves them out, as the
+/// native figures (median of rounds) do. One mean over all repetitions varied 0.23–0.36 ms
+/// for the same fixed-δ build in two runs.
+pub const BATCHES: usize = 10;
+
+/// Runs each encoding `reps` times (at least [`BATCHES`]) after one warm-up run, in
+/// [`BATCHES`] timed batches.
 pub fn speed_probe(reps: usize) -> Result<SpeedProbe, String> {
-    let reps = reps.max(1);
+    let per_batch = reps.div_ceil(BATCHES).max(1);
+    let reps = per_batch * BATCHES;
     let (t, f) = bench_turn(2, 1000);
     let basis = Basis::nbernstein(30, 100.0).map_err(|e| e.to_string())?;
     let mut enc = Encoder::new();
     let mut time = |run: &mut dyn FnMut(&mut Encoder) -> Result<(), String>| {
         run(&mut enc)?;
-        let start = now_secs();
-        for _ in 0..reps {
-            run(&mut enc)?;
+        let mut batches = Vec::with_capacity(BATCHES);
+        for _ in 0..BATCHES {
+            let start = now_secs();
+            for _ in 0..per_batch {
+                run(&mut enc)?;
+            }
+            batches.push((now_secs() - start) * 1000.0 / per_batch as f64);
         }
-        Ok::<f64, String>((now_secs() - start) * 1000.0 / reps as f64)
+        batches.sort_by(f64::total_cmp);
+        Ok::<f64, String>(0.5 * (batches[BATCHES / 2 - 1] + batches[BATCHES / 2]))
     };
     let fixed_delta_ms = time(&mut |enc| {
         enc.encode(&basis, Endpoints::Pinned, &t, &f)
@@ -59,7 +72,7 @@ mod tests {
     #[test]
     fn the_probe_times_both_encodings() {
         let p = super::speed_probe(2).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(p.reps, 2);
+        assert_eq!(p.reps, super::BATCHES, "at least one repetition per batch");
         assert!(p.fixed_delta_ms.is_finite() && p.fixed_delta_ms > 0.0);
         assert!(p.auto_delta_ms > p.fixed_delta_ms, "{p:?}");
     }
