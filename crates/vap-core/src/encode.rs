@@ -250,6 +250,15 @@ pub struct Encoder {
 /// Householder is used at once.
 pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 
+/// The Krylov solver is tried for data of at most this many dims. Each dim adds two passes
+/// over the samples per Lanczos step (a dot and an update) and one per column to the residual
+/// check, where Householder applies its reflectors to all dims in one blocked product: at
+/// n = 30, δ = 100 Krylov is 2.0× faster at d = 2, 1.04–1.11× at d = 8 and 0.92–0.94× at
+/// d = 12, at m = 250, 1000 and 5000 alike (`cargo run --profile bench -p vap-core --example
+/// dims`). Above it (motion capture with dozens of markers) Householder serves at once: at
+/// m = 5000, d = 76 an encoding takes 6.3 ms instead of 13.4 ms.
+pub const KRYLOV_MAX_DIMS: usize = 8;
+
 /// What one least-squares fit produced, before error measures.
 struct Fit {
     /// P − σ·1ᵀ (Bernstein family) or P − σ·e₀ᵀ (power), d × (n+1).
@@ -587,9 +596,10 @@ impl Encoder {
     }
 
     /// The pinned inner points by [`krylov_least_squares`] where it applies (N-Bernstein or
-    /// Bernstein, δ ≤ [`KRYLOV_MAX_DELTA`], the column sweep served the grid, and no sample
-    /// outside the sweep or with a vanishing first inner column has inner values that count);
-    /// `None` sends the fit to Householder. Reads the right-hand sides from `combined`.
+    /// Bernstein, δ ≤ [`KRYLOV_MAX_DELTA`], d ≤ [`KRYLOV_MAX_DIMS`], the column sweep served
+    /// the grid, and no sample outside the sweep or with a vanishing first inner column has
+    /// inner values that count); `None` sends the fit to Householder. Reads the right-hand
+    /// sides from `combined`.
     fn krylov_fit(
         &mut self,
         basis: &Basis,
@@ -598,6 +608,7 @@ impl Encoder {
         d: usize,
     ) -> Option<LsSolution> {
         if self.householder_only
+            || d > KRYLOV_MAX_DIMS
             || !pinned
             || k < 2
             || basis.kind().delta().unwrap_or(0.0) > KRYLOV_MAX_DELTA
@@ -936,6 +947,17 @@ mod tests {
             assert_eq!(bits(&direct), bits(&again), "d = {d}");
             assert_eq!(direct.points(), again.points());
         }
+        // Above KRYLOV_MAX_DIMS Householder serves (it is faster there).
+        let (t, f) = crate::synth::bench_turn(KRYLOV_MAX_DIMS + 1, 600);
+        let mut enc = Encoder::new();
+        enc.encode(
+            &Basis::nbernstein(20, 100.0).unwrap(),
+            Endpoints::Pinned,
+            &t,
+            &f,
+        )
+        .unwrap();
+        assert_eq!(enc.solver_counts(), (0, 1));
     }
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
