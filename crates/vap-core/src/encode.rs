@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::basis::{Basis, BasisKind};
 use crate::linalg::{
     KrylovWorkspace, LsSolution, LsWorkspace, krylov_least_squares, lane_sum8,
-    solve_least_squares_combined,
+    solve_least_squares_combined, subtract_columns,
 };
 use crate::{CoreError, Demonstration, Real, Result};
 
@@ -693,27 +693,14 @@ impl Encoder {
             // column (a general product with a few columns spends its time packing). The
             // sink's column goes first, as in the pinned fit's right-hand side, so a Krylov
             // fit's residual comes out the same to the bit (column 0's shifted point is 0).
-            let cols = self.cols.as_slice();
-            let n = cols.len() / m - 1;
-            for (pair, res) in self.residual.as_mut_slice().chunks_mut(2 * m).enumerate() {
-                let c = 2 * pair;
-                let (r0, r1) = res.split_at_mut(m);
-                for i in std::iter::once(n).chain(0..n) {
-                    let col = &cols[i * m..(i + 1) * m];
-                    let p0 = points_shifted[(c, i)];
-                    if r1.is_empty() {
-                        for (r, a) in r0.iter_mut().zip(col) {
-                            *r -= a * p0;
-                        }
-                    } else {
-                        let p1 = points_shifted[(c + 1, i)];
-                        for ((a0, a1), &a) in r0.iter_mut().zip(r1.iter_mut()).zip(col) {
-                            *a0 -= a * p0;
-                            *a1 -= a * p1;
-                        }
-                    }
-                }
-            }
+            let n = self.cols.ncols() - 1;
+            subtract_columns(
+                self.residual.as_mut_slice(),
+                m,
+                self.cols.as_slice(),
+                &std::iter::once(n).chain(0..n),
+                |i, c| points_shifted[(c, i)],
+            );
         } else {
             self.residual
                 .gemm(-1.0, &self.cols, &points_shifted.transpose(), 1.0);

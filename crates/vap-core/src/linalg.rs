@@ -524,25 +524,8 @@ pub(crate) fn krylov_least_squares(
     // The residual of these coefficients on the given M, against the projection's.
     ws.e.clear();
     ws.e.extend_from_slice(&rhs[..m * r]);
-    // E = B − M·X, each column of M read once for two right-hand sides.
-    for (pair, e) in ws.e.chunks_mut(2 * m).enumerate() {
-        let c = 2 * pair;
-        let (e0, e1) = e.split_at_mut(m);
-        for (i, col) in design.chunks_exact(m).enumerate() {
-            let x0 = sol[(i, c)];
-            if e1.is_empty() {
-                for (a, &v) in e0.iter_mut().zip(col) {
-                    *a -= x0 * v;
-                }
-            } else {
-                let x1 = sol[(i, c + 1)];
-                for ((a, b), &v) in e0.iter_mut().zip(e1.iter_mut()).zip(col) {
-                    *a -= x0 * v;
-                    *b -= x1 * v;
-                }
-            }
-        }
-    }
+    // E = B − M·X.
+    subtract_columns(&mut ws.e, m, design, &(0..k), |i, c| sol[(i, c)]);
     // 1e-8 (of ‖E‖², so 5e-9 of the error): a design as ill-conditioned as n = 30 at small δ
     // (nearly Bernstein, cond ≈ 1e9) leaves mismatches of 1–3e-9 from rounding alone, while a
     // Lanczos run that lost orthogonality misses by far more (n = 45: 1e-6).
@@ -570,6 +553,38 @@ pub(crate) fn krylov_least_squares(
         residual_sq,
         rank_deficient: 0,
     })
+}
+
+/// E_c −= Σ_i coef(i, c)·col_i over the columns `order` of `cols` (m rows each, column-major),
+/// for every m-row column E_c of `e`, in that order of i: each column is read once for two
+/// of E's columns. The Krylov check and the encoder's error measures both form residuals
+/// with it, so the same columns in the same order give the same residual to the bit.
+pub(crate) fn subtract_columns(
+    e: &mut [Real],
+    m: usize,
+    cols: &[Real],
+    order: &(impl Iterator<Item = usize> + Clone),
+    coef: impl Fn(usize, usize) -> Real,
+) {
+    for (pair, e) in e.chunks_mut(2 * m).enumerate() {
+        let c = 2 * pair;
+        let (e0, e1) = e.split_at_mut(m);
+        for i in order.clone() {
+            let col = &cols[i * m..(i + 1) * m];
+            let x0 = coef(i, c);
+            if e1.is_empty() {
+                for (a, &v) in e0.iter_mut().zip(col) {
+                    *a -= x0 * v;
+                }
+            } else {
+                let x1 = coef(i, c + 1);
+                for ((a, b), &v) in e0.iter_mut().zip(e1.iter_mut()).zip(col) {
+                    *a -= x0 * v;
+                    *b -= x1 * v;
+                }
+            }
+        }
+    }
 }
 
 /// Lanes of the fused Lanczos passes' sums (independent accumulators, so the loops vectorise).
