@@ -259,6 +259,10 @@ pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 /// m = 5000, d = 76 an encoding takes 6.3 ms instead of 13.4 ms.
 pub const KRYLOV_MAX_DIMS: usize = 8;
 
+/// Below this many dims [`Encoder::residual_into`] subtracts column by column (a general
+/// product with a few columns spends its time packing); from it on, one product.
+const AXPY_RESIDUAL_DIMS: usize = 8;
+
 /// What one least-squares fit produced, before error measures.
 struct Fit {
     /// P − σ·1ᵀ (Bernstein family) or P − σ·e₀ᵀ (power), d × (n+1).
@@ -657,11 +661,12 @@ impl Encoder {
 
     /// Error measures of the shifted points against the shifted data (the residual of
     /// [`Encoder::residual_into`]).
-    /// After a Krylov fit its residual is used as it is: for d < 8 [`Encoder::residual_into`]
-    /// forms the same one, to the bit (the same products, subtracted in the same order).
+    /// After a Krylov fit its residual is used as it is: below [`AXPY_RESIDUAL_DIMS`] dims
+    /// [`Encoder::residual_into`] forms the same one, to the bit (the same products,
+    /// subtracted in the same order).
     fn measure(&mut self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
         let (d, m) = f.shape();
-        let residual = if self.last_fit_krylov && d < 8 {
+        let residual = if self.last_fit_krylov && d < AXPY_RESIDUAL_DIMS {
             &self.krylov.residual()[..m * d]
         } else {
             self.residual_into(points_shifted);
@@ -688,7 +693,7 @@ impl Encoder {
         let (m, d) = self.shifted.shape();
         resize(&mut self.residual, m, d);
         self.residual.copy_from(&self.shifted);
-        if d < 8 {
+        if d < AXPY_RESIDUAL_DIMS {
             // Eᵀ[:, c] −= Σ_i Aᵀ[:, i]·P[c, i]: contiguous axpys, two dims per read of a
             // column (a general product with a few columns spends its time packing). The
             // sink's column goes first, as in the pinned fit's right-hand side, so a Krylov
