@@ -401,25 +401,55 @@ pub(crate) fn krylov_least_squares(
     ws.gamma.resize(k * r, 0.0);
     ws.alpha.clear();
     ws.beta.clear();
-    // Two passes over the samples per step (both fused over the first two right-hand sides;
-    // any further ones get their own dot and update): the first writes q = w/β and sums
-    // qᵀb_c, qᵀ(x⊙q) and qᵀq_prev; the second adds γ_c·q to the projections and forms
-    // w = x⊙q − β·q_prev − α·q with α = qᵀ(x⊙q) − β·qᵀq_prev (= qᵀ(x⊙q − β·q_prev), the
-    // stable form) and its squared norm.
+    // One pass over the samples per step, fused over the first two right-hand sides (any
+    // further ones get their own dot and update): it writes q = w/β, adds γ_c·q to the
+    // projections, forms the next w = x⊙q − β·q_prev − α·q in place and sums what the next
+    // step needs from it: wᵀw (β'²), wᵀ(x⊙w), wᵀq and wᵀb_c. The next step's α' = q'ᵀ(x⊙q') −
+    // β'·q'ᵀq (the stable form, with its sum split) and γ'_c = q'ᵀb_c follow from those sums
+    // without reading q' = w/β' first. The sums are chains of additions, so two passes
+    // waited on them twice per step; one pass halves that.
     let fused = r.min(2);
     // With one right-hand side the second slot reads and updates zeros.
     ws.spare.clear();
     ws.spare.resize(if r == 1 { 2 * m } else { 0 }, 0.0);
+    ws.w.copy_from_slice(u);
     let mut scale = 1.0 / nu;
-    let mut beta = 0.0;
+    // Step 0's sums (q_prev is zero); the pass rewrites q₀ the same way.
+    let b1 = if r == 1 { &ws.spare[..m] } else { &rhs[m..] };
+    let [g0, g1, xq, _] = lanczos_first(u, scale, &mut ws.q, &ws.q_prev, x, [rhs, b1]);
+    let (mut g, mut a, mut beta) = ([g0, g1], xq, 0.0);
     for step in 0..k {
-        let src = if step == 0 { u } else { &ws.w[..] };
-        let b1 = if r == 1 { &ws.spare[..m] } else { &rhs[m..] };
-        let [g0, g1, xq, qp] = lanczos_first(src, scale, &mut ws.q, &ws.q_prev, x, [rhs, b1]);
-        ws.gamma[step * r] = g0;
+        ws.gamma[step * r] = g[0];
         if r > 1 {
-            ws.gamma[step * r + 1] = g1;
+            ws.gamma[step * r + 1] = g[1];
         }
+        let spare_len = ws.spare.len();
+        let (spare_b, spare_p) = ws.spare.split_at_mut(m.min(spare_len));
+        let b1 = if r == 1 { &*spare_b } else { &rhs[m..] };
+        let (p0, rest) = ws.proj.split_at_mut(m);
+        let p1 = if r == 1 { spare_p } else { rest };
+        let last = step + 1 == k;
+        let sums = if last {
+            for (((qo, &wj), a0), a1) in ws.q.iter_mut().zip(&ws.w).zip(p0).zip(p1) {
+                let v = wj * scale;
+                *qo = v;
+                *a0 += g[0] * v;
+                *a1 += g[1] * v;
+            }
+            [0.0; 5]
+        } else {
+            lanczos_step(
+                &mut ws.w,
+                scale,
+                &mut ws.q,
+                &ws.q_prev,
+                x,
+                [a, beta],
+                g,
+                [p0, p1],
+                [rhs, b1],
+            )
+        };
         for c in fused..r {
             let gc = dot(&ws.q, &rhs[c * m..(c + 1) * m]);
             ws.gamma[step * r + c] = gc;
@@ -432,30 +462,31 @@ pub(crate) fn krylov_least_squares(
         } else if step == 1 {
             ws.q1.copy_from_slice(&ws.q);
         }
-        let (p0, rest) = ws.proj.split_at_mut(m);
-        let p1 = if r == 1 { &mut ws.spare[m..] } else { rest };
-        if step + 1 == k {
-            for ((a0, a1), &qj) in p0.iter_mut().zip(p1.iter_mut()).zip(&ws.q) {
-                *a0 += g0 * qj;
-                *a1 += g1 * qj;
-            }
+        if last {
             break;
         }
-        let a = xq - beta * qp;
-        let ss = lanczos_second(&ws.q, &ws.q_prev, x, a, beta, [g0, g1], [p0, p1], &mut ws.w);
-        let b = if (1e-280..1e280).contains(&ss) {
-            ss.sqrt()
+        let [ss, xss, wq, wb0, wb1] = sums;
+        std::mem::swap(&mut ws.q_prev, &mut ws.q);
+        let (b, next_a, next_g) = if (1e-280..1e280).contains(&ss) && xss.is_finite() {
+            let b = ss.sqrt();
+            (b, xss / ss - wq, [wb0 / b, wb1 / b])
         } else {
-            norm2(&ws.w)
+            // Out of the sums' safe range: normalise first, then sum over q' (the old order).
+            let b = norm2(&ws.w);
+            let b1 = if r == 1 { &ws.spare[..m] } else { &rhs[m..] };
+            let [g0, g1, xq, qp] =
+                lanczos_first(&ws.w, 1.0 / b, &mut ws.q, &ws.q_prev, x, [rhs, b1]);
+            (b, xq - b * qp, [g0, g1])
         };
-        if !(b.is_finite() && b > 0.0 && a.is_finite()) {
+        if !(b.is_finite() && b > 0.0 && a.is_finite() && next_a.is_finite()) {
             return None;
         }
         ws.alpha.push(a);
         ws.beta.push(b);
-        std::mem::swap(&mut ws.q_prev, &mut ws.q);
         scale = 1.0 / b;
         beta = b;
+        a = next_a;
+        g = next_g;
     }
     if k >= 3 && (dot(&ws.q, &ws.q0).abs() > 1e-10 || dot(&ws.q, &ws.q1).abs() > 1e-10) {
         return None;
@@ -603,8 +634,9 @@ pub(crate) fn lane_sum8(a: [Real; 8]) -> Real {
     ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
 }
 
-/// A Lanczos step's first pass: q = scale·src, written, and the sums it enters:
-/// (qᵀb₀, qᵀb₁, qᵀ(x⊙q), qᵀq_prev). Kept out of line: inlined into the solver, the compiler
+/// The sums a Lanczos step starts from, over q = scale·src (written): (qᵀb₀, qᵀb₁, qᵀ(x⊙q),
+/// qᵀq_prev). For the first step, and for a step whose w is too large or small to sum
+/// unnormalised ([`lanczos_step`] sums over w instead). Kept out of line: inlined into the solver, the compiler
 /// vectorised it worse.
 #[inline(never)]
 fn lanczos_first(
@@ -647,54 +679,89 @@ fn lanczos_first(
     sums
 }
 
-/// A Lanczos step's second pass: p_c += g_c·q for the two projections, w = x⊙q − β·q_prev −
-/// α·q (written); returns ‖w‖².
+/// One Lanczos step over the samples (see [`krylov_least_squares`]): q = scale·w (written),
+/// p_c += g_c·q for the two projections, then w ← x⊙q − β·q_prev − α·q in place; returns
+/// the new w's sums (wᵀw, wᵀ(x⊙w), wᵀq, wᵀb₀, wᵀb₁).
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn lanczos_second(
-    q: &[Real],
+fn lanczos_step(
+    w: &mut [Real],
+    scale: Real,
+    q: &mut [Real],
     q_prev: &[Real],
     x: &[Real],
-    alpha: Real,
-    beta: Real,
+    [alpha, beta]: [Real; 2],
     [g0, g1]: [Real; 2],
     [p0, p1]: [&mut [Real]; 2],
-    w: &mut [Real],
-) -> Real {
+    [b0, b1]: [&[Real]; 2],
+) -> [Real; 5] {
     let m = q.len();
-    let (q_prev, x, w, p0, p1) = (
+    let (w, q_prev, x, p0, p1, b0, b1) = (
+        &mut w[..m],
         &q_prev[..m],
         &x[..m],
-        &mut w[..m],
         &mut p0[..m],
         &mut p1[..m],
+        &b0[..m],
+        &b1[..m],
     );
-    let mut ss = [0.0; LANES];
-    for (((((qs, ps), xs), wo), a0), a1) in q
-        .chunks_exact(LANES)
-        .zip(q_prev.chunks_exact(LANES))
-        .zip(x.chunks_exact(LANES))
-        .zip(w.chunks_exact_mut(LANES))
-        .zip(p0.chunks_exact_mut(LANES))
-        .zip(p1.chunks_exact_mut(LANES))
+    // Five sums of two lanes each, one SSE register apiece. Measured (`probe fixed`): four
+    // lanes 95 µs, an array of arrays 93.5, one lane loop for all seven updates 100, this 92.
+    const L2: usize = 2;
+    let (mut ww, mut xww, mut wq, mut wb0, mut wb1) =
+        ([0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2]);
+    for (((((((wc, qo), ps), xs), a0), a1), c0), c1) in w
+        .chunks_exact_mut(L2)
+        .zip(q.chunks_exact_mut(L2))
+        .zip(q_prev.chunks_exact(L2))
+        .zip(x.chunks_exact(L2))
+        .zip(p0.chunks_exact_mut(L2))
+        .zip(p1.chunks_exact_mut(L2))
+        .zip(b0.chunks_exact(L2))
+        .zip(b1.chunks_exact(L2))
     {
-        for l in 0..LANES {
-            let v = xs[l] * qs[l] - beta * ps[l] - alpha * qs[l];
-            wo[l] = v;
-            ss[l] += v * v;
-            a0[l] += g0 * qs[l];
-            a1[l] += g1 * qs[l];
+        // One statement per lane group, so that each becomes one vector operation.
+        let qv: [Real; L2] = std::array::from_fn(|l| wc[l] * scale);
+        let v: [Real; L2] = std::array::from_fn(|l| xs[l] * qv[l] - beta * ps[l] - alpha * qv[l]);
+        qo.copy_from_slice(&qv);
+        wc.copy_from_slice(&v);
+        for l in 0..L2 {
+            a0[l] += g0 * qv[l];
+        }
+        for l in 0..L2 {
+            a1[l] += g1 * qv[l];
+        }
+        for l in 0..L2 {
+            ww[l] += v[l] * v[l];
+        }
+        for l in 0..L2 {
+            xww[l] += xs[l] * v[l] * v[l];
+        }
+        for l in 0..L2 {
+            wq[l] += v[l] * qv[l];
+        }
+        for l in 0..L2 {
+            wb0[l] += v[l] * c0[l];
+        }
+        for l in 0..L2 {
+            wb1[l] += v[l] * c1[l];
         }
     }
-    let mut s = lane_sum(ss);
-    for j in m / LANES * LANES..m {
-        let v = x[j] * q[j] - beta * q_prev[j] - alpha * q[j];
+    let mut sums = [ww, xww, wq, wb0, wb1].map(|a| a[0] + a[1]);
+    for j in m / L2 * L2..m {
+        let qv = w[j] * scale;
+        q[j] = qv;
+        p0[j] += g0 * qv;
+        p1[j] += g1 * qv;
+        let v = x[j] * qv - beta * q_prev[j] - alpha * qv;
         w[j] = v;
-        s += v * v;
-        p0[j] += g0 * q[j];
-        p1[j] += g1 * q[j];
+        sums[0] += v * v;
+        sums[1] += x[j] * v * v;
+        sums[2] += v * qv;
+        sums[3] += v * b0[j];
+        sums[4] += v * b1[j];
     }
-    s
+    sums
 }
 
 /// Makes `buf` at least `len` long (never shrinks: the panels reuse it).
@@ -794,6 +861,38 @@ pub(crate) fn norm2(x: &[Real]) -> Real {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Krylov least squares on a small Vandermonde-like design (column i = u ⊙ xⁱ) matches
+    /// the SVD's solution, with one, two and three right-hand sides; and with x scaled by
+    /// 1e150 (the columns unchanged through `log_scale`) Lanczos' sums leave their safe range,
+    /// so the steps take the normalised path, and the solution is the same.
+    #[test]
+    fn krylov_solution_matches_svd_and_survives_huge_weights() {
+        let (m, k) = (200, 6);
+        let t: Vec<Real> = (0..m).map(|j| (j as Real + 0.5) / m as Real).collect();
+        let design = DMatrix::from_fn(m, k, |j, i| (-t[j]).exp() * t[j].powi(i as i32));
+        let rhs = DMatrix::from_fn(m, 3, |j, c| ((c + 2) as Real * t[j]).sin() + c as Real);
+        for r in 1..=3 {
+            let b = rhs.columns(0, r).into_owned();
+            let expect = design.clone().svd(true, true).solve(&b, 1e-14).unwrap();
+            for c in [1.0, 1e150] {
+                let x: Vec<Real> = t.iter().map(|v| v * c).collect();
+                let log_scale: Vec<Real> = (0..k).map(|i| -(i as Real) * c.ln()).collect();
+                let sol = krylov_least_squares(
+                    design.as_slice(),
+                    &x,
+                    &log_scale,
+                    b.as_slice(),
+                    &mut KrylovWorkspace::default(),
+                )
+                .unwrap_or_else(|| panic!("declined: r = {r}, scale {c:e}"));
+                let gap = (&sol.x - &expect).amax() / expect.amax();
+                assert!(gap < 1e-8, "r = {r}, scale {c:e}: {gap:e}");
+                let direct = (&b - &design * &sol.x).norm_squared();
+                assert!((sol.residual_sq - direct).abs() <= 1e-12 * direct.max(1e-30));
+            }
+        }
+    }
 
     #[test]
     fn solves_overdetermined_system_exactly_when_consistent() {
