@@ -62,6 +62,8 @@ pub struct LsWorkspace {
     prow: Vec<usize>,
     /// The row below which columns ..=c are zero (and stay zero).
     limit: Vec<usize>,
+    /// Per design column, the first row that may be nonzero (m for none).
+    first: Vec<usize>,
 }
 
 /// The solution of min_X ‖B − M·X‖_F.
@@ -128,11 +130,14 @@ pub fn solve_least_squares_combined(
     // one was nonzero. Bases at large δ are nearly banded, and with entries below 1e-20
     // zeroed the reflectors there span a fraction of the rows.
     ws.limit.clear();
+    ws.first.clear();
     let mut lim = 0;
     for col in w.as_slice()[..m * k].chunks_exact(m) {
         let last = col.iter().rposition(|&v| v != 0.0).map_or(0, |j| j + 1);
         lim = lim.max(last);
         ws.limit.push(lim);
+        ws.first
+            .push(col.iter().position(|&v| v != 0.0).unwrap_or(m));
     }
     let mut max_norm: Real = 0.0;
     let mut rank = 0;
@@ -142,7 +147,17 @@ pub fn solve_least_squares_combined(
         let row0 = rank;
         rank = factor_panel(w, p0, p1, row0, &mut max_norm, ws);
         if p1 < total {
-            apply_panel(w, p0, p1, row0, ws);
+            // Design columns that are zero on every row the panel's reflectors touch are left
+            // as they are (at large δ, those past the band): the update would add V·0.
+            let lim = ws.limit[p1 - 1].max(row0);
+            let end = (p1..k)
+                .rev()
+                .find(|&l| ws.first[l] < lim)
+                .map_or(p1, |l| l + 1);
+            for f in &mut ws.first[p1..end] {
+                *f = (*f).min(row0);
+            }
+            apply_panel(w, p0, p1, row0, ws, end);
         }
         p0 = p1;
     }
@@ -219,9 +234,18 @@ fn factor_panel(
     row
 }
 
-/// Applies the panel's reflectors (columns p0..p1, starting on row `row0`) to every column
-/// right of it: C ← (I − V T Vᵀ)ᵀ C = C − V·(Tᵀ·(Vᵀ·C)).
-fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mut LsWorkspace) {
+/// Applies the panel's reflectors (columns p0..p1, starting on row `row0`) to the columns
+/// p1..end and to the right-hand sides (columns k.., after the design's k; `end` ≤ k, and
+/// the columns end..k must be zero on the reflectors' rows): C ← (I − V T Vᵀ)ᵀ C =
+/// C − V·(Tᵀ·(Vᵀ·C)).
+fn apply_panel(
+    w: &mut DMatrix<Real>,
+    p0: usize,
+    p1: usize,
+    row0: usize,
+    ws: &mut LsWorkspace,
+    end: usize,
+) {
     let (m, total) = w.shape();
     // Rows from limit[p1 − 1] down are zero in every reflector of the panel.
     let (b, rows, nc) = (p1 - p0, ws.limit[p1 - 1].max(row0) - row0, total - p1);
@@ -255,10 +279,10 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
     // nalgebra hands a product to `matrixmultiply` only when every side exceeds 5; below
     // that its fallback is a slow axpy loop, so small panels (the last one) and the last
     // columns (the right-hand sides alone) take dot products and axpys here instead.
-    let small = b <= 5 || nc <= 5;
+    let small_gram = b <= 5 || nc <= 5;
     grow(&mut ws.gram, b * b);
     let mut gram = DMatrixViewMut::from_slice(&mut ws.gram[..b * b], b, b);
-    if small {
+    if small_gram {
         for i in 0..b {
             for l in 0..b {
                 gram[(l, i)] = dot(
@@ -283,42 +307,56 @@ fn apply_panel(w: &mut DMatrix<Real>, p0: usize, p1: usize, row0: usize, ws: &mu
             ws.t[(row, i)] = -tau * s;
         }
     }
-    grow(&mut ws.y, b * nc);
-    grow(&mut ws.y2, b * nc);
-    let mut y = DMatrixViewMut::from_slice(&mut ws.y[..b * nc], b, nc);
-    let mut y2 = DMatrixViewMut::from_slice(&mut ws.y2[..b * nc], b, nc);
-    if small {
-        for col in 0..nc {
-            let c = &w.as_slice()[(p1 + col) * m + row0..(p1 + col + 1) * m];
-            for l in 0..b {
-                y[(l, col)] = dot(&ws.v[l * rows..(l + 1) * rows], c);
-            }
-        }
+    // The trailing design columns that need it, then the right-hand sides (one run when
+    // they meet).
+    let k = ws.diag.len();
+    let runs = if end >= k {
+        [(p1, total - p1), (total, 0)]
     } else {
-        y.gemm(1.0, &vt, &w.view((row0, p1), (rows, nc)), 0.0);
-    }
-    // y2 = Tᵀ·y (T upper triangular, so Tᵀ lower).
-    for col in 0..nc {
-        for i in 0..b {
-            let mut s = 0.0;
-            for l in 0..=i {
-                s += ws.t[(l, i)] * y[(l, col)];
-            }
-            y2[(i, col)] = s;
+        [(p1, end - p1), (k, total - k)]
+    };
+    for (c0, nc) in runs {
+        if nc == 0 {
+            continue;
         }
-    }
-    if small {
-        for col in 0..nc {
-            let c = &mut w.as_mut_slice()[(p1 + col) * m + row0..(p1 + col + 1) * m];
-            for l in 0..b {
-                let s = y2[(l, col)];
-                for (ci, vi) in c.iter_mut().zip(&ws.v[l * rows..(l + 1) * rows]) {
-                    *ci -= s * vi;
+        let small = b <= 5 || nc <= 5;
+        grow(&mut ws.y, b * nc);
+        grow(&mut ws.y2, b * nc);
+        let mut y = DMatrixViewMut::from_slice(&mut ws.y[..b * nc], b, nc);
+        let mut y2 = DMatrixViewMut::from_slice(&mut ws.y2[..b * nc], b, nc);
+        if small {
+            for col in 0..nc {
+                let c = &w.as_slice()[(c0 + col) * m + row0..(c0 + col + 1) * m];
+                for l in 0..b {
+                    y[(l, col)] = dot(&ws.v[l * rows..(l + 1) * rows], c);
                 }
             }
+        } else {
+            y.gemm(1.0, &vt, &w.view((row0, c0), (rows, nc)), 0.0);
         }
-    } else {
-        w.view_mut((row0, p1), (rows, nc)).gemm(-1.0, &v, &y2, 1.0);
+        // y2 = Tᵀ·y (T upper triangular, so Tᵀ lower).
+        for col in 0..nc {
+            for i in 0..b {
+                let mut s = 0.0;
+                for l in 0..=i {
+                    s += ws.t[(l, i)] * y[(l, col)];
+                }
+                y2[(i, col)] = s;
+            }
+        }
+        if small {
+            for col in 0..nc {
+                let c = &mut w.as_mut_slice()[(c0 + col) * m + row0..(c0 + col + 1) * m];
+                for l in 0..b {
+                    let s = y2[(l, col)];
+                    for (ci, vi) in c.iter_mut().zip(&ws.v[l * rows..(l + 1) * rows]) {
+                        *ci -= s * vi;
+                    }
+                }
+            }
+        } else {
+            w.view_mut((row0, c0), (rows, nc)).gemm(-1.0, &v, &y2, 1.0);
+        }
     }
 }
 
@@ -1009,6 +1047,32 @@ mod tests {
                 "m={m} k={k}: residual {direct} (reported {}) vs SVD {best}",
                 sol.residual_sq
             );
+        }
+    }
+
+    /// Trailing columns outside a panel's rows are skipped, found by each column's first
+    /// nonzero row, not by their order: a banded design whose last column also has entries on
+    /// the first rows (and one whose band ends early) still matches the SVD.
+    #[test]
+    fn panel_updates_every_column_that_meets_its_rows() {
+        let (m, k, r) = (200usize, 24usize, 2usize);
+        for wide_last in [false, true] {
+            let m0 = DMatrix::from_fn(m, k, |j, i| {
+                let centre = (i * m) / k;
+                let in_band = j + 9 >= centre && j <= centre + 9;
+                let top = wide_last && i == k - 1 && j < 5;
+                if in_band || top {
+                    1.0 + ((i * 5 + j * 7) as Real * 0.13).sin()
+                } else {
+                    0.0
+                }
+            });
+            let b0 = DMatrix::from_fn(m, r, |j, c| ((j * (c + 2)) as Real * 0.17).sin());
+            let (mut mm, mut b) = (m0.clone(), b0.clone());
+            let sol = solve_least_squares(&mut mm, &mut b, &mut LsWorkspace::default());
+            let svd = m0.clone().svd(true, true).solve(&b0, 1e-12).unwrap();
+            let gap = (&sol.x - &svd).amax() / svd.amax();
+            assert!(gap < 1e-9, "wide_last = {wide_last}: {gap:e}");
         }
     }
 
