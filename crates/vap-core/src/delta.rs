@@ -29,18 +29,21 @@
 //! cell's width of the basin, at most [`DeltaSearch::polish_evals`] further evaluations. The
 //! polish is what the result reports.
 //!
-//! The default — 22 grid points (⅓ decade), one bisected cell on each side of a basin, the
-//! best basin and any other within 1.1× of it refined — is tested to be no worse than a
+//! The default — 18 grid points (0.41 decade), one bisected cell on each side of a basin,
+//! the best basin and any other within 1.1× of it refined — is tested to be no worse than a
 //! 41-point full-data grid with Brent's refinement
 //! (`tests::default_search_matches_fine_grid_reference`). On the 210 LASA demonstrations at
 //! n = 10, 20, 30 (630 cases) it matched that reference (1e-6 relative) in all 630, with 2.38
-//! full-data and 26.9 subsample evaluations on average, and in all 1050 at n = 5, 8, 15, 25,
-//! 40 (2.41 and 27.1) — `vap-bench accuracy` in `tests/lasa`, `VAP_BENCH_ORDERS` for the
-//! orders. Tried there: 18 grid points, no misses and 3.7 fewer evaluations, kept at 22 for
-//! margin; no bisections, 7 misses at n = 25 and 40 (two basins in one cell of the first
-//! grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at n = 40 (too few samples to rank
-//! basins at high order); 200 samples at n = 30 fails the noisy synthetic test (the noise
-//! makes a basin at δ ≈ 6 that the full data does not have).
+//! full-data and 23.2 subsample evaluations on average, and in all 1050 at n = 5, 8, 15, 25,
+//! 40 (2.41 and 23.2) — `vap-bench accuracy` in `tests/lasa`, `VAP_BENCH_ORDERS` for the
+//! orders, `VAP_BENCH_TRIAL=grid=…` for the grid. The margin below it: 16 and 15 points also
+//! miss none of the 1680 LASA cases (21.4 and 20.5 subsample evaluations), but 15 fails the
+//! synthetic polynomial test here (its minimum sits on the grid's lower end), and 12 misses 4
+//! LASA cases at n = 40 (up to 3 % worse). 22 points (⅓ decade, the default until
+//! 2026-12-13) needed 26.9. Tried there before: no bisections, 7 misses at n = 25 and 40 (two
+//! basins in one cell of the first grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at
+//! n = 40 (too few samples to rank basins at high order); 200 samples at n = 30 fails the
+//! noisy synthetic test (the noise makes a basin at δ ≈ 6 that the full data does not have).
 //!
 //! # Brent (the paper's endpoints)
 //!
@@ -112,7 +115,7 @@ impl Default for DeltaSearch {
         Self {
             lo: 1e-2,
             hi: 1e5,
-            grid: 22,
+            grid: 18,
             refine_minima: 2,
             second_within: 1.1,
             tol_log10: 2e-4,
