@@ -698,14 +698,19 @@ impl Encoder {
             // column (a general product with a few columns spends its time packing). The
             // sink's column goes first, as in the pinned fit's right-hand side, so a Krylov
             // fit's residual comes out the same to the bit (column 0's shifted point is 0).
+            // The sink, the source and then the inner columns in the Krylov check's groups.
             let n = self.cols.ncols() - 1;
-            subtract_columns(
-                self.residual.as_mut_slice(),
-                m,
-                self.cols.as_slice(),
-                &std::iter::once(n).chain(0..n),
-                |i, c| points_shifted[(c, i)],
-            );
+            let first = [n, 0];
+            let runs = first.iter().map(|&i| i..i + 1).chain(std::iter::once(1..n));
+            for run in runs {
+                subtract_columns(
+                    self.residual.as_mut_slice(),
+                    m,
+                    self.cols.as_slice(),
+                    &run,
+                    |i, c| points_shifted[(c, i)],
+                );
+            }
         } else {
             self.residual
                 .gemm(-1.0, &self.cols, &points_shifted.transpose(), 1.0);

@@ -625,9 +625,12 @@ pub(crate) fn krylov_least_squares(
 }
 
 /// E_c −= Σ_i coef(i, c)·col_i over the columns `order` of `cols` (m rows each, column-major),
-/// for every m-row column E_c of `e`, in that order of i: each column is read once for two
-/// of E's columns. The Krylov check and the encoder's error measures both form residuals
-/// with it, so the same columns in the same order give the same residual to the bit.
+/// for every m-row column E_c of `e`: the columns in groups of four, in that order, each
+/// group's sum Σ coef·col formed left to right and then subtracted (the rest of the columns
+/// one at a time), and each column read once for two of E's columns. The Krylov check and
+/// the encoder's error measures both form residuals with it, so the same columns in the same
+/// order give the same residual to the bit. (One column at a time read and wrote E once per
+/// column: the loop was bound by those loads and stores.)
 pub(crate) fn subtract_columns(
     e: &mut [Real],
     m: usize,
@@ -635,19 +638,48 @@ pub(crate) fn subtract_columns(
     order: &(impl Iterator<Item = usize> + Clone),
     coef: impl Fn(usize, usize) -> Real,
 ) {
+    let order: Vec<usize> = order.clone().collect();
+    let col = |i: usize| &cols[i * m..(i + 1) * m];
     for (pair, e) in e.chunks_mut(2 * m).enumerate() {
         let c = 2 * pair;
         let (e0, e1) = e.split_at_mut(m);
-        for i in order.clone() {
-            let col = &cols[i * m..(i + 1) * m];
+        let mut groups = order.chunks_exact(4);
+        for g in groups.by_ref() {
+            let (va, vb, vc, vd) = (col(g[0]), col(g[1]), col(g[2]), col(g[3]));
+            let x0 = [coef(g[0], c), coef(g[1], c), coef(g[2], c), coef(g[3], c)];
+            if e1.is_empty() {
+                for ((((a, &p), &q), &r), &s) in e0.iter_mut().zip(va).zip(vb).zip(vc).zip(vd) {
+                    *a -= x0[0] * p + x0[1] * q + x0[2] * r + x0[3] * s;
+                }
+            } else {
+                let x1 = [
+                    coef(g[0], c + 1),
+                    coef(g[1], c + 1),
+                    coef(g[2], c + 1),
+                    coef(g[3], c + 1),
+                ];
+                for (((((a, b), &p), &q), &r), &s) in e0
+                    .iter_mut()
+                    .zip(e1.iter_mut())
+                    .zip(va)
+                    .zip(vb)
+                    .zip(vc)
+                    .zip(vd)
+                {
+                    *a -= x0[0] * p + x0[1] * q + x0[2] * r + x0[3] * s;
+                    *b -= x1[0] * p + x1[1] * q + x1[2] * r + x1[3] * s;
+                }
+            }
+        }
+        for &i in groups.remainder() {
             let x0 = coef(i, c);
             if e1.is_empty() {
-                for (a, &v) in e0.iter_mut().zip(col) {
+                for (a, &v) in e0.iter_mut().zip(col(i)) {
                     *a -= x0 * v;
                 }
             } else {
                 let x1 = coef(i, c + 1);
-                for ((a, b), &v) in e0.iter_mut().zip(e1.iter_mut()).zip(col) {
+                for ((a, b), &v) in e0.iter_mut().zip(e1.iter_mut()).zip(col(i)) {
                     *a -= x0 * v;
                     *b -= x1 * v;
                 }
