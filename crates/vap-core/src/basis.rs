@@ -330,7 +330,9 @@ impl Basis {
         // The normaliser Σ_i z̃_i, summed as the values are made (1 for each sample's top).
         let mut sum = vec![1.0; len];
         // Upwards: column i holds 1 where top = i and E_{i−1}·q times column i−1 where top < i.
-        for i in 0..=n {
+        // Two columns per pass (i and i+1 from i−1): the same products in the same order as
+        // one column at a time, with one read of column i and of the sums fewer.
+        let up = |i: usize, data: &mut [Real], sum: &mut [Real]| {
             let (before, rest) = data.split_at_mut(i * m);
             let col = &mut rest[j0..j0 + len];
             let (lo, hi) = (first[i], first[i + 1]);
@@ -349,9 +351,52 @@ impl Basis {
                 }
             }
             col[lo..hi].fill(1.0);
+        };
+        up(0, data, &mut sum);
+        let mut i = 1;
+        while i < n {
+            let (before, rest) = data.split_at_mut(i * m);
+            let (col_a, col_b) = rest.split_at_mut(m);
+            let prev = &before[(i - 1) * m + j0..(i - 1) * m + j0 + len];
+            let col_a = &mut col_a[j0..j0 + len];
+            let col_b = &mut col_b[j0..j0 + len];
+            let (lo, mid, hi) = (first[i], first[i + 1], first[i + 2]);
+            let (ea, eb) = (self.ratio[i - 1], self.ratio[i]);
+            let (a_lo, b_lo) = (&mut col_a[..lo], &mut col_b[..lo]);
+            for ((((oa, ob), s), &p), &qj) in a_lo
+                .iter_mut()
+                .zip(b_lo.iter_mut())
+                .zip(&mut sum[..lo])
+                .zip(&prev[..lo])
+                .zip(&q[..lo])
+            {
+                let va = flush(p * (ea * qj));
+                *oa = va;
+                *s += va;
+                let vb = flush(va * (eb * qj));
+                *ob = vb;
+                *s += vb;
+            }
+            col_a[lo..mid].fill(1.0);
+            for ((ob, s), &qj) in col_b[lo..mid]
+                .iter_mut()
+                .zip(&mut sum[lo..mid])
+                .zip(&q[lo..mid])
+            {
+                // Column i is 1 here (p = 1 in the one-column form, the same bits).
+                let vb = flush(eb * qj);
+                *ob = vb;
+                *s += vb;
+            }
+            col_b[mid..hi].fill(1.0);
+            i += 2;
         }
-        // Downwards: where top > i, column i is column i+1 over E_i·q.
-        for i in (0..n).rev() {
+        if i <= n {
+            up(i, data, &mut sum);
+        }
+        // Downwards: where top > i, column i is column i+1 over E_i·q; two columns per pass
+        // (i and i−1 from i+1) as above.
+        let down = |i: usize, data: &mut [Real], sum: &mut [Real]| {
             let (head, next) = data.split_at_mut((i + 1) * m);
             let col = &mut head[i * m + j0..i * m + j0 + len];
             let next = &next[j0..j0 + len];
@@ -367,6 +412,45 @@ impl Basis {
                 *o = v;
                 *s += v;
             }
+        };
+        let mut i = n; // columns i−1 and i−2 next, from column i
+        while i >= 2 {
+            let (head, next) = data.split_at_mut(i * m);
+            let next = &next[j0..j0 + len];
+            let (head, col_a) = head.split_at_mut((i - 1) * m);
+            let col_b = &mut head[(i - 2) * m + j0..(i - 2) * m + j0 + len];
+            let col_a = &mut col_a[j0..j0 + len];
+            // Column i−1 where top > i−1 (from first[i]), column i−2 where top > i−2.
+            let (lo_a, lo_b) = (first[i], first[i - 1]);
+            let (ea, eb) = (self.ratio_inv[i - 1], self.ratio_inv[i - 2]);
+            for ((((oa, ob), s), &p), &qj) in col_a[lo_a..]
+                .iter_mut()
+                .zip(col_b[lo_a..].iter_mut())
+                .zip(&mut sum[lo_a..])
+                .zip(&next[lo_a..])
+                .zip(&qi[lo_a..])
+            {
+                let va = flush(p * (ea * qj));
+                *oa = va;
+                *s += va;
+                let vb = flush(va * (eb * qj));
+                *ob = vb;
+                *s += vb;
+            }
+            for (((ob, s), &pa), &qj) in col_b[lo_b..lo_a]
+                .iter_mut()
+                .zip(&mut sum[lo_b..lo_a])
+                .zip(&col_a[lo_b..lo_a])
+                .zip(&qi[lo_b..lo_a])
+            {
+                let vb = flush(pa * (eb * qj));
+                *ob = vb;
+                *s += vb;
+            }
+            i -= 2;
+        }
+        if i == 1 {
+            down(0, data, &mut sum);
         }
         for s in &mut sum {
             *s = 1.0 / *s;
