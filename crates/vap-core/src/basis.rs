@@ -306,6 +306,25 @@ impl Basis {
     /// the compiler vectorises. The values are those of [`Basis::softmax_walk`] up to the
     /// order of rounding (products of the same factors, a sum in another order).
     fn sweep(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::avx2() {
+            #[allow(unsafe_code)]
+            // SAFETY: `sweep_avx2` only needs AVX2, which the CPU was just found to have.
+            return unsafe { self.sweep_avx2(q, data, m, j0) };
+        }
+        self.sweep_lanes(q, data, m, j0);
+    }
+
+    /// [`Basis::sweep`] compiled for AVX2 (four lanes per vector instead of two). Every value
+    /// is the same product as with SSE2, so the results are the same to the bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn sweep_avx2(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
+        self.sweep_lanes(q, data, m, j0);
+    }
+
+    #[inline(always)]
+    fn sweep_lanes(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
         /// Values below this (relative to the maximum, 1) are set to 0, as in the walk.
         const TINY: Real = 1e-300;
         let n = self.order;
@@ -783,6 +802,33 @@ fn check_grid(t: &[Real]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The column sweep's AVX2 copy writes the SSE2 copy's values to the bit, over orders and
+    /// δ where the sweep serves and grids whose length is no multiple of the lanes.
+    #[test]
+    #[allow(unsafe_code)]
+    fn sweep_avx2_copy_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::avx2() {
+            for &(n, delta, m) in &[
+                (1, 10.0, 9),
+                (2, 1.0, 250),
+                (7, 100.0, 1001),
+                (30, 300.0, 997),
+            ] {
+                let b = Basis::nbernstein(n, delta).unwrap();
+                let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+                let (j0, q) = b.walk_run(&t).expect("the sweep serves");
+                let mut plain = vec![0.0; m * (n + 1)];
+                let mut avx = plain.clone();
+                b.sweep_lanes(&q, &mut plain, m, j0);
+                // SAFETY: the CPU has AVX2 (checked above).
+                unsafe { b.sweep_avx2(&q, &mut avx, m, j0) };
+                let bits = |a: &[Real]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&plain), bits(&avx), "n = {n}, δ = {delta}, m = {m}");
+            }
+        }
+    }
 
     /// Test grid: the awkward points plus a uniform grid.
     fn grid() -> Vec<Real> {

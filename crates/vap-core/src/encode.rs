@@ -746,6 +746,38 @@ fn slope_dots<const ADD: bool>(
     e0: &[Real],
     e1: &[Real],
 ) -> (Real, Real) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::linalg::avx2() {
+        #[allow(unsafe_code)]
+        // SAFETY: `slope_dots_avx2` only needs AVX2, which the CPU was just found to have.
+        return unsafe { slope_dots_avx2::<ADD>(z, t, c, g, e0, e1) };
+    }
+    slope_dots_lanes::<ADD>(z, t, c, g, e0, e1)
+}
+
+/// [`slope_dots`] compiled for AVX2 (the same eight-lane sums, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn slope_dots_avx2<const ADD: bool>(
+    z: &[Real],
+    t: &[Real],
+    c: Real,
+    g: &mut [Real],
+    e0: &[Real],
+    e1: &[Real],
+) -> (Real, Real) {
+    slope_dots_lanes::<ADD>(z, t, c, g, e0, e1)
+}
+
+#[inline(always)]
+fn slope_dots_lanes<const ADD: bool>(
+    z: &[Real],
+    t: &[Real],
+    c: Real,
+    g: &mut [Real],
+    e0: &[Real],
+    e1: &[Real],
+) -> (Real, Real) {
     const L: usize = 8;
     let m = z.len();
     let (t, g, e0, e1) = (&t[..m], &mut g[..m], &e0[..m], &e1[..m]);
@@ -852,6 +884,32 @@ fn check_finite(what: &'static str, f: &DMatrix<Real>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The slope's AVX2 copy gives the SSE2 copy's sums and G to the bit.
+    #[test]
+    #[allow(unsafe_code)]
+    fn slope_dots_avx2_copy_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::avx2() {
+            let m = 1001;
+            let v = |k: usize| -> Vec<Real> {
+                (0..m)
+                    .map(|j| ((j * (k + 2)) as Real * 0.29).cos().abs())
+                    .collect()
+            };
+            let (z, t, e0, e1) = (v(1), v(2), v(3), v(4));
+            let (mut g_plain, mut g_avx) = (v(5), v(5));
+            let plain = slope_dots_lanes::<true>(&z, &t, 0.4, &mut g_plain, &e0, &e1);
+            // SAFETY: the CPU has AVX2 (checked above).
+            let avx = unsafe { slope_dots_avx2::<true>(&z, &t, 0.4, &mut g_avx, &e0, &e1) };
+            assert_eq!(
+                (plain.0.to_bits(), plain.1.to_bits()),
+                (avx.0.to_bits(), avx.1.to_bits())
+            );
+            let bits = |a: &[Real]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&g_plain), bits(&g_avx));
+        }
+    }
 
     /// The Krylov path gives Householder's fit, on smooth, sharp and noisy curves, n = 3…60,
     /// δ = 0.01…1e4, m from 70 to 3000: the error to 1e-8 and the fitted curve to 1e-7 of the

@@ -639,6 +639,48 @@ pub(crate) fn subtract_columns(
     coef: impl Fn(usize, usize) -> Real,
 ) {
     let order: Vec<usize> = order.clone().collect();
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        #[allow(unsafe_code)]
+        // SAFETY: `subtract_columns_avx2` only needs AVX2, which the CPU was just found to have.
+        unsafe {
+            subtract_columns_avx2(e, m, cols, &order, &coef);
+        }
+        return;
+    }
+    subtract_columns_lanes(e, m, cols, &order, &coef);
+}
+
+/// Whether the CPU has AVX2 (x86-64 only; std caches the answer). The hottest loops have a
+/// copy compiled for it, with four lanes per vector instead of SSE2's two; each computes
+/// every value with the same operations in the same order as the SSE2 copy, so the results
+/// are the same to the bit.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn avx2() -> bool {
+    std::is_x86_feature_detected!("avx2")
+}
+
+/// [`subtract_columns`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn subtract_columns_avx2(
+    e: &mut [Real],
+    m: usize,
+    cols: &[Real],
+    order: &[usize],
+    coef: &dyn Fn(usize, usize) -> Real,
+) {
+    subtract_columns_lanes(e, m, cols, order, coef);
+}
+
+#[inline(always)]
+fn subtract_columns_lanes(
+    e: &mut [Real],
+    m: usize,
+    cols: &[Real],
+    order: &[usize],
+    coef: &dyn Fn(usize, usize) -> Real,
+) {
     let col = |i: usize| &cols[i * m..(i + 1) * m];
     for (pair, e) in e.chunks_mut(2 * m).enumerate() {
         let c = 2 * pair;
@@ -752,9 +794,94 @@ fn lanczos_first(
 /// One Lanczos step over the samples (see [`krylov_least_squares`]): q = scale·w (written),
 /// p_c += g_c·q for the two projections, then w ← x⊙q − β·q_prev − α·q in place; returns
 /// the new w's sums (wᵀw, wᵀ(x⊙w), wᵀq, wᵀb₀, wᵀb₁).
+///
+/// Compiled for AVX2 too, taken where the CPU has it ([`avx2`]). Both run the same four-lane
+/// sums, so they give the same bits.
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn lanczos_step(
+    w: &mut [Real],
+    scale: Real,
+    q: &mut [Real],
+    q_prev: &[Real],
+    x: &[Real],
+    [alpha, beta]: [Real; 2],
+    [g0, g1]: [Real; 2],
+    [p0, p1]: [&mut [Real]; 2],
+    [b0, b1]: [&[Real]; 2],
+) -> [Real; 5] {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        #[allow(unsafe_code)]
+        // SAFETY: `lanczos_step_avx2` only needs AVX2, which the CPU was just found to have.
+        return unsafe {
+            lanczos_step_avx2(
+                w,
+                scale,
+                q,
+                q_prev,
+                x,
+                [alpha, beta],
+                [g0, g1],
+                [p0, p1],
+                [b0, b1],
+            )
+        };
+    }
+    lanczos_step_lanes::<4>(
+        w,
+        scale,
+        q,
+        q_prev,
+        x,
+        [alpha, beta],
+        [g0, g1],
+        [p0, p1],
+        [b0, b1],
+    )
+}
+
+/// [`lanczos_step_lanes`] with four lanes, compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_step_avx2(
+    w: &mut [Real],
+    scale: Real,
+    q: &mut [Real],
+    q_prev: &[Real],
+    x: &[Real],
+    [alpha, beta]: [Real; 2],
+    [g0, g1]: [Real; 2],
+    [p0, p1]: [&mut [Real]; 2],
+    [b0, b1]: [&[Real]; 2],
+) -> [Real; 5] {
+    lanczos_step_lanes::<4>(
+        w,
+        scale,
+        q,
+        q_prev,
+        x,
+        [alpha, beta],
+        [g0, g1],
+        [p0, p1],
+        [b0, b1],
+    )
+}
+
+/// The sum of a register's lanes in the order the register holds them (see [`lane_sum`]).
+#[inline(always)]
+fn register_sum<const L: usize>(a: [Real; L]) -> Real {
+    match L {
+        2 => a[0] + a[1],
+        4 => (a[0] + a[2]) + (a[1] + a[3]),
+        _ => a.iter().sum(),
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_step_lanes<const L2: usize>(
     w: &mut [Real],
     scale: Real,
     q: &mut [Real],
@@ -775,9 +902,10 @@ fn lanczos_step(
         &b0[..m],
         &b1[..m],
     );
-    // Five sums of two lanes each, one SSE register apiece. Measured (`probe fixed`): four
-    // lanes 95 µs, an array of arrays 93.5, one lane loop for all seven updates 100, this 92.
-    const L2: usize = 2;
+    // Five sums of L2 lanes each: one AVX register apiece, or two SSE2 registers. Measured
+    // (`probe fixed`, SSE2 only, before the AVX2 path): two lanes 92 µs, four 95, an array of
+    // arrays 93.5, one lane loop for all seven updates 100. Four lanes keep both paths'
+    // results equal.
     let (mut ww, mut xww, mut wq, mut wb0, mut wb1) =
         ([0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2]);
     for (((((((wc, qo), ps), xs), a0), a1), c0), c1) in w
@@ -817,7 +945,7 @@ fn lanczos_step(
             wb1[l] += v[l] * c1[l];
         }
     }
-    let mut sums = [ww, xww, wq, wb0, wb1].map(|a| a[0] + a[1]);
+    let mut sums = [ww, xww, wq, wb0, wb1].map(register_sum);
     for j in m / L2 * L2..m {
         let qv = w[j] * scale;
         q[j] = qv;
@@ -931,6 +1059,75 @@ pub(crate) fn norm2(x: &[Real]) -> Real {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX2 copies of the Lanczos step and of `subtract_columns` give the SSE2 copies'
+    /// results to the bit (on a CPU without AVX2 there is only one copy to run).
+    #[test]
+    #[allow(unsafe_code)]
+    fn avx2_copies_give_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            let m = 1003; // not a multiple of the lanes
+            let v = |k: usize| -> Vec<Real> {
+                (0..m)
+                    .map(|j| ((j * (k + 3)) as Real * 0.37).sin() + 0.1 * k as Real)
+                    .collect()
+            };
+            let (x, q_prev, b0, b1) = (v(1), v(2), v(3), v(4));
+            let run = |avx: bool| {
+                let (mut w, mut q, mut p0, mut p1) = (v(5), vec![0.0; m], v(6), v(7));
+                let args = ([0.3, 0.7], [1.5, -0.25]);
+                let sums = if avx {
+                    // SAFETY: the CPU has AVX2 (checked above).
+                    unsafe {
+                        lanczos_step_avx2(
+                            &mut w,
+                            0.9,
+                            &mut q,
+                            &q_prev,
+                            &x,
+                            args.0,
+                            args.1,
+                            [&mut p0, &mut p1],
+                            [&b0, &b1],
+                        )
+                    }
+                } else {
+                    lanczos_step_lanes::<4>(
+                        &mut w,
+                        0.9,
+                        &mut q,
+                        &q_prev,
+                        &x,
+                        args.0,
+                        args.1,
+                        [&mut p0, &mut p1],
+                        [&b0, &b1],
+                    )
+                };
+                let mut e = [v(8), v(9), v(10)].concat();
+                let cols = [v(11), v(12), v(13), v(14), v(15), v(16)].concat();
+                let order = [5, 0, 3, 1, 2, 4];
+                let coef = |i: usize, c: usize| (i as Real + 1.0) * (c as Real - 0.5);
+                if avx {
+                    // SAFETY: as above.
+                    unsafe { subtract_columns_avx2(&mut e, m, &cols, &order, &coef) };
+                } else {
+                    subtract_columns_lanes(&mut e, m, &cols, &order, &coef);
+                }
+                let bits = |a: &[Real]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                [
+                    bits(&sums),
+                    bits(&w),
+                    bits(&q),
+                    bits(&p0),
+                    bits(&p1),
+                    bits(&e),
+                ]
+            };
+            assert_eq!(run(true), run(false));
+        }
+    }
 
     /// Krylov least squares on a small Vandermonde-like design (column i = u ⊙ xⁱ) matches
     /// the SVD's solution, with one, two and three right-hand sides; and with x scaled by
