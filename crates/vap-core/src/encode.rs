@@ -246,7 +246,8 @@ pub struct Encoder {
 
 /// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
 /// ratios over so many decades that Lanczos loses orthogonality and its checks nearly always
-/// decline (on LASA it served 19 931 fits up to δ = 1000 and only 210 more with no limit), so
+/// decline (on LASA it served 19 931 fits up to δ = 1000 and only 210 more with no limit, in
+/// session 7's count), so
 /// Householder is used at once.
 pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 

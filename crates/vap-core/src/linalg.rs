@@ -23,10 +23,11 @@
 //! the orthonormal basis and R comes from its tridiagonal matrix. It checks its own result and
 //! declines when Lanczos has lost orthogonality or a column is nearly dependent; the encoder
 //! then uses Householder. On the 210 LASA demonstrations (n = 5…40, 21 values of δ from 1e-2
-//! to 1e5, 30 870 fits, `vap-bench krylov`) it served 19 931 of the 22 050 fits with
+//! to 1e5, 30 870 fits, `vap-bench krylov`) it served 19 896 of the 22 050 fits with
 //! δ ≤ 1000 (90 %). Its errors and fitted curves differ from Householder's by less than 1e-9
-//! (relative) up to n = 30, and by at most 2.5e-7 and 4.9e-8 at n = 40, in both directions:
-//! there cond(A) puts both methods' rounding at that level.
+//! (relative) up to n = 30, and by at most 5.8e-7 and 1.6e-7 at n = 40, in both directions
+//! (123 fits worse by more than 1e-9, 130 better): there cond(A) puts both methods' rounding
+//! at that level.
 
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 
