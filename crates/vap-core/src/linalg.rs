@@ -445,8 +445,7 @@ pub(crate) fn krylov_least_squares(
     // projections, forms the next w = x⊙q − β·q_prev − α·q in place and sums what the next
     // step needs from it: wᵀw (β'²), wᵀ(x⊙w), wᵀq and wᵀb_c. The next step's α' = q'ᵀ(x⊙q') −
     // β'·q'ᵀq (the stable form, with its sum split) and γ'_c = q'ᵀb_c follow from those sums
-    // without reading q' = w/β' first. The sums are chains of additions, so two passes
-    // waited on them twice per step; one pass halves that.
+    // without reading q' = w/β' first, so each vector is read once per step, not twice.
     let fused = r.min(2);
     // With one right-hand side the second slot reads and updates zeros.
     ws.spare.clear();
@@ -749,8 +748,8 @@ pub(crate) fn lane_sum8(a: [Real; 8]) -> Real {
 
 /// The sums a Lanczos step starts from, over q = scale·src (written): (qᵀb₀, qᵀb₁, qᵀ(x⊙q),
 /// qᵀq_prev). For the first step, and for a step whose w is too large or small to sum
-/// unnormalised ([`lanczos_step`] sums over w instead). Kept out of line: inlined into the solver, the compiler
-/// vectorised it worse.
+/// unnormalised ([`lanczos_step`] sums over w instead). Kept out of line: inlined into the
+/// solver, the compiler vectorised it worse.
 #[inline(never)]
 fn lanczos_first(
     src: &[Real],
