@@ -246,9 +246,8 @@ pub struct Encoder {
 
 /// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
 /// ratios over so many decades that Lanczos loses orthogonality and its checks nearly always
-/// decline (on LASA it served 19 931 fits up to δ = 1000 and only 210 more with no limit, in
-/// session 7's count), so
-/// Householder is used at once.
+/// decline (on LASA, in session 7's count, it served 19 931 fits up to δ = 1000 and only 210
+/// more with no limit), so Householder is used at once.
 pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 
 /// The Krylov solver is tried for data of at most this many dims. Each dim adds two passes
@@ -697,13 +696,12 @@ impl Encoder {
         if d < AXPY_RESIDUAL_DIMS {
             // Eᵀ[:, c] −= Σ_i Aᵀ[:, i]·P[c, i]: contiguous axpys, two dims per read of a
             // column (a general product with a few columns spends its time packing). The
-            // sink's column goes first, as in the pinned fit's right-hand side, so a Krylov
-            // fit's residual comes out the same to the bit (column 0's shifted point is 0).
-            // The sink, the source and then the inner columns in the Krylov check's groups.
+            // sink's column goes first and alone, as in the pinned fit's right-hand side,
+            // then the source's (its shifted point is 0), then the inner columns in the
+            // Krylov check's groups of four, so a Krylov fit's residual comes out the same to
+            // the bit.
             let n = self.cols.ncols() - 1;
-            let first = [n, 0];
-            let runs = first.iter().map(|&i| i..i + 1).chain(std::iter::once(1..n));
-            for run in runs {
+            for run in [n..n + 1, 0..1, 1..n] {
                 subtract_columns(
                     self.residual.as_mut_slice(),
                     m,
