@@ -1,5 +1,5 @@
 //! Runs one encoding case many times (for `perf stat -e cycles:u`, which counts only the
-//! cycles this process ran, so a shared machine's load does not enter): `probe CASE ITERS`.
+//! cycles this process ran, so a shared machine's load does not enter): `probe CASE ITERS [δ] [m] [n]`.
 #![allow(clippy::expect_used, clippy::print_stdout)]
 use nalgebra::DMatrix;
 use std::hint::black_box;
@@ -17,11 +17,12 @@ fn main() {
     let iters: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let delta: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100.0);
     let m: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let n: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(30);
     let (t, f) = demo(2, m);
-    let basis = Basis::nbernstein(30, delta).expect("basis");
+    let basis = Basis::nbernstein(n, delta).expect("basis");
     let mut enc = Encoder::new();
     let search = |enc: &mut Encoder| {
-        search_delta(enc, 30, Endpoints::Pinned, &t, &f, &DeltaSearch::default()).expect("search")
+        search_delta(enc, n, Endpoints::Pinned, &t, &f, &DeltaSearch::default()).expect("search")
     };
     let start = std::time::Instant::now();
     for _ in 0..iters {

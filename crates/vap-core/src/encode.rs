@@ -19,6 +19,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
+use crate::band::{BandWorkspace, banded_least_squares};
 use crate::basis::{Basis, BasisKind};
 use crate::linalg::{
     KrylovWorkspace, LsSolution, LsWorkspace, krylov_least_squares, lane_sum8,
@@ -236,10 +237,13 @@ pub struct Encoder {
     x: Vec<Real>,
     log_scale: Vec<Real>,
     krylov: KrylovWorkspace,
+    band: BandWorkspace,
     /// The Krylov path is never tried ([`Encoder::householder_only`]).
     householder_only: bool,
     /// Fits solved by the Krylov path and by Householder QR.
     fits: (usize, usize),
+    /// Of the Householder fits, those the banded solver served.
+    banded_fits: usize,
     /// The last fit was the Krylov one (its residual is in `krylov`).
     last_fit_krylov: bool,
 }
@@ -262,6 +266,9 @@ pub const KRYLOV_MAX_DIMS: usize = 8;
 /// Below this many dims [`Encoder::residual_into`] subtracts column by column (a general
 /// product with a few columns spends its time packing); from it on, one product.
 const AXPY_RESIDUAL_DIMS: usize = 8;
+
+/// Basis values below this are set to zero before a Householder fit (see [`Encoder::fit`]).
+const NEGLIGIBLE: Real = 1e-20;
 
 /// What one least-squares fit produced, before error measures.
 struct Fit {
@@ -290,6 +297,12 @@ impl Encoder {
     /// How many fits so far went through the Krylov path and how many through Householder QR.
     pub fn solver_counts(&self) -> (usize, usize) {
         self.fits
+    }
+
+    /// How many of the Householder fits folded the design in row blocks (large δ, a banded
+    /// design; see [`Encoder::fit`]).
+    pub fn banded_fits(&self) -> usize {
+        self.banded_fits
     }
 
     /// Encodes `f` (d × m, finite) at normalised times `t_norm` (m values in [0, 1]).
@@ -570,12 +583,23 @@ impl Encoder {
                 // the QR's own rounding (‖ΔA‖ ≤ 1e-20·√(mk) against ε‖A‖), but zeroed they cost
                 // nothing: their products are no longer subnormal (x86 takes a microcode assist
                 // for each; fits at δ ≥ 1e4 ran 2.2× slower), and at large δ the design turns
-                // banded, whose zero rows the QR skips.
+                // banded. Rows that each touch a few columns fold into R in blocks
+                // ([`banded_least_squares`]); a design not banded enough for that, or
+                // rank-deficient, goes to the dense QR, which skips the zero rows it can.
                 let cols = &self.cols.as_slice()[first * m..(first + k) * m];
-                for (d, &c) in self.combined.as_mut_slice()[..m * k].iter_mut().zip(cols) {
-                    *d = if c < 1e-20 { 0.0 } else { c };
+                let (design, rhs) = self.combined.as_mut_slice().split_at_mut(m * k);
+                match banded_least_squares(cols, rhs, m, k, NEGLIGIBLE, &mut self.band) {
+                    Some(sol) => {
+                        self.banded_fits += 1;
+                        sol
+                    }
+                    None => {
+                        for (d, &c) in design.iter_mut().zip(cols) {
+                            *d = if c < NEGLIGIBLE { 0.0 } else { c };
+                        }
+                        solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
+                    }
                 }
-                solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
             }
         };
         for c in 0..d {
@@ -1016,7 +1040,7 @@ mod tests {
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
     /// exact basis values, from Bernstein-like δ to δ = 1e5, where most entries lie below the
-    /// 1e-20 that the QR's copy zeroes.
+    /// 1e-20 that the QR's copy zeroes and the banded solver serves.
     #[test]
     fn pinned_error_matches_svd_least_squares_at_every_delta() {
         let (t, f) = crate::synth::bench_turn(2, 400);
@@ -1024,6 +1048,7 @@ mod tests {
         let n = 30;
         let mut enc = Encoder::new();
         for &delta in &[0.1, 100.0, 1e4, 1e5] {
+            let banded = enc.banded_fits();
             let basis = Basis::nbernstein(n, delta).unwrap();
             let cols = basis.columns(&t).unwrap();
             let tiny = cols.iter().filter(|&&v| v > 0.0 && v < 1e-20).count();
@@ -1040,6 +1065,7 @@ mod tests {
             );
             if delta >= 1e4 {
                 assert!(tiny > m, "δ = {delta}: only {tiny} tiny entries");
+                assert_eq!(enc.banded_fits(), banded + 1, "δ = {delta}: not banded");
             }
         }
     }

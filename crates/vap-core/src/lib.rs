@@ -8,6 +8,7 @@
 // Tests compare floats exactly on purpose (endpoint values, reproducibility).
 #![cfg_attr(test, allow(clippy::float_cmp))]
 
+mod band;
 pub mod basis;
 pub mod clone;
 pub mod delta;
