@@ -329,6 +329,44 @@ mod tests {
         assert!(banded(&w, 29).is_none());
     }
 
+    /// The AVX2 copy of the block fold gives the SSE2 copy's results to the bit (on a CPU
+    /// without AVX2 there is only one copy to run).
+    #[test]
+    #[allow(unsafe_code)]
+    fn fold_block_avx2_copy_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::avx2() {
+            let (k, r) = (12, 2);
+            let width = k + r;
+            let value = |i: usize| ((i * 37 + 11) as Real * 0.173).sin();
+            let mut ws = BandWorkspace {
+                r: (0..k * width).map(|i| value(i) + 2.0).collect(),
+                block: vec![[0.0; ROWS]; width],
+                extent: (1..=k).map(|e| (e + 3).min(k)).collect(),
+                ..BandWorkspace::default()
+            };
+            let (lo, hi) = (3, 7);
+            for c in (lo..hi).chain(k..width) {
+                ws.block[c] = std::array::from_fn(|l| value(c * ROWS + l + 500));
+            }
+            let mut plain = ws.clone();
+            fold_block_lanes(&mut plain, k, lo, hi);
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe { fold_block_avx2(&mut ws, k, lo, hi) };
+            let bits = |w: &BandWorkspace| {
+                let block = w.block.iter().flatten();
+                w.r.iter()
+                    .chain(block)
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&plain), bits(&ws));
+            assert_eq!(plain.extent, ws.extent);
+            // R's rows reached past the window (extent 10 at c = 6), so the fold went on there.
+            assert_eq!(plain.extent[6], 10);
+        }
+    }
+
     /// Rows out of order (a row reaching back to early columns after later ones were folded):
     /// R's rows then reach past a block's window, which must still give the dense answer.
     #[test]

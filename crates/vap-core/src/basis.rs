@@ -29,11 +29,23 @@
 //! nothing overflows, and stops once a value falls below 1e-300 of the maximum: the rest are
 //! set to 0 (their true values are smaller still, by concavity, and change no sum in f64).
 //! The rounding error grows by a few ulp per step, far below 1e-13 for n ≤ 200 (tested against
-//! the direct formula). The walk needs |a_i + ℓ₀| ≤ 700 for every i (δ ≲ 1400·n) and a normal q;
-//! otherwise — very large δ, t within ~1e-300 of an end — the sample falls back to the direct
-//! log-sum-exp, written in the Gaussian-centred form
-//! s_i = ln C(n,i) + i·(ln t − ln(1−t)) − δ(i/n − t)²/2 (= κ_i + iℓ − δt²/2), whose exponents
-//! stay small near the maximum even at δ = 1e6 (κ_i + iℓ would cancel terms of size 1e6).
+//! the direct formula). The walk needs |a_i + ℓ₀| ≤ 700 for every i (δ ≲ 1400·n) and a normal q.
+//! A sample within ~1e-300 of an end falls back to the direct log-sum-exp, written in the
+//! Gaussian-centred form s_i = ln C(n,i) + i·(ln t − ln(1−t)) − δ(i/n − t)²/2
+//! (= κ_i + iℓ − δt²/2), whose exponents stay small near the maximum even at δ = 1e6 (κ_i + iℓ
+//! would cancel terms of size 1e6).
+//!
+//! # Large δ: a walk from each sample's own top
+//!
+//! Past δ ≈ 1400·n the factors E_i no longer fit in f64, but the walk does not need them: the
+//! ratio z_{i+1}/z_i = e^{g_i} with g_i = ln((n−i)/(i+1)) + ln(t/(1−t)) + (δ/n)(t − (i + ½)/n)
+//! (= a_i + ℓ, the δ terms grouped so that they do not cancel) is found at the sample's top
+//! (the first i with g_i < 0) with one `exp`, and the next ones follow from
+//! e^{g_{i+1}} = e^{g_i}·D_i, D_i = e^{g_{i+1} − g_i} = (n−i−1)(i+1)/((i+2)(n−i))·e^{−δ/n²}, one
+//! constant per basis; downwards e^{−g_{top−1}} = D_{top−1}/e^{g_top}. Every factor is below 1
+//! in its direction, so nothing overflows, and a D_i that underflows only ends the walk where
+//! the values are negligible anyway. This costs one `exp` and a logarithm per sample instead
+//! of one `exp` per function (δ = 1e5, n = 30, m = 250: 22 µs instead of 39 µs for the matrix).
 //!
 //! On a sorted grid (every demonstration's, every decoding grid) the walk runs for all
 //! samples at once, a column at a time ([`Basis::sweep`]): each step is then a loop over
@@ -100,6 +112,10 @@ pub struct Basis {
     ell0: Real,
     /// ln E_i = a_i + ℓ₀, i = 0…n−1 (with the walk).
     log_ratio: Vec<Real>,
+    /// Without the shared walk (large δ): ln((n−i)/(i+1)), i = 0…n−1, and the steps
+    /// D_i = exp(g_{i+1} − g_i), i = 0…n−2, of the walk from each sample's own top.
+    local_log: Vec<Real>,
+    local_step: Vec<Real>,
 }
 
 /// Basis values and, when asked for, the first and second derivatives in normalised time.
@@ -155,8 +171,19 @@ impl Basis {
             .collect();
         let ell0 = -0.5 * (a[0] + a[order - 1]);
         let (mut ratio, mut ratio_inv, mut log_ratio) = (Vec::new(), Vec::new(), Vec::new());
-        if matches!(kind, BasisKind::Power) || a.iter().any(|ai| (ai + ell0).abs() > 700.0) {
-            // No walk: the direct formula serves every sample.
+        let (mut local_log, mut local_step) = (Vec::new(), Vec::new());
+        if matches!(kind, BasisKind::Power) {
+            // No walk: the power basis has its own formula.
+        } else if a.iter().any(|ai| (ai + ell0).abs() > 700.0) {
+            // No shared walk: each sample walks from its own top.
+            local_log = (0..order)
+                .map(|i| ((n - i as Real) / (i as Real + 1.0)).ln())
+                .collect();
+            let curvature = delta / (n * n);
+            local_step = local_log
+                .windows(2)
+                .map(|w: &[Real]| (w[1] - w[0] - curvature).exp())
+                .collect();
         } else {
             log_ratio = a.iter().map(|ai| ai + ell0).collect();
             ratio = log_ratio.iter().map(|l: &Real| l.exp()).collect();
@@ -171,6 +198,8 @@ impl Basis {
             ratio_inv,
             ell0,
             log_ratio,
+            local_log,
+            local_step,
         })
     }
 
@@ -534,6 +563,7 @@ impl Basis {
             return i;
         }
         self.softmax_walk(t, z, hint)
+            .or_else(|| self.softmax_local(t, z, hint))
             .unwrap_or_else(|| self.softmax_direct(t, z))
     }
 
@@ -638,6 +668,80 @@ impl Basis {
         }
         z[..i].fill(0.0);
         let inv = 1.0 / (1.0 + sum_up + sum_down);
+        for zi in z.iter_mut() {
+            *zi *= inv;
+        }
+        Some(top)
+    }
+
+    /// The walk from this sample's own top (module docs, "Large δ"); `None` for a basis with
+    /// the shared walk, whose samples off it (within ~1e-300 of the ends) take the direct
+    /// formula.
+    fn softmax_local(&self, t: Real, z: &mut [Real], hint: usize) -> Option<usize> {
+        /// Values below this (relative to the maximum, 1) are set to 0, as in the walk.
+        const TINY: Real = 1e-300;
+        if self.local_log.is_empty() {
+            return None;
+        }
+        let n = self.order;
+        let nf = n as Real;
+        // ln(t/(1−t)): 1 − t is exact from t = ½ up, and the quotient rounds once.
+        let lambda = (t / (1.0 - t)).ln();
+        let slope = self.delta_or_zero() / nf;
+        // g_i = ln(z_{i+1}/z_i), decreasing in i; t − (i + ½)/n first, so that δ/n multiplies
+        // a small number near the top instead of cancelling two large ones.
+        let g = |i: usize| self.local_log[i] + lambda + slope * (t - (i as Real + 0.5) / nf);
+        let mut top = hint.min(n);
+        while top < n && g(top) >= 0.0 {
+            top += 1;
+        }
+        while top > 0 && g(top - 1) < 0.0 {
+            top -= 1;
+        }
+        z.fill(0.0);
+        z[top] = 1.0;
+        let mut sum = 1.0;
+        // e^{g_top} < 1 and e^{−g_{top−1}} ≤ 1: the second is D_{top−1}/e^{g_top} unless one
+        // of the two has underflowed.
+        let up = if top < n { g(top).exp() } else { 0.0 };
+        let down = match top {
+            0 => 0.0,
+            _ if top < n && up >= TINY && self.local_step[top - 1] >= TINY => {
+                self.local_step[top - 1] / up
+            }
+            _ => (-g(top - 1)).exp(),
+        };
+        // Upwards: z_{i+1} = z_i·e^{g_i}, with e^{g_{i+1}} = e^{g_i}·D_i; every factor is < 1.
+        if top < n {
+            let (mut r, mut v) = (up, 1.0);
+            for i in top..n {
+                v *= r;
+                if v < TINY {
+                    break;
+                }
+                z[i + 1] = v;
+                sum += v;
+                if i + 1 < n {
+                    r *= self.local_step[i];
+                }
+            }
+        }
+        // Downwards: z_{i−1} = z_i·e^{−g_{i−1}}, with e^{−g_{i−2}} = e^{−g_{i−1}}·D_{i−2}.
+        if top > 0 {
+            let (mut r, mut v) = (down, 1.0);
+            for i in (1..=top).rev() {
+                v *= r;
+                if v < TINY {
+                    break;
+                }
+                z[i - 1] = v;
+                sum += v;
+                if i >= 2 {
+                    r *= self.local_step[i - 2];
+                }
+            }
+        }
+        let inv = 1.0 / sum;
         for zi in z.iter_mut() {
             *zi *= inv;
         }
@@ -838,7 +942,8 @@ mod tests {
         t
     }
 
-    /// The ratio walk against the direct log-space formula, value by value.
+    /// The ratio walks (the shared one, and from each sample's own top where δ is too large for
+    /// the shared one) against the direct log-space formula, value by value.
     ///
     /// Both carry the conditioning of the exponents, which no f64 method escapes: a value
     /// z_i = e^{−L} (relative to the maximum, at index i*) has ln z_i = Σ_{k between i* and i}
@@ -850,20 +955,29 @@ mod tests {
     #[test]
     fn ratio_walk_matches_direct_formula() {
         let mut worst: Real = 0.0;
-        let mut walked = 0usize;
+        let (mut walked, mut local) = (0usize, 0usize);
         let mut worst_rel = Vec::new();
         for &n in &[1usize, 2, 5, 30, 200] {
-            for &delta in &[1e-3, 1.0, 100.0, 1e4, 1e6] {
+            for &delta in &[1e-3, 1.0, 100.0, 1e4, 1e5, 1e6, 1e9] {
                 let b = Basis::nbernstein(n, delta).unwrap();
                 let mut fast = vec![0.0; n + 1];
                 let mut direct = vec![0.0; n + 1];
                 let (mut worst_here, mut worst_big): (Real, Real) = (0.0, 0.0);
                 for &t in &grid() {
                     let top_direct = b.softmax_direct(t, &mut direct);
-                    let Some(top) = b.softmax_walk(t, &mut fast, 0) else {
-                        continue;
+                    let top = match b.softmax_walk(t, &mut fast, 0) {
+                        Some(top) => {
+                            walked += 1;
+                            top
+                        }
+                        None => match b.softmax_local(t, &mut fast, 0) {
+                            Some(top) => {
+                                local += 1;
+                                top
+                            }
+                            None => continue,
+                        },
                     };
-                    walked += 1;
                     assert!(
                         direct[top] >= direct[top_direct] * (1.0 - 1e-12),
                         "n={n} δ={delta} t={t}: argmax {top} vs {top_direct}"
@@ -917,8 +1031,11 @@ mod tests {
                 "n={n:4} δ={delta:8.0e}: worst relative difference {w:.2e}, {big:.2e} on z ≥ 1e-16"
             );
         }
-        // The walk must serve most of these cases (it is the fast path).
+        // The shared walk must serve most of these cases (it is the fast path), the local one
+        // every sample of the 13 bases without it (n = 2, 5 from δ = 1e4, n = 30 from 1e5,
+        // n = 200 from 1e6).
         assert!(walked > 3000, "walk used {walked} times");
+        assert_eq!(local, 13 * grid().len(), "local walk");
         assert!(worst <= 1.0, "worst error/tolerance {worst}");
     }
 
