@@ -46,7 +46,10 @@ pub(crate) struct BandWorkspace {
 }
 
 /// How much cheaper the banded solver must be, by its work estimate against the dense QR's,
-/// to be used.
+/// to be used. The dense QR's blocked products run faster per flop: with both forced, at
+/// m = 250 and 1000, n = 10…100, the banded solver won every case whose estimate was 1.7× or
+/// more (n = 10, δ = 2200: 14.6 against 20.6 µs; n = 100, δ = 1000: 795 against 927 µs) and
+/// lost some below (n = 100, δ = 300, 1.5×: 1131 against 1002 µs).
 const MIN_GAIN: Real = 1.7;
 
 /// Solves min_X ‖B − M·X‖_F for the design M (`design`, m × k, column-major) and right-hand
@@ -83,14 +86,12 @@ pub(crate) fn banded_least_squares(
         let hi = (lo..k).rev().find(touches).map_or(lo, |c| c + 1);
         Some((lo, hi))
     };
-    // Estimated work (in units of 4 flops): banded against dense.
-    let mut banded = 0.0;
-    for j0 in (0..m).step_by(ROWS) {
-        if let Some((lo, hi)) = window(&ws.first, &ws.last, j0, (j0 + ROWS).min(m)) {
-            let w = (hi - lo) as Real;
-            banded += (ROWS + 1) as Real * w * (0.5 * w + r as Real);
-        }
-    }
+    // Estimated work (in units of 4 flops): banded against dense. A block's window is about a
+    // row's columns (the columns' spans over m) plus the columns that start within the block.
+    let spans: usize = ws.first.iter().zip(&ws.last).map(|(f, l)| l - f).sum();
+    let band = (spans + ROWS * k) as Real / m as Real;
+    let blocks = m.div_ceil(ROWS) as Real;
+    let banded = blocks * (ROWS + 1) as Real * band * (0.5 * band + r as Real);
     let mut dense = 0.0;
     let mut limit = 0;
     for c in 0..k {
