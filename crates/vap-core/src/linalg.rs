@@ -15,6 +15,8 @@
 //! wasm32). Rounding behaviour is that of Householder QR: backward stable, no squaring of the
 //! condition number. Rows below a panel's profile (where it and every column before it are
 //! zero) are left out of its reflectors: at large δ the N-Bernstein design is nearly banded.
+//! Where it is banded enough, the encoder uses the row-block solver of `band.rs` instead,
+//! whose reflectors do not fill in between the top rows and the band.
 //!
 //! # Krylov (N-Bernstein, pinned)
 //!
