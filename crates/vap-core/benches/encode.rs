@@ -1,5 +1,6 @@
 //! Encoding speed (issue 2 targets): m = 1000, n = 30, d = 2 at fixed δ and automatic δ;
-//! m = 5000, d = 76, n = 30 (a JIGSAWS trial); and a sweep over m = 10³…10⁶.
+//! fixed δ = 5660 and 1e5 (banded designs); m = 5000, d = 76, n = 30 (a JIGSAWS trial); and
+//! a sweep over m = 10³…10⁶.
 
 // Bench inputs are constants: a failure here is a bug in the bench, not user data.
 #![allow(clippy::expect_used)]
@@ -42,6 +43,19 @@ fn benches(c: &mut Criterion) {
             .expect("searches")
         });
     });
+    // Large δ, where the design is banded and the Krylov path does not apply: the row-block
+    // solver and (at 1e5) the per-sample walk.
+    let mut group = c.benchmark_group("encode m=1000 n=30 d=2 large delta");
+    for &delta in &[5660.0, 1e5] {
+        let wide = Basis::nbernstein(30, delta).expect("valid basis");
+        group.bench_with_input(BenchmarkId::from_parameter(delta), &delta, |b, _| {
+            b.iter(|| {
+                enc.encode(&wide, Endpoints::Pinned, black_box(&t), black_box(&f))
+                    .expect("encodes")
+            });
+        });
+    }
+    group.finish();
     let (t76, f76) = demo(76, 5000);
     c.bench_function("encode m=5000 n=30 d=76 fixed delta", |b| {
         b.iter(|| {
