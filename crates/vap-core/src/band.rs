@@ -46,11 +46,14 @@ pub(crate) struct BandWorkspace {
 }
 
 /// How much cheaper the banded solver must be, by its work estimate against the dense QR's,
-/// to be used. The dense QR's blocked products run faster per flop: with both forced, at
-/// m = 250 and 1000, n = 10…100, the banded solver won every case whose estimate was 1.7× or
-/// more (n = 10, δ = 2200: 14.6 against 20.6 µs; n = 100, δ = 1000: 795 against 927 µs) and
-/// lost some below (n = 100, δ = 300, 1.5×: 1131 against 1002 µs).
-const MIN_GAIN: Real = 1.7;
+/// to be used. With both forced (`probe slope`, best of 7), the banded solver was faster in
+/// every case estimated at 1.2× or more but one, often by far: n = 20, m = 200, δ = 2200
+/// (1.67×) 17.7 against 31 µs; n = 10, m = 200, δ = 1500 (1.38×) 11.2 against 16.3 µs;
+/// n = 40, m = 250, δ = 1000 (1.51×) 48 against 73 µs; n = 75, m = 1000, δ = 100 (1.34×)
+/// 752 against 818 µs. The exception is n = 100, m = 1000, δ = 0.01 (1.38×): 1058 against
+/// 997 µs, where the dense QR's blocked products are at their most efficient. Below 1.2×
+/// the two were within a few per cent.
+const MIN_GAIN: Real = 1.2;
 
 /// Solves min_X ‖B − M·X‖_F for the design M (`design`, m × k, column-major) and right-hand
 /// sides B (`rhs`, m × r), by the row-block Householder QR of the module docs; entries of M
