@@ -78,7 +78,7 @@ pub(crate) fn banded_least_squares(
     ws.last.clear();
     for col in design.chunks_exact(m) {
         let first = first_kept(col, keep);
-        let last = m - first_kept_rev(&col[first..], keep);
+        let last = m - rejected_at_end(&col[first..], keep);
         ws.first.push(first);
         ws.last.push(last.max(first));
     }
@@ -176,7 +176,7 @@ fn first_kept(col: &[Real], keep: impl Fn(Real) -> bool) -> usize {
 }
 
 /// How many entries at the end of `col` `keep` rejects (`col.len()` if it rejects all).
-fn first_kept_rev(col: &[Real], keep: impl Fn(Real) -> bool) -> usize {
+fn rejected_at_end(col: &[Real], keep: impl Fn(Real) -> bool) -> usize {
     let mut end = col.len();
     for group in col.rchunks_exact(8) {
         if group.iter().fold(false, |any, &v| any | keep(v)) {
