@@ -76,7 +76,7 @@ fn argmax(v: &[Real]) -> (Real, usize) {
 fn measure(job: &Job, s: Settings, series: bool) -> Result<CurvatureJson> {
     let demo: &Demonstration = &job.demo;
     let core = |e| CliError::core(&job.file, e);
-    let enc = fit_demo(&job.file, demo, s)?;
+    let enc = fit_demo(&job.file, demo, s, None)?;
     let times = demo.times_secs();
     let (d1, d2) = finite_differences(times, demo.positions()).map_err(core)?;
     let raw = curvature(&d1, &d2).map_err(core)?;

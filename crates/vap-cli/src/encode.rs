@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use vap_core::delta::encode_auto;
+use vap_core::delta::{DeltaSearch, SharedGrid, encode_auto_shared};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
@@ -119,20 +119,66 @@ pub fn manip_samples(basis: &Basis) -> usize {
 
 /// Encodes one demonstration of `file`.
 pub fn encode_demo(file: &str, demo: &Demonstration, s: Settings) -> Result<Outcome> {
+    encode_demo_shared(file, demo, s, None)
+}
+
+/// As [`encode_demo`], with the δ search's grid fits taken from `shared` where it serves
+/// (see [`shared_grid`]).
+pub fn encode_demo_shared(
+    file: &str,
+    demo: &Demonstration,
+    s: Settings,
+    shared: Option<&SharedGrid>,
+) -> Result<Outcome> {
     check_basis_size(demo.sample_count(), s.order).map_err(|e| CliError::other(file, e))?;
-    encode_checked(demo, s).map_err(|e| CliError::core(file, e))
+    encode_checked(demo, s, shared).map_err(|e| CliError::core(file, e))
 }
 
 /// Encodes one demonstration of `file` without measuring μ (what `vap features` needs).
-pub fn fit_demo(file: &str, demo: &Demonstration, s: Settings) -> Result<Encoding> {
+pub fn fit_demo(
+    file: &str,
+    demo: &Demonstration,
+    s: Settings,
+    shared: Option<&SharedGrid>,
+) -> Result<Encoding> {
     check_basis_size(demo.sample_count(), s.order).map_err(|e| CliError::other(file, e))?;
-    fit(demo, s)
+    fit(demo, s, shared)
         .map(|(encoding, _)| encoding)
         .map_err(|e| CliError::core(file, e))
 }
 
-fn encode_checked(demo: &Demonstration, s: Settings) -> vap_core::Result<Outcome> {
-    let (encoding, delta_auto) = fit(demo, s)?;
+/// Demonstrations searched in one batch from this many on share the δ grid's subsample fits
+/// when their time grids agree (the shared grid costs about two searches to build).
+const SHARE_FROM: usize = 4;
+
+/// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the
+/// first job's time grid; the jobs on another grid are searched alone. `None` for small
+/// batches and other settings.
+pub fn shared_grid(jobs: &[Job], s: Settings) -> Option<SharedGrid> {
+    let auto = matches!(
+        (s.basis, s.delta),
+        (BasisName::Nbernstein, None | Some(DeltaArg::Auto))
+    );
+    if !auto || s.endpoints != Endpoints::Pinned || jobs.len() < SHARE_FROM {
+        return None;
+    }
+    let first = jobs.first()?;
+    let t = first.demo.t_norm();
+    let on_grid = jobs
+        .iter()
+        .filter(|j| j.demo.sample_count() == t.len())
+        .count();
+    (on_grid >= SHARE_FROM)
+        .then(|| SharedGrid::new(s.order, &t, &DeltaSearch::default()))
+        .flatten()
+}
+
+fn encode_checked(
+    demo: &Demonstration,
+    s: Settings,
+    shared: Option<&SharedGrid>,
+) -> vap_core::Result<Outcome> {
+    let (encoding, delta_auto) = fit(demo, s, shared)?;
     let manipulability = manipulability(encoding.basis(), manip_samples(encoding.basis()))?;
     Ok(Outcome {
         encoding,
@@ -142,11 +188,16 @@ fn encode_checked(demo: &Demonstration, s: Settings) -> vap_core::Result<Outcome
 }
 
 /// The encoding, and whether δ was searched.
-fn fit(demo: &Demonstration, s: Settings) -> vap_core::Result<(Encoding, bool)> {
+fn fit(
+    demo: &Demonstration,
+    s: Settings,
+    shared: Option<&SharedGrid>,
+) -> vap_core::Result<(Encoding, bool)> {
     Ok(match (s.basis, s.delta) {
-        (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => {
-            (encode_auto(demo, s.order, s.endpoints)?.0, true)
-        }
+        (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => (
+            encode_auto_shared(demo, s.order, s.endpoints, shared)?.0,
+            true,
+        ),
         (BasisName::Nbernstein, Some(DeltaArg::Fixed(delta))) => (
             encode(demo, &Basis::nbernstein(s.order, delta)?, s.endpoints)?,
             false,
@@ -164,9 +215,10 @@ pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
+    let shared = shared_grid(&jobs, settings);
     let results: Vec<Result<Outcome>> = jobs
         .par_iter()
-        .map(|job| encode_demo(&job.file, &job.demo, settings))
+        .map(|job| encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref()))
         .collect();
     let outcomes = collect_all(results)?;
     let as_array = args.files.len() > 1 || args.all_demos;

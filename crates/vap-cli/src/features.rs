@@ -28,7 +28,7 @@ use vap_core::features::{
 use vap_core::{FeatureVector, Real};
 
 use crate::cli::{EmbedName, FeaturesArgs, ScaleName};
-use crate::encode::{Settings, fit_demo};
+use crate::encode::{Settings, fit_demo, shared_grid};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::to_json;
@@ -108,10 +108,11 @@ pub fn run(args: &FeaturesArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     check_same_dims(&jobs)?;
+    let shared = shared_grid(&jobs, settings);
     let results: Vec<Result<FeatureVector>> = jobs
         .par_iter()
         .map(|job| {
-            let enc = fit_demo(&job.file, &job.demo, settings)?;
+            let enc = fit_demo(&job.file, &job.demo, settings, shared.as_ref())?;
             features_of_encoding(&job.demo, &enc, &opts).map_err(|e| CliError::core(&job.file, e))
         })
         .collect();

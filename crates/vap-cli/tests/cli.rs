@@ -820,3 +820,41 @@ fn struct_matrix(fields: &[(&str, Vec<u8>)]) -> Vec<u8> {
     }
     element(MI_MATRIX, &body)
 }
+
+/// A batch on one time grid shares the δ search's grid fits; each result is the one its file
+/// gets alone, to rounding (and one file on another grid is searched alone).
+#[test]
+fn batch_encoding_equals_encoding_each_file_alone() {
+    let dir = tmp("batch_shared");
+    let mut files: Vec<String> = (0..6)
+        .map(|k| {
+            let text = csv(2, 1000, |c, t| {
+                ((k + 1) as f64 * 1.7 * t + c as f64).sin() + 0.2 * (t - 0.8).abs().powf(1.5)
+            });
+            common::write(&dir, &format!("demo{k}.csv"), text)
+        })
+        .collect();
+    files.push(common::write(
+        &dir,
+        "other.csv",
+        csv(2, 700, |c, t| (2.0 * t + c as f64).cos()),
+    ));
+    let mut args = vec!["encode", "--order", "15", "--json"];
+    args.extend(files.iter().map(String::as_str));
+    let batch = vap_json(&args);
+    let items = batch.as_array().unwrap();
+    assert_eq!(items.len(), files.len());
+    for (file, item) in files.iter().zip(items) {
+        let alone = vap_json(&["encode", file, "--order", "15", "--json"]);
+        let (d, d0) = (num(&item["delta"]), num(&alone["delta"]));
+        let (e, e0) = (num(&item["error"]["l2"]), num(&alone["error"]["l2"]));
+        assert!(
+            (d / d0 - 1.0).abs() < 1e-6,
+            "{file}: δ {d} in the batch, {d0} alone"
+        );
+        assert!(
+            (e / e0 - 1.0).abs() < 1e-9,
+            "{file}: l2 {e} in the batch, {e0} alone"
+        );
+    }
+}

@@ -78,7 +78,13 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         )
     };
     let nb = vap_json_any_stderr(&["encode", path, "--all-demos", "--order", "20", "--json"]);
-    assert_eq!(m20["nbernstein"].as_f64().unwrap(), rmse_of(&nb));
+    // `vap encode` searches the file's seven demos as a batch (one shared δ grid), the report
+    // each alone: the same result to rounding.
+    let (report_nb, encode_nb) = (m20["nbernstein"].as_f64().unwrap(), rmse_of(&nb));
+    assert!(
+        (report_nb / encode_nb - 1.0).abs() < 1e-9,
+        "report {report_nb}, vap encode {encode_nb}"
+    );
     let b = vap_json_any_stderr(&[
         "encode",
         path,

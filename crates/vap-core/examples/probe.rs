@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, search_delta};
+use vap_core::delta::{DeltaSearch, SharedGrid, search_delta, search_delta_shared};
 use vap_core::encode::{Encoder, Endpoints};
 
 fn demo(d: usize, m: usize) -> (Vec<f64>, DMatrix<f64>) {
@@ -24,6 +24,7 @@ fn main() {
     let search = |enc: &mut Encoder| {
         search_delta(enc, n, Endpoints::Pinned, &t, &f, &DeltaSearch::default()).expect("search")
     };
+    let shared = SharedGrid::new(n, &t, &DeltaSearch::default()).expect("shared grid");
     let start = std::time::Instant::now();
     for _ in 0..iters {
         match case {
@@ -46,6 +47,12 @@ fn main() {
             }
             "auto" => {
                 black_box(search(&mut enc));
+            }
+            "shared" => {
+                black_box(
+                    search_delta_shared(&mut enc, n, &t, &f, &DeltaSearch::default(), &shared)
+                        .expect("search"),
+                );
             }
             _ => {
                 black_box(enc.encode(&basis, Endpoints::Pinned, &t, &f).expect("enc"));

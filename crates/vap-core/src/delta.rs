@@ -45,6 +45,16 @@
 //! n = 40 (too few samples to rank basins at high order); 200 samples at n = 30 fails the
 //! noisy synthetic test (the noise makes a basin at δ ≈ 6 that the full data does not have).
 //!
+//! # Batches on one time grid
+//!
+//! The grid's points and its cells' midpoints are the same δ for every demonstration, and
+//! on the subsample of one time grid so is the design. [`SharedGrid`] factors those designs
+//! once for a batch ([`search_delta_shared`], [`encode_auto_shared`]; the CLI does it for
+//! four or more demonstrations); each demonstration's grid evaluation is then a projection,
+//! about a fifth of a fit (module `shared`). The refinement and the polish still fit each
+//! demonstration. On LASA's 210 demonstrations at n = 20: 135 → 83 ms, with the same
+//! evaluations and results to rounding.
+//!
 //! # Brent (the paper's endpoints)
 //!
 //! Without slopes each cell is refined by Brent's method (parabolic steps with golden-section
@@ -63,6 +73,9 @@ use nalgebra::DMatrix;
 use crate::basis::Basis;
 use crate::encode::{Encoder, Encoding, Endpoints};
 use crate::{CoreError, Demonstration, Real, Result};
+
+mod shared;
+pub use shared::{SAME_TIME, SharedGrid};
 
 /// Settings of the δ search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,7 +179,31 @@ pub fn search_delta(
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
 ) -> Result<DeltaResult> {
-    search_delta_fitted(encoder, order, endpoints, t_norm, f, opts).map(|(found, _)| found)
+    search_delta_fitted(encoder, order, endpoints, t_norm, f, opts, None).map(|(found, _)| found)
+}
+
+/// As [`search_delta`] with pinned endpoints, taking the coarse grid's evaluations from
+/// `shared` where it [serves](SharedGrid::serves) this search (else as [`search_delta`]):
+/// for a batch of demonstrations on one time grid. The result equals [`search_delta`]'s to
+/// rounding.
+pub fn search_delta_shared(
+    encoder: &mut Encoder,
+    order: usize,
+    t_norm: &[Real],
+    f: &DMatrix<Real>,
+    opts: &DeltaSearch,
+    shared: &SharedGrid,
+) -> Result<DeltaResult> {
+    search_delta_fitted(
+        encoder,
+        order,
+        Endpoints::Pinned,
+        t_norm,
+        f,
+        opts,
+        Some(shared),
+    )
+    .map(|(found, _)| found)
 }
 
 /// As [`search_delta`], also handing back the points fitted at δ* (shifted, for
@@ -178,12 +215,13 @@ fn search_delta_fitted(
     t_norm: &[Real],
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
+    shared: Option<&SharedGrid>,
 ) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
     if !(opts.lo.is_finite() && opts.lo > 0.0 && opts.hi.is_finite() && opts.hi > opts.lo) {
         return Err(CoreError::InvalidDelta(opts.lo));
     }
     if opts.slopes && endpoints == Endpoints::Pinned {
-        return search_slopes(encoder, order, t_norm, f, opts);
+        return search_slopes(encoder, order, t_norm, f, opts, shared);
     }
     let (_, _, xs) = log_grid(opts);
     let grid = xs.len();
@@ -566,6 +604,7 @@ fn search_slopes(
     t_norm: &[Real],
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
+    shared: Option<&SharedGrid>,
 ) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
     let (a, b, xs) = log_grid(opts);
     let grid = xs.len();
@@ -590,8 +629,23 @@ fn search_slopes(
     };
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
+    // The shared grid's designs take the subsample shifted by the source, one column per dim.
+    let shared = shared.filter(|g| sub.is_some() && g.serves(order, t_norm, opts));
+    let shifted_sub = match (&sub, shared) {
+        (Some((_, fs)), Some(_)) => {
+            DMatrix::from_fn(fs.ncols(), fs.nrows(), |j, c| fs[(c, j)] - fs[(c, 0)])
+        }
+        _ => DMatrix::zeros(0, 0),
+    };
+    let mut work = Vec::new();
     let mut grid_eval = |x: Real| match &sub {
-        Some((ts, fs)) => eval(&mut coarse_encoder, ts, fs, x, &mut coarse, None),
+        Some((ts, fs)) => {
+            if let Some((e, s)) = shared.and_then(|g| g.probe(x, &shifted_sub, &mut work)) {
+                coarse.push((Real::powf(10.0, x), e));
+                return Ok(Probe { x, f: e, s });
+            }
+            eval(&mut coarse_encoder, ts, fs, x, &mut coarse, None)
+        }
         None => eval(encoder, t_norm, f, x, &mut evaluated, Some(&mut fitted)),
     };
     let mut pts = Vec::with_capacity(grid);
@@ -754,7 +808,14 @@ fn subsample(
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
 ) -> Option<(Vec<Real>, DMatrix<Real>)> {
-    let m = t.len();
+    let idx = subsample_indices(order, t.len(), opts)?;
+    let ts = idx.iter().map(|&j| t[j]).collect();
+    let fs = DMatrix::from_fn(f.nrows(), idx.len(), |c, j| f[(c, idx[j])]);
+    Some((ts, fs))
+}
+
+/// The samples [`subsample`] keeps out of m.
+fn subsample_indices(order: usize, m: usize, opts: &DeltaSearch) -> Option<Vec<usize>> {
     if opts.coarse_samples == 0 {
         return None;
     }
@@ -770,9 +831,7 @@ fn subsample(
     if idx.last() != Some(&(m - 1)) {
         idx.push(m - 1);
     }
-    let ts = idx.iter().map(|&j| t[j]).collect();
-    let fs = DMatrix::from_fn(f.nrows(), idx.len(), |c, j| f[(c, idx[j])]);
-    Some((ts, fs))
+    Some(idx)
 }
 
 /// Encodes with an N-Bernstein basis at the automatic δ (default search settings).
@@ -780,6 +839,19 @@ pub fn encode_auto(
     demo: &Demonstration,
     order: usize,
     endpoints: Endpoints,
+) -> Result<(Encoding, DeltaResult)> {
+    encode_auto_shared(demo, order, endpoints, None)
+}
+
+/// As [`encode_auto`], taking the coarse grid's evaluations from `shared` where it serves
+/// the search (pinned endpoints, this order, the demonstration's time grid; see
+/// [`SharedGrid`]): for a batch of demonstrations on one time grid. The result equals
+/// [`encode_auto`]'s to rounding.
+pub fn encode_auto_shared(
+    demo: &Demonstration,
+    order: usize,
+    endpoints: Endpoints,
+    shared: Option<&SharedGrid>,
 ) -> Result<(Encoding, DeltaResult)> {
     let mut encoder = Encoder::new();
     let t = demo.t_norm();
@@ -790,6 +862,7 @@ pub fn encode_auto(
         &t,
         demo.positions(),
         &DeltaSearch::default(),
+        shared,
     )?;
     let basis = Basis::nbernstein(order, found.delta)?;
     // The search already fitted δ*: reuse its points rather than fit once more.
@@ -924,6 +997,7 @@ mod tests {
                     &t,
                     f,
                     &DeltaSearch::default(),
+                    None,
                 )
                 .unwrap();
                 assert!(

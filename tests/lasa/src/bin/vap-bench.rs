@@ -19,7 +19,9 @@ use rayon::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, encode_auto, search_delta};
+use vap_core::delta::{
+    DeltaSearch, SharedGrid, encode_auto_shared, search_delta, search_delta_shared,
+};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::encode::KRYLOV_MAX_DELTA;
 use vap_core::encode::{Encoder, Endpoints};
@@ -274,6 +276,16 @@ fn accuracy(demos: &[Demonstration]) {
         .iter()
         .flat_map(|&n| demos.iter().map(move |d| (n, d)))
         .collect();
+    // VAP_BENCH_SHARED=1 takes the grid's subsample fits from one shared grid per order, as
+    // `vap-bench encode` does (LASA's demos share one time grid, to rounding).
+    let shared: Vec<(usize, SharedGrid)> = if std::env::var_os("VAP_BENCH_SHARED").is_some() {
+        orders
+            .iter()
+            .filter_map(|&n| Some((n, SharedGrid::new(n, &demos[0].t_norm(), &trial)?)))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let rows: Vec<(bool, Real, usize, usize)> = cases
         .par_iter()
         .map(|&(n, demo)| {
@@ -290,7 +302,11 @@ fn accuracy(demos: &[Demonstration]) {
                 &reference,
             )
             .expect("ref");
-            let d = search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &trial).expect("default");
+            let d = match shared.iter().find(|(order, _)| *order == n) {
+                Some((_, grid)) => search_delta_shared(&mut enc, n, &t, f, &trial, grid),
+                None => search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &trial),
+            }
+            .expect("default");
             let worse = d.l2 / r.l2 - 1.0;
             let miss = d.l2 > r.l2 * (1.0 + 1e-6) + 1e-12 * f.norm();
             if miss {
@@ -325,8 +341,14 @@ fn main() {
             let order = arg(&args, "--order", 20);
             let threads = set_threads(arg(&args, "--threads", 1));
             let demos = demos();
+            let shared = std::env::var_os("VAP_NO_SHARE")
+                .is_none()
+                .then(|| SharedGrid::new(order, &demos[0].t_norm(), &DeltaSearch::default()))
+                .flatten();
             let (secs, sums) = over_demos(&demos, threads, |demo| {
-                let (enc, found) = encode_auto(demo, order, Endpoints::Pinned).expect("encodes");
+                let (enc, found) =
+                    encode_auto_shared(demo, order, Endpoints::Pinned, shared.as_ref())
+                        .expect("encodes");
                 let m = demo.positions().ncols() as Real;
                 vec![
                     enc.error().l2,
