@@ -49,11 +49,14 @@
 //!
 //! The grid's points and its cells' midpoints are the same δ for every demonstration, and
 //! on the subsample of one time grid so is the design. [`SharedGrid`] factors those designs
-//! once for a batch ([`search_delta_shared`], [`encode_auto_shared`]; the CLI does it for
-//! four or more demonstrations); each demonstration's grid evaluation is then a projection,
-//! about a fifth of a fit (module `shared`). The refinement and the polish still fit each
-//! demonstration. On LASA's 210 demonstrations at n = 20: 135 → 83 ms, with the same
-//! evaluations and results to rounding.
+//! once for a batch (Householder QR; module `shared`), and a demonstration's evaluation there
+//! is then a projection onto the factored columns: about 5 µs instead of 16.5 µs at n = 20 on
+//! 200 samples, with no `exp`. [`encode_auto_batch`] builds one on the first demonstration's
+//! times and probes the grid points for the whole batch one design at a time;
+//! [`search_delta_shared`] and [`encode_auto_shared`] take one per demonstration (the CLI does
+//! that from four demonstrations on). The refinement and the polish still fit each
+//! demonstration. On LASA's 210 demonstrations at n = 20 the compute takes 135 → 82 ms, with
+//! the same evaluations and results equal to rounding (Σ l2 to 1e-15, Σ log₁₀δ* to 3e-10).
 //!
 //! # Brent (the paper's endpoints)
 //!
@@ -194,6 +197,10 @@ pub fn search_delta_shared(
     opts: &DeltaSearch,
     shared: &SharedGrid,
 ) -> Result<DeltaResult> {
+    let sharing = Sharing {
+        grid: shared,
+        pre: None,
+    };
     search_delta_fitted(
         encoder,
         order,
@@ -201,7 +208,7 @@ pub fn search_delta_shared(
         t_norm,
         f,
         opts,
-        Some(shared),
+        Some(sharing),
     )
     .map(|(found, _)| found)
 }
@@ -215,7 +222,7 @@ fn search_delta_fitted(
     t_norm: &[Real],
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
-    shared: Option<&SharedGrid>,
+    shared: Option<Sharing<'_>>,
 ) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
     if !(opts.lo.is_finite() && opts.lo > 0.0 && opts.hi.is_finite() && opts.hi > opts.lo) {
         return Err(CoreError::InvalidDelta(opts.lo));
@@ -604,7 +611,7 @@ fn search_slopes(
     t_norm: &[Real],
     f: &DMatrix<Real>,
     opts: &DeltaSearch,
-    shared: Option<&SharedGrid>,
+    shared: Option<Sharing<'_>>,
 ) -> Result<(DeltaResult, Option<DMatrix<Real>>)> {
     let (a, b, xs) = log_grid(opts);
     let grid = xs.len();
@@ -630,7 +637,7 @@ fn search_slopes(
     let sub = subsample(order, t_norm, f, opts);
     let mut coarse_encoder = Encoder::new();
     // The shared grid's designs take the subsample shifted by the source, one column per dim.
-    let shared = shared.filter(|g| sub.is_some() && g.serves(order, t_norm, opts));
+    let shared = shared.filter(|g| sub.is_some() && g.grid.serves(order, t_norm, opts));
     let shifted_sub = match (&sub, shared) {
         (Some((_, fs)), Some(_)) => {
             DMatrix::from_fn(fs.ncols(), fs.nrows(), |j, c| fs[(c, j)] - fs[(c, 0)])
@@ -640,7 +647,9 @@ fn search_slopes(
     let mut work = Vec::new();
     let mut grid_eval = |x: Real| match &sub {
         Some((ts, fs)) => {
-            if let Some((e, s)) = shared.and_then(|g| g.probe(x, &shifted_sub, &mut work)) {
+            if let Some((e, s)) =
+                shared.and_then(|g| g.grid.probe(x, &shifted_sub, &mut work, g.pre))
+            {
                 coarse.push((Real::powf(10.0, x), e));
                 return Ok(Probe { x, f: e, s });
             }
@@ -852,6 +861,68 @@ pub fn encode_auto_shared(
     order: usize,
     endpoints: Endpoints,
     shared: Option<&SharedGrid>,
+) -> Result<(Encoding, DeltaResult)> {
+    let sharing = shared.map(|grid| Sharing { grid, pre: None });
+    encode_auto_with(demo, order, endpoints, sharing)
+}
+
+/// [`encode_auto`] for a batch: on the first demonstration's time grid a [`SharedGrid`] serves
+/// every demonstration sampled alike (to [`SAME_TIME`]), and its grid points are probed for all
+/// of them one design at a time before the searches run (each design read once, not once per
+/// demonstration). Results in input order, each equal to [`encode_auto`]'s to rounding; the
+/// demonstrations on another grid, and every one with the paper's endpoints, are searched
+/// alone.
+pub fn encode_auto_batch(
+    demos: &[Demonstration],
+    order: usize,
+    endpoints: Endpoints,
+) -> Vec<Result<(Encoding, DeltaResult)>> {
+    let opts = DeltaSearch::default();
+    let grid = match (demos.first(), endpoints) {
+        (Some(first), Endpoints::Pinned) if demos.len() > 1 => {
+            SharedGrid::new(order, &first.t_norm(), &opts)
+        }
+        _ => None,
+    };
+    let Some(grid) = grid else {
+        return demos
+            .iter()
+            .map(|d| encode_auto(d, order, endpoints))
+            .collect();
+    };
+    let subs: Vec<Option<DMatrix<Real>>> = demos
+        .iter()
+        .map(|d| {
+            grid.serves(order, &d.t_norm(), &opts)
+                .then(|| grid.shifted_subsample(d.positions()))
+        })
+        .collect();
+    let pre = grid.grid_probes(&subs);
+    demos
+        .iter()
+        .zip(&pre)
+        .map(|(d, pre)| {
+            let sharing = Sharing {
+                grid: &grid,
+                pre: Some(pre),
+            };
+            encode_auto_with(d, order, endpoints, Some(sharing))
+        })
+        .collect()
+}
+
+/// A shared grid, and a demonstration's probes of it computed ahead (per slot).
+#[derive(Debug, Clone, Copy)]
+struct Sharing<'a> {
+    grid: &'a SharedGrid,
+    pre: Option<&'a [Option<(Real, Real)>]>,
+}
+
+fn encode_auto_with(
+    demo: &Demonstration,
+    order: usize,
+    endpoints: Endpoints,
+    shared: Option<Sharing<'_>>,
 ) -> Result<(Encoding, DeltaResult)> {
     let mut encoder = Encoder::new();
     let t = demo.t_norm();

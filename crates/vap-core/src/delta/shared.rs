@@ -58,7 +58,8 @@ pub struct SharedGrid {
     order: usize,
     opts: DeltaSearch,
     t_norm: Vec<Real>,
-    /// The subsample's times.
+    /// The subsample: its samples' indices and times.
+    idx: Vec<usize>,
     ts: Vec<Real>,
     /// The grid's points and its cells' midpoints, sorted by x = log₁₀δ.
     slots: Vec<Slot>,
@@ -108,6 +109,7 @@ impl SharedGrid {
             order,
             opts: *opts,
             t_norm: t_norm.to_vec(),
+            idx,
             ts,
             slots,
         })
@@ -127,28 +129,68 @@ impl SharedGrid {
     }
 
     /// ‖E‖ and d‖E‖/d log₁₀δ of the subsample's pinned fit at x, from the shared design, for
-    /// the shifted subsample `s` (ms × d, column c = F_c − σ_c); `None` where x is not a grid
-    /// slot, its design is not shared, or the data's scale needs the encoder's care.
+    /// the shifted subsample `s` (ms × d, column c = F_c − σ_c), or from `pre` (per slot, see
+    /// [`SharedGrid::grid_probes`]) where that has it; `None` where x is not a grid slot, its
+    /// design is not shared, or the data's scale needs the encoder's care.
     pub(super) fn probe(
         &self,
         x: Real,
         s: &DMatrix<Real>,
         work: &mut Vec<Real>,
+        pre: Option<&[Option<(Real, Real)>]>,
     ) -> Option<(Real, Real)> {
         let i = self
             .slots
             .binary_search_by(|slot| slot.x.total_cmp(&x))
             .ok()?;
-        let slot = &self.slots[i];
-        let fit = slot
-            .fit
+        if let Some(found) = pre.and_then(|p| p.get(i).copied().flatten()) {
+            return Some(found);
+        }
+        self.fit(i)?.probe(s, work)
+    }
+
+    /// Slot i's design, factored on first use; `None` when it is not shared.
+    fn fit(&self, i: usize) -> Option<&SharedFit> {
+        let slot = self.slots.get(i)?;
+        slot.fit
             .get_or_init(|| {
                 SharedFit::build(self.order, slot.x, &self.ts)
                     .ok()
                     .flatten()
             })
-            .as_ref()?;
-        fit.probe(s, work)
+            .as_ref()
+    }
+
+    /// The subsample of `f` (d × m, on this grid's times) shifted by its source: ms × d, what
+    /// [`SharedGrid::probe`] takes.
+    pub(super) fn shifted_subsample(&self, f: &DMatrix<Real>) -> DMatrix<Real> {
+        DMatrix::from_fn(self.idx.len(), f.nrows(), |j, c| {
+            f[(c, self.idx[j])] - f[(c, 0)]
+        })
+    }
+
+    /// The grid points' probes (not the cells' midpoints, which only some searches need) for
+    /// many shifted subsamples, one slot at a time: each design is read once for all of them
+    /// instead of once per demonstration (the grid's designs together outgrow L2: at n = 20
+    /// on 200 samples, 35 × 67 KB). Per subsample, per slot.
+    pub(super) fn grid_probes(
+        &self,
+        subs: &[Option<DMatrix<Real>>],
+    ) -> Vec<Vec<Option<(Real, Real)>>> {
+        let mut out = vec![vec![None; self.slots.len()]; subs.len()];
+        let mut work = Vec::new();
+        // Grid points and midpoints alternate; the grid's are the even slots.
+        for i in (0..self.slots.len()).step_by(2) {
+            let Some(fit) = self.fit(i) else {
+                continue;
+            };
+            for (row, s) in out.iter_mut().zip(subs) {
+                if let Some(s) = s {
+                    row[i] = fit.probe(s, &mut work);
+                }
+            }
+        }
+        out
     }
 }
 
@@ -361,7 +403,7 @@ mod tests {
                     let (e, s) = Encoder::new()
                         .l2_error_and_slope(&basis, &ts, &sub)
                         .expect("encoder");
-                    let Some((pe, ps)) = grid.probe(slot.x, &shifted, &mut work) else {
+                    let Some((pe, ps)) = grid.probe(slot.x, &shifted, &mut work, None) else {
                         continue;
                     };
                     served += 1;
@@ -418,6 +460,51 @@ mod tests {
                 assert_eq!(with.coarse.len(), alone.coarse.len());
             }
         }
+    }
+
+    #[test]
+    fn a_batch_encodes_as_each_demonstration_alone() {
+        use crate::Demonstration;
+        use crate::delta::{encode_auto, encode_auto_batch};
+        let (_, fs) = curves(1000);
+        let mut demos: Vec<Demonstration> = fs
+            .iter()
+            .map(|f| {
+                let dims = (0..f.nrows()).map(|c| format!("x{c}")).collect();
+                Demonstration::uniform("case", dims, 3.0, f.clone()).expect("demo")
+            })
+            .collect();
+        // One on another time grid: searched alone, to the bit.
+        let (_, short) = curves(700);
+        demos.push(
+            Demonstration::uniform("short", vec!["a".into(), "b".into()], 3.0, short[1].clone())
+                .expect("demo"),
+        );
+        for endpoints in [Endpoints::Pinned, Endpoints::Paper] {
+            let batch = encode_auto_batch(&demos, 15, endpoints);
+            assert_eq!(batch.len(), demos.len());
+            for (k, (demo, got)) in demos.iter().zip(batch).enumerate() {
+                let (enc, found) = got.expect("batch");
+                let (enc0, found0) = encode_auto(demo, 15, endpoints).expect("alone");
+                if endpoints == Endpoints::Paper || k + 1 == demos.len() {
+                    assert_eq!(found, found0, "{endpoints:?}, demo {k}");
+                    assert_eq!(enc.points(), enc0.points(), "{endpoints:?}, demo {k}");
+                    continue;
+                }
+                assert!(
+                    (found.l2 - found0.l2).abs() <= 1e-9 * found0.l2,
+                    "demo {k}: l2 {} against {}",
+                    found.l2,
+                    found0.l2
+                );
+                assert!((found.delta.log10() - found0.delta.log10()).abs() <= 1e-4);
+                assert!(
+                    (enc.error().l2 - enc0.error().l2).abs() <= 1e-9 * enc0.error().l2,
+                    "demo {k}"
+                );
+            }
+        }
+        assert!(encode_auto_batch(&[], 15, Endpoints::Pinned).is_empty());
     }
 
     #[test]

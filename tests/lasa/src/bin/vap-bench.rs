@@ -20,7 +20,8 @@ use std::hint::black_box;
 use std::time::Instant;
 use vap_core::basis::Basis;
 use vap_core::delta::{
-    DeltaSearch, SharedGrid, encode_auto_shared, search_delta, search_delta_shared,
+    DeltaSearch, SharedGrid, encode_auto_batch, encode_auto_shared, search_delta,
+    search_delta_shared,
 };
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::encode::KRYLOV_MAX_DELTA;
@@ -53,6 +54,46 @@ where
         demos.iter().map(&work).collect()
     } else {
         demos.par_iter().map(&work).collect()
+    };
+    let secs = start.elapsed().as_secs_f64();
+    let mut sums = vec![0.0; rows.first().map_or(0, Vec::len)];
+    for r in &rows {
+        for (s, v) in sums.iter_mut().zip(r) {
+            *s += v;
+        }
+    }
+    (secs, sums)
+}
+
+/// One demo's numbers for `vap-bench encode`: l2, evaluations (full, coarse), log₁₀δ, samples.
+fn summary(
+    demo: &Demonstration,
+    (enc, found): (vap_core::Encoding, vap_core::delta::DeltaResult),
+) -> Vec<Real> {
+    vec![
+        enc.error().l2,
+        found.evaluated.len() as Real,
+        found.coarse.len() as Real,
+        found.delta.log10(),
+        demo.positions().ncols() as Real,
+    ]
+}
+
+/// As [`over_demos`] for work on a batch of demos: all of them on one thread, or one
+/// contiguous chunk per thread of rayon's pool.
+fn over_batches<F>(demos: &[Demonstration], threads: usize, work: F) -> (f64, Vec<Real>)
+where
+    F: Fn(&[Demonstration]) -> Vec<Vec<Real>> + Sync,
+{
+    let start = Instant::now();
+    let rows: Vec<Vec<Real>> = if threads == 1 {
+        work(demos)
+    } else {
+        let chunk = demos
+            .len()
+            .div_ceil(rayon::current_num_threads().max(1))
+            .max(1);
+        demos.par_chunks(chunk).flat_map_iter(&work).collect()
     };
     let secs = start.elapsed().as_secs_f64();
     let mut sums = vec![0.0; rows.first().map_or(0, Vec::len)];
@@ -341,23 +382,28 @@ fn main() {
             let order = arg(&args, "--order", 20);
             let threads = set_threads(arg(&args, "--threads", 1));
             let demos = demos();
-            let shared = std::env::var_os("VAP_NO_SHARE")
-                .is_none()
-                .then(|| SharedGrid::new(order, &demos[0].t_norm(), &DeltaSearch::default()))
-                .flatten();
-            let (secs, sums) = over_demos(&demos, threads, |demo| {
-                let (enc, found) =
-                    encode_auto_shared(demo, order, Endpoints::Pinned, shared.as_ref())
-                        .expect("encodes");
-                let m = demo.positions().ncols() as Real;
-                vec![
-                    enc.error().l2,
-                    found.evaluated.len() as Real,
-                    found.coarse.len() as Real,
-                    found.delta.log10(),
-                    m,
-                ]
-            });
+            // LASA's demos share one time grid (to rounding). `--shared 2` (the default)
+            // encodes them as a batch (`encode_auto_batch`: the grid probed one design at a
+            // time for all demos; on all cores one batch per thread), `1` searches each demo
+            // with one shared grid, `0` each demo alone.
+            let mode = arg(&args, "--shared", 2);
+            let (secs, sums) = if mode == 2 {
+                over_batches(&demos, threads, |batch| {
+                    encode_auto_batch(batch, order, Endpoints::Pinned)
+                        .into_iter()
+                        .zip(batch)
+                        .map(|(r, demo)| summary(demo, r.expect("encodes")))
+                        .collect()
+                })
+            } else {
+                let shared = (mode == 1)
+                    .then(|| SharedGrid::new(order, &demos[0].t_norm(), &DeltaSearch::default()))
+                    .flatten();
+                over_demos(&demos, threads, |demo| {
+                    let r = encode_auto_shared(demo, order, Endpoints::Pinned, shared.as_ref());
+                    summary(demo, r.expect("encodes"))
+                })
+            };
             println!(
                 "{{\"task\": \"nbernstein-auto n={order}\", \"jobs\": {threads}, \"demos\": {}, \
                  \"compute_s\": {secs}, \"sum_l2\": {}, \"sum_full_evals\": {}, \
