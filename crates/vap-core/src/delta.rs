@@ -638,12 +638,7 @@ fn search_slopes(
     let mut coarse_encoder = Encoder::new();
     // The shared grid's designs take the subsample shifted by the source, one column per dim.
     let shared = shared.filter(|g| sub.is_some() && g.grid.serves(order, t_norm, opts));
-    let shifted_sub = match (&sub, shared) {
-        (Some((_, fs)), Some(_)) => {
-            DMatrix::from_fn(fs.ncols(), fs.nrows(), |j, c| fs[(c, j)] - fs[(c, 0)])
-        }
-        _ => DMatrix::zeros(0, 0),
-    };
+    let shifted_sub = shared.map_or_else(|| DMatrix::zeros(0, 0), |g| g.grid.shifted_subsample(f));
     let mut work = Vec::new();
     let mut grid_eval = |x: Real| match &sub {
         Some((ts, fs)) => {

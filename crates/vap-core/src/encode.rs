@@ -268,7 +268,7 @@ pub const KRYLOV_MAX_DIMS: usize = 8;
 const AXPY_RESIDUAL_DIMS: usize = 8;
 
 /// Basis values below this are set to zero before a Householder fit (see [`Encoder::fit`]).
-const NEGLIGIBLE: Real = 1e-20;
+pub(crate) const NEGLIGIBLE: Real = 1e-20;
 
 /// What one least-squares fit produced, before error measures.
 struct Fit {

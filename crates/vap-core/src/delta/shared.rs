@@ -7,8 +7,9 @@
 //! Householder QR (no normal equations), and keeps the slope's weights; a demonstration's
 //! evaluation there is then a projection onto Q's columns, O(m·n·d) instead of the fit's
 //! O(m·n²)-class work and the basis' `exp`s. The projection is the same least-squares optimum,
-//! so values and slopes agree with [`Encoder::l2_error_and_slope`] to rounding
-//! (`tests::shared_probes_match_the_encoder`), and the search takes the same steps.
+//! so values and slopes agree with [`Encoder::l2_error_and_slope`] to rounding, amplified by
+//! the design's conditioning where it is poor (`tests::shared_probes_match_the_encoder`), and
+//! the search takes the same steps.
 //!
 //! A design whose QR finds a column close to dependent (|R_cc| ≤ 1e-11 of the largest, a
 //! hundred times the Householder rank rule's 1e-13) is not shared: there the rank rule may
@@ -23,6 +24,7 @@ use nalgebra::DMatrix;
 
 use super::{DeltaSearch, log_grid, subsample_indices};
 use crate::basis::Basis;
+use crate::encode::NEGLIGIBLE;
 use crate::linalg::{dot, lane_sum8};
 use crate::{Real, Result};
 
@@ -31,9 +33,6 @@ use crate::{Real, Result};
 /// ulps of 1). Moving a sample by this changes the subsample's basis values by at most
 /// |∂z/∂t|·2e-15 ≤ (n + δ)·2e-15 relative, far below what ranks the grid's basins.
 pub const SAME_TIME: Real = 2e-15;
-
-/// Basis values below this are set to zero, as before a Householder fit in the encoder.
-const NEGLIGIBLE: Real = 1e-20;
 
 /// The grid's subsample designs for one order, time grid and search setting, factored on
 /// first use (thread-safe: demonstrations may be searched in parallel).
@@ -91,7 +90,8 @@ impl SharedGrid {
     /// The shared grid for a search with `opts` at this order on `t_norm`; `None` when that
     /// search would not use it (no subsample, or the values-only Brent search).
     pub fn new(order: usize, t_norm: &[Real], opts: &DeltaSearch) -> Option<Self> {
-        if !opts.slopes || order < 3 {
+        // (n = 1 has no inner points to fit.)
+        if !opts.slopes || order < 2 {
             return None;
         }
         let idx = subsample_indices(order, t_norm.len(), opts)?;
@@ -389,7 +389,7 @@ mod tests {
     fn shared_probes_match_the_encoder() {
         let opts = DeltaSearch::default();
         let (t, fs) = curves(1000);
-        for order in [5, 12, 20, 30] {
+        for order in [2, 5, 12, 20, 30] {
             let grid = SharedGrid::new(order, &t, &opts).expect("shared grid");
             let mut work = Vec::new();
             for (k, f) in fs.iter().enumerate() {
