@@ -148,7 +148,8 @@ pub fn fit_demo(
 }
 
 /// Demonstrations searched in one batch from this many on share the δ grid's subsample fits
-/// when their time grids agree (the shared grid costs about two searches to build).
+/// when their time grids agree (factoring the ~20 designs a search uses costs about as much
+/// as one search at n = 20; each later search saves ~40 % of one).
 const SHARE_FROM: usize = 4;
 
 /// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the
