@@ -150,8 +150,8 @@ pub fn fit_demo(
 /// Demonstrations searched in one batch from this many on share the δ grid's subsample fits
 /// when their time grids agree. At n = 20, m = 1000 (`probe`): the first search, building the
 /// designs it uses, takes ≈ 1.9 ms against 0.83 ms alone (building ≈ two searches); each later
-/// one 310 µs against 550 µs. So four break even with some margin.
-const SHARE_FROM: usize = 4;
+/// one 310 µs against 550 µs. Six break even.
+const SHARE_FROM: usize = 6;
 
 /// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the
 /// first job's time grid; the jobs on another grid are searched alone. `None` for small

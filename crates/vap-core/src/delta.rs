@@ -54,7 +54,7 @@
 //! 200 samples, with no `exp`. [`encode_auto_batch`] builds one on the first demonstration's
 //! times and probes the grid points for the whole batch one design at a time;
 //! [`search_delta_shared`] and [`encode_auto_shared`] take one per demonstration (the CLI does
-//! that from four demonstrations on). The refinement and the polish still fit each
+//! that from six demonstrations on). The refinement and the polish still fit each
 //! demonstration. On LASA's 210 demonstrations at n = 20 the compute takes 135 → 82 ms, with
 //! the same evaluations and results equal to rounding (Σ l2 to 1e-15, Σ log₁₀δ* to 3e-10).
 //!
