@@ -1,6 +1,12 @@
 #!/usr/bin/env bash
 # The one check that developers and CI run alike (egui's scripts/check.sh is the model):
 # formatting, clippy for native and wasm32, the dependency rules, and every test.
+#
+#   scripts/check.sh           everything: what CI runs (through .ci/run)
+#   scripts/check.sh --quick   fmt, native clippy, the dependency rules, and the unit and
+#                              property tests of vap-core, vap-io and the editor model; no
+#                              browser, no LASA download, no GPU (a few minutes on a warm target/)
+#
 # Runs from any working directory. Needs the toolchain of rust-toolchain.toml (rustup installs
 # it on first use) with the wasm32-unknown-unknown target, a C compiler, and python3 + pip for
 # the LASA tests; scripts/prerequisites.sh adds what is missing where it can, or says how.
@@ -12,15 +18,34 @@ cd "$script_dir/.."
 # shellcheck source=scripts/prerequisites.sh
 source scripts/prerequisites.sh
 
+quick=0
+for arg in "$@"; do
+    case "$arg" in
+    --quick) quick=1 ;;
+    -h | --help)
+        sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
+        exit 0
+        ;;
+    *) vap_fail "unknown argument '$arg' (scripts/check.sh [--quick])" ;;
+    esac
+done
+
 # Prerequisites first, so a missing tool fails in seconds rather than after the build.
 vap_require_cargo
 vap_require_cc
-vap_require_pip
-vap_require_wasm_target
-vap_require_npm
-vap_require_chromium
-vap_require_lavapipe
-vap_require_cargo_deny
+if [[ $quick -eq 0 ]]; then
+    vap_require_pip
+    vap_require_wasm_target
+    vap_require_npm
+    vap_require_chromium
+    vap_require_lavapipe
+    vap_require_cargo_deny
+fi
+
+# Every crate of every target in Cargo.lock, before anything runs offline: `cargo deny
+# --offline` reads the crates of all targets (accesskit_ios, windows-sys, …), which no build on
+# this machine downloads. Without --target, `cargo fetch` fetches for every platform.
+cargo fetch --locked
 
 # The whole check writes about 4 GB under target/; say what the disk has, so a full disk is
 # recognised as the cause when a build later dies of it.
@@ -38,7 +63,7 @@ set +x
 ui_crates='egui|eframe|wgpu|winit|web-sys|wasm-bindgen'
 check_deps() {
     local krate="$1" forbidden="$2" tree bad
-    tree="$(cargo tree -p "$krate" -e normal --prefix none --target all)"
+    tree="$(cargo tree --offline -p "$krate" -e normal --prefix none --target all)"
     bad="$(grep -E "^(${forbidden})([-_][A-Za-z0-9_-]+)? v" <<<"$tree" | sort -u || true)"
     if [[ -n "$bad" ]]; then
         echo "check.sh: $krate must not depend on these crates (see ARCHITECTURE.md):" >&2
@@ -52,6 +77,16 @@ check_deps vap-io "${ui_crates}|vap-cli|vap-app"
 set -x
 
 cargo clippy --workspace --all-targets -- -D warnings
+
+if [[ $quick -eq 1 ]]; then
+    # The model's unit and property tests; the editor model lives in vap-app's lib for now.
+    cargo test -p vap-core -p vap-io --lib --tests
+    cargo test -p vap-app --lib
+    set +x
+    echo "check.sh: quick checks passed (scripts/check.sh without --quick runs everything)"
+    exit 0
+fi
+
 # Licences, banned crates and sources against deny.toml's reviewed lists (advisories need the
 # RustSec database from GitHub, out of reach here: see deny.toml).
 cargo deny --offline check --hide-inclusion-graph licenses bans sources
