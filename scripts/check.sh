@@ -80,7 +80,14 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 if [[ $quick -eq 1 ]]; then
     # The model's unit and property tests; the editor model lives in vap-app's lib for now.
-    cargo test -p vap-core -p vap-io --lib --tests
+    # Every test target of the two crates but vap-io's LASA test (it downloads the data set).
+    io_tests=()
+    for f in crates/vap-io/tests/*.rs; do
+        name="$(basename "$f" .rs)"
+        [[ "$name" == lasa ]] || io_tests+=(--test "$name")
+    done
+    cargo test -p vap-core --lib --tests
+    cargo test -p vap-io --lib "${io_tests[@]}"
     cargo test -p vap-app --lib
     set +x
     echo "check.sh: quick checks passed (scripts/check.sh without --quick runs everything)"
