@@ -819,7 +819,7 @@ fn subsample(
 }
 
 /// The samples [`subsample`] keeps out of m.
-fn subsample_indices(order: usize, m: usize, opts: &DeltaSearch) -> Option<Vec<usize>> {
+pub(crate) fn subsample_indices(order: usize, m: usize, opts: &DeltaSearch) -> Option<Vec<usize>> {
     if opts.coarse_samples == 0 {
         return None;
     }
@@ -941,7 +941,7 @@ fn encode_auto_with(
 
 /// Brent's minimiser on [lo, hi] started at a known point (x₀, f(x₀)) — Brent (1973), ch. 5.
 /// Returns the best point seen. At most `max_evals` new evaluations.
-fn brent(
+pub(crate) fn brent(
     lo: Real,
     hi: Real,
     start: (Real, Real),

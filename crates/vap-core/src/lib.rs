@@ -22,6 +22,7 @@ pub mod geometry;
 pub mod lbfgs;
 pub mod linalg;
 pub mod manipulability;
+pub mod near;
 pub mod optimize;
 pub mod synth;
 

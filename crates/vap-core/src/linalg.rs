@@ -192,6 +192,45 @@ pub fn solve_least_squares_combined(
     }
 }
 
+/// The triangle of the last [`solve_least_squares_combined`] on `w` (m × (k + r), as it
+/// returned it): G (k × k) and Y (k × r) with ‖B − M·X‖²_F = residual_sq + ‖G·X − Y‖²_F for
+/// every X, so a constrained problem on X can be solved on k rows instead of m.
+///
+/// Row i of G is R's row i (upper triangular, a staircase where a column was dependent); rows
+/// from the rank down are zero. A dependent column keeps its entries above the rank it met
+/// (what the reflectors before it left) and drops its remainder, which is below 1e-13 of the
+/// largest column's norm.
+pub(crate) fn least_squares_triangle(
+    w: &DMatrix<Real>,
+    k: usize,
+    ws: &LsWorkspace,
+) -> (DMatrix<Real>, DMatrix<Real>) {
+    let (m, total) = w.shape();
+    let r = total - k;
+    let a = w.as_slice();
+    let mut g = DMatrix::zeros(k, k);
+    let mut row = 0;
+    for c in 0..k {
+        let col = &a[c * m..(c + 1) * m];
+        for i in 0..row.min(m) {
+            g[(i, c)] = col[i];
+        }
+        if !ws.dependent[c] && row < m {
+            g[(row, c)] = ws.diag[c];
+            row += 1;
+        }
+    }
+    let rank = row;
+    let mut y = DMatrix::zeros(k, r);
+    for j in 0..r {
+        let rhs = &a[(k + j) * m..(k + j + 1) * m];
+        for i in 0..rank.min(k) {
+            y[(i, j)] = rhs[i];
+        }
+    }
+    (g, y)
+}
+
 /// Householder reflectors for columns p0..p1 (level 2, inside the panel only), the first one
 /// starting on row `row0`; returns the row after the last one (the rank so far). Reflector c is
 /// stored in column c from row prow[c] down (v₀ = x₀ − α); 1/β (β = −α·v₀ = vᵀv/2) goes to

@@ -20,7 +20,7 @@ use std::hint::black_box;
 use std::time::Instant;
 use vap_core::basis::Basis;
 use vap_core::delta::{
-    DeltaSearch, SharedGrid, encode_auto_batch, encode_auto_shared, search_delta,
+    DeltaSearch, SharedGrid, encode_auto, encode_auto_batch, encode_auto_shared, search_delta,
     search_delta_shared,
 };
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
@@ -264,6 +264,59 @@ fn krylov(demos: &[Demonstration]) {
 /// The default δ search against SPEC §3's reference (a 41-point log-grid on all samples plus
 /// bounded Brent refinement of the best cell) on every LASA demo at n = 10, 20, 30: misses
 /// (default worse by more than 1e-6 relative) and the evaluations each needed, on all cores.
+/// The near fit against the free fit on every demonstration at n = 10, 20, 30: demonstrations
+/// whose every VAP lies within 0.1 × extent of the path, the worst reach, the error ratio
+/// near / free (median and worst) and the time of each (one thread).
+fn near_table(
+    demos: &[Demonstration],
+    paper: bool,
+    orders: &[usize],
+    opts: &vap_core::near::NearOptions,
+) {
+    use vap_core::near::{encode_near_auto, reach};
+    let endpoints = if paper {
+        Endpoints::Paper
+    } else {
+        Endpoints::Pinned
+    };
+    for &order in orders {
+        let (mut free_ok, mut near_ok) = (0, 0);
+        let (mut free_worst, mut near_worst): (Real, Real) = (0.0, 0.0);
+        let mut ratios = Vec::new();
+        let (mut free_s, mut near_s, mut evals) = (0.0, 0.0, 0);
+        for demo in demos {
+            let f = demo.positions();
+            let start = Instant::now();
+            let (free, _) = encode_auto(demo, order, endpoints).expect("encodes");
+            free_s += start.elapsed().as_secs_f64();
+            let start = Instant::now();
+            let (near, report) = encode_near_auto(demo, order, endpoints, opts).expect("near");
+            near_s += start.elapsed().as_secs_f64();
+            evals += report.evaluations;
+            let (rf, rn) = (reach(free.points(), f), reach(near.points(), f));
+            free_ok += usize::from(rf <= 0.1);
+            near_ok += usize::from(rn <= 0.1);
+            free_worst = free_worst.max(rf);
+            near_worst = near_worst.max(rn);
+            ratios.push(near.error().l2 / free.error().l2);
+        }
+        ratios.sort_by(Real::total_cmp);
+        let median = ratios[ratios.len() / 2];
+        let worst = ratios.last().copied().unwrap_or(Real::NAN);
+        println!(
+            "{{\"task\": \"near n={order}\", \"endpoints\": \"{}\", \"demos\": {}, \
+             \"free_near\": {free_ok}, \"near_near\": {near_ok}, \"free_worst_reach\": {free_worst}, \
+             \"near_worst_reach\": {near_worst}, \"median_ratio\": {median}, \"worst_ratio\": {worst}, \
+             \"free_ms_per_demo\": {}, \"near_ms_per_demo\": {}, \"near_evals_per_demo\": {}}}",
+            endpoints.name(),
+            demos.len(),
+            1e3 * free_s / demos.len() as f64,
+            1e3 * near_s / demos.len() as f64,
+            evals as f64 / demos.len() as f64,
+        );
+    }
+}
+
 fn accuracy(demos: &[Demonstration]) {
     let reference = DeltaSearch {
         grid: 41,
@@ -489,6 +542,20 @@ fn main() {
             print!("{json}");
         }
         "accuracy" => accuracy(&demos()),
+        "near" => {
+            let mut opts = vap_core::near::NearOptions::default();
+            opts.max_iters = arg(&args, "--iters", opts.max_iters);
+            opts.reanchor = arg(&args, "--reanchor", opts.reanchor);
+            opts.max_candidates = arg(&args, "--candidates", opts.max_candidates);
+            opts.refine_evals = arg(&args, "--refine", opts.refine_evals);
+            opts.refine_starts = arg(&args, "--starts", opts.refine_starts);
+            opts.reach = arg(&args, "--reach-pct", 10) as Real / 100.0;
+            let orders: Vec<usize> = match arg(&args, "--order", 0) {
+                0 => vec![10, 20, 30],
+                n => vec![n],
+            };
+            near_table(&demos(), arg(&args, "--paper", 0) == 1, &orders, &opts);
+        }
         "krylov" => krylov(&demos()),
         other => {
             eprintln!("vap-bench: unknown task {other}");
