@@ -142,6 +142,18 @@ pub fn parse_fixed_delta(s: &str) -> Result<f64, String> {
     Ok(d)
 }
 
+/// The near fit's reach: a finite fraction of the extent, at least 0.
+pub fn parse_reach(s: &str) -> Result<f64, String> {
+    let r: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("reach must be a number (a fraction of the path's extent): {s:?}"))?;
+    if !(r.is_finite() && r >= 0.0) {
+        return Err(format!("reach must be finite and at least 0, got {s}"));
+    }
+    Ok(r)
+}
+
 /// A 1-based demonstration index.
 pub fn parse_demo(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {

@@ -126,6 +126,24 @@ impl From<EndpointsName> for Endpoints {
     }
 }
 
+/// How the VAPs are fitted (docs/method.md, "The near fit").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FitName {
+    /// Least squares alone (the paper's fit).
+    Free,
+    /// Least squares with every VAP within --reach of the path.
+    Near,
+}
+
+impl From<FitName> for vap_core::near::Fit {
+    fn from(f: FitName) -> Self {
+        match f {
+            FitName::Free => Self::Free,
+            FitName::Near => Self::Near,
+        }
+    }
+}
+
 /// Options that say how to read an input file.
 #[derive(Debug, Clone, Args)]
 pub struct ReadArgs {
@@ -218,6 +236,15 @@ pub struct BasisArgs {
     /// How source and sink are chosen.
     #[arg(long, value_enum, default_value_t = EndpointsName::Pinned)]
     pub endpoints: EndpointsName,
+    /// How the VAPs are fitted: `free` minimises the error alone (the paper's fit, whose VAPs
+    /// can lie far off the path); `near` minimises it with every VAP within --reach of the path
+    /// (δ searched jointly under --delta auto).
+    #[arg(long, value_enum, default_value_t = FitName::Free)]
+    pub fit: FitName,
+    /// With --fit near: the farthest a VAP may lie from the path (the polyline of the samples),
+    /// as a fraction of the path's extent (its bounding-box diagonal).
+    #[arg(long, value_name = "R", default_value_t = vap_core::near::DEFAULT_REACH, allow_negative_numbers = true, value_parser = args::parse_reach)]
+    pub reach: f64,
 }
 
 #[derive(Debug, Clone, Args)]

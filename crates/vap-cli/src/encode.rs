@@ -12,6 +12,7 @@ use serde::Serialize;
 use vap_core::delta::{DeltaSearch, SharedGrid, encode_auto_shared};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
+use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
 use crate::args::{DeltaArg, check_basis_size};
@@ -28,6 +29,9 @@ pub struct Settings {
     /// `None`: automatic for N-Bernstein, not applicable otherwise.
     pub delta: Option<DeltaArg>,
     pub endpoints: Endpoints,
+    pub fit: Fit,
+    /// The near fit's reach r (a fraction of the extent).
+    pub reach: Real,
 }
 
 impl From<&BasisArgs> for Settings {
@@ -37,6 +41,8 @@ impl From<&BasisArgs> for Settings {
             order: b.order,
             delta: b.delta,
             endpoints: b.endpoints.into(),
+            fit: b.fit.into(),
+            reach: b.reach,
         }
     }
 }
@@ -49,6 +55,11 @@ pub struct Outcome {
     pub delta_auto: bool,
     /// μ of the basis on [`manip_samples`] uniform samples; +∞ if numerically singular.
     pub manipulability: Real,
+    pub fit: Fit,
+    /// The reach asked of a near fit.
+    pub reach_limit: Option<Real>,
+    /// The farthest inner VAP's distance from the path over the path's extent.
+    pub reach: Real,
 }
 
 /// The SPEC §13 error object.
@@ -84,6 +95,13 @@ pub struct EncodeJson {
     pub points: Vec<Vec<Real>>,
     pub error: ErrorJson,
     pub manipulability: Real,
+    /// `free` or `near`.
+    pub fit: &'static str,
+    /// The farthest inner VAP's distance from the path over the path's extent.
+    pub reach: Real,
+    /// The reach asked of a near fit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reach_limit: Option<Real>,
 }
 
 impl EncodeJson {
@@ -100,6 +118,9 @@ impl EncodeJson {
             points: points_rows(enc),
             error: enc.error().into(),
             manipulability: out.manipulability,
+            fit: out.fit.name(),
+            reach: out.reach,
+            reach_limit: out.reach_limit,
         }
     }
 }
@@ -161,7 +182,7 @@ pub fn shared_grid(jobs: &[Job], s: Settings) -> Option<SharedGrid> {
         (s.basis, s.delta),
         (BasisName::Nbernstein, None | Some(DeltaArg::Auto))
     );
-    if !auto || s.endpoints != Endpoints::Pinned || jobs.len() < SHARE_FROM {
+    if !auto || s.fit != Fit::Free || s.endpoints != Endpoints::Pinned || jobs.len() < SHARE_FROM {
         return None;
     }
     let first = jobs.first()?;
@@ -182,10 +203,14 @@ fn encode_checked(
 ) -> vap_core::Result<Outcome> {
     let (encoding, delta_auto) = fit(demo, s, shared)?;
     let manipulability = manipulability(encoding.basis(), manip_samples(encoding.basis()))?;
+    let reach = reach(encoding.points(), demo.positions());
     Ok(Outcome {
         encoding,
         delta_auto,
         manipulability,
+        fit: s.fit,
+        reach_limit: (s.fit == Fit::Near).then_some(s.reach),
+        reach,
     })
 }
 
@@ -195,6 +220,32 @@ fn fit(
     s: Settings,
     shared: Option<&SharedGrid>,
 ) -> vap_core::Result<(Encoding, bool)> {
+    if s.fit == Fit::Near {
+        let opts = NearOptions::with_reach(s.reach);
+        return Ok(match (s.basis, s.delta) {
+            (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => {
+                (encode_near_auto(demo, s.order, s.endpoints, &opts)?.0, true)
+            }
+            (BasisName::Nbernstein, Some(DeltaArg::Fixed(delta))) => (
+                encode_near(
+                    demo,
+                    &Basis::nbernstein(s.order, delta)?,
+                    s.endpoints,
+                    &opts,
+                )?,
+                false,
+            ),
+            (basis, _) => (
+                encode_near(
+                    demo,
+                    &Basis::new(basis.kind(0.0), s.order)?,
+                    s.endpoints,
+                    &opts,
+                )?,
+                false,
+            ),
+        });
+    }
     Ok(match (s.basis, s.delta) {
         (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => (
             encode_auto_shared(demo, s.order, s.endpoints, shared)?.0,
@@ -291,6 +342,19 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
         fmt_num(e.rmse),
         fmt_num(e.max)
     );
+    let _ = match o.reach_limit {
+        Some(limit) => writeln!(
+            out,
+            "fit: near (every VAP within {} × the path's extent; the farthest at {})",
+            fmt_num(limit),
+            fmt_num(o.reach)
+        ),
+        None => writeln!(
+            out,
+            "fit: free (the farthest VAP at {} × the path's extent from it)",
+            fmt_num(o.reach)
+        ),
+    };
     let _ = writeln!(
         out,
         "manipulability: μ = {} (m = {})",
@@ -364,6 +428,8 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
                 order,
                 delta: None,
                 endpoints: args.endpoints.into(),
+                fit: Fit::Free,
+                reach: vap_core::near::DEFAULT_REACH,
             };
             encode_demo(&job.file, &job.demo, s)
         })

@@ -23,7 +23,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory as _, Parser as _};
 
-use crate::cli::{BasisName, Cli, Command, ManipulabilityBasis};
+use crate::cli::{BasisName, Cli, Command, FitName, ManipulabilityBasis};
 use crate::error::CliError;
 
 fn main() -> ExitCode {
@@ -108,6 +108,22 @@ fn check_combinations(command: &Command) -> Result<(), clap::Error> {
             return Ok(());
         }
     };
+    let basis_args = match command {
+        Command::Encode(a) => Some(&a.basis),
+        Command::Features(a) => Some(&a.basis),
+        Command::Curvature(a) => Some(&a.basis),
+        Command::Clone(a) => Some(&a.basis),
+        _ => None,
+    };
+    if let Some(b) = basis_args
+        && b.fit == FitName::Near
+        && b.basis == BasisName::Power
+    {
+        return Err(usage_error(
+            name,
+            "--fit near needs --basis nbernstein or bernstein (the power basis has no points on the path)",
+        ));
+    }
     if delta && !nbernstein {
         return Err(usage_error(
             name,

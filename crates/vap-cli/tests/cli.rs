@@ -59,6 +59,8 @@ fn check_encoding(v: &Value, order: usize, dims: &[&str], samples: usize, extra:
         "points",
         "error",
         "manipulability",
+        "fit",
+        "reach",
     ];
     want.extend_from_slice(extra);
     want.sort_unstable();
@@ -111,6 +113,72 @@ fn encode_json_has_the_spec_keys_and_types() {
     let e = &v["error"];
     assert!(num(&e["max"]) >= num(&e["rmse"]), "{e}");
     assert!(num(&e["l2"]) >= num(&e["max"]), "{e}");
+}
+
+#[test]
+fn near_fit_keeps_every_vap_within_reach_and_says_so() {
+    let passage = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/examples/passage.csv"
+    );
+    let free = vap_json(&["encode", passage, "--json"]);
+    assert_eq!(free["fit"], "free");
+    assert!(
+        num(&free["reach"]) > 1.0,
+        "the free fit's VAPs fly off: {}",
+        free["reach"]
+    );
+    for (args, limit) in [
+        (&["--fit", "near"][..], 0.1),
+        (&["--fit", "near", "--reach", "0.25"][..], 0.25),
+    ] {
+        let mut all = vec!["encode", passage, "--json"];
+        all.extend_from_slice(args);
+        let near = vap_json(&all);
+        check_encoding(&near, 20, &["x", "y"], 321, &["reach_limit"]);
+        assert_eq!(near["fit"], "near");
+        assert_eq!(near["reach_limit"], serde_json::json!(limit));
+        assert!(
+            num(&near["reach"]) <= limit,
+            "{args:?}: reach {}",
+            near["reach"]
+        );
+        assert!(num(&near["error"]["l2"]) >= num(&free["error"]["l2"]));
+        assert!(
+            num(&near["error"]["l2"]) <= 1.5 * num(&free["error"]["l2"]),
+            "{near}"
+        );
+        assert_eq!(near["points"][0], free["points"][0]);
+        assert_eq!(near["points"][20], free["points"][20]);
+    }
+    // A fixed δ and the Bernstein basis take the near fit too; the power basis does not.
+    let fixed = vap_json(&[
+        "encode", passage, "--json", "--fit", "near", "--delta", "30",
+    ]);
+    assert!(
+        num(&fixed["reach"]) <= 0.1 && fixed["delta"] == serde_json::json!(30.0),
+        "{fixed}"
+    );
+    let bern = vap_json(&[
+        "encode",
+        passage,
+        "--json",
+        "--fit",
+        "near",
+        "--basis",
+        "bernstein",
+        "--order",
+        "12",
+    ]);
+    assert!(num(&bern["reach"]) <= 0.1, "{bern}");
+    assert_usage_error(
+        &["encode", passage, "--fit", "near", "--basis", "power"],
+        "--fit near needs",
+    );
+    assert_usage_error(
+        &["encode", passage, "--fit", "near", "--reach", "-0.1"],
+        "reach must be",
+    );
 }
 
 #[test]
