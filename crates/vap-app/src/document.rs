@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
-use vap_core::clone::{CloneMethod, clone_to_sink, shift_source, total_cosine_loss};
+use vap_core::clone::{CloneMethod, clone_to_sink_in, shift_source, total_cosine_loss};
 use vap_core::{Demonstration, Endpoints};
 
 /// A demonstration as stored in the document (times in seconds, one position per sample).
@@ -25,6 +25,24 @@ pub struct DemoData {
 }
 
 impl DemoData {
+    /// The bounding-box diagonal of the samples (0 for none).
+    pub fn extent(&self) -> f64 {
+        let d = self.dims.len();
+        (0..d)
+            .map(|i| {
+                let (lo, hi) = self
+                    .positions
+                    .iter()
+                    .filter_map(|p| p.get(i).copied())
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                        (lo.min(v), hi.max(v))
+                    });
+                if hi >= lo { (hi - lo).powi(2) } else { 0.0 }
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// The samples of a checked demonstration.
     pub fn from_demo(demo: &Demonstration) -> Self {
         let samples = vap_io::document::Trajectory::from_demonstration(demo);
@@ -296,8 +314,13 @@ impl Document {
             } => {
                 self.check_shape(&base)?;
                 self.check_shape(&fitted)?;
-                let cloned = clone_to_sink(&to_matrix(&base), &new_sink, CloneMethod::Cosine)
-                    .map_err(|e| e.to_string())?;
+                let cloned = clone_to_sink_in(
+                    &to_matrix(&base),
+                    &new_sink,
+                    CloneMethod::Shape,
+                    Some(self.demo.extent()),
+                )
+                .map_err(|e| e.to_string())?;
                 let original_sink = self
                     .clone
                     .as_ref()
@@ -305,7 +328,7 @@ impl Document {
                 let loss = total_cosine_loss(&to_matrix(&fitted), &cloned.points);
                 self.points = Some(from_matrix(&cloned.points));
                 self.clone = Some(CloneState {
-                    method: CloneMethod::Cosine,
+                    method: CloneMethod::Shape,
                     original_sink,
                     loss,
                 });

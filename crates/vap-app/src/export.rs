@@ -109,6 +109,7 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
     let clone = vd.clone.as_ref().map(|c| CloneState {
         method: match c.method.as_str() {
             "ramp" => CloneMethod::Ramp,
+            "shape" => CloneMethod::Shape,
             _ => CloneMethod::Cosine,
         },
         original_sink: c.original_sink.clone(),

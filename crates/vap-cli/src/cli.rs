@@ -335,7 +335,11 @@ pub struct ManipulabilityArgs {
 /// How a clone's inner points follow the moved sink.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CloneMethodName {
-    /// Keep each dim's incidence row direction (eq. 9): exact where the sink moves away from the
+    /// Keep the shape: the rotation and uniform scale about the source that take the sink to
+    /// the new one (an open movement), the ramp (a closed one), blended smoothly between; the
+    /// curve moves by at most 2.6 × the sink's move.
+    Shape,
+    /// The paper's per-axis scaling: keep each dim's incidence row direction (eq. 9): exact where the sink moves away from the
     /// source on the same side; the ramp where no positive scale exists (the loss is reported).
     Cosine,
     /// Shift point k by (k/n)·(new sink − old sink).
@@ -345,6 +349,7 @@ pub enum CloneMethodName {
 impl From<CloneMethodName> for vap_core::clone::CloneMethod {
     fn from(m: CloneMethodName) -> Self {
         match m {
+            CloneMethodName::Shape => Self::Shape,
             CloneMethodName::Cosine => Self::Cosine,
             CloneMethodName::Ramp => Self::Ramp,
         }
@@ -366,7 +371,7 @@ pub struct CloneArgs {
     #[arg(long, value_name = "X,Y[,Z…]", allow_hyphen_values = true, value_parser = args::parse_point)]
     pub source: Option<Point>,
     /// How the inner points follow the sink.
-    #[arg(long, value_enum, default_value_t = CloneMethodName::Cosine)]
+    #[arg(long, value_enum, default_value_t = CloneMethodName::Shape)]
     pub method: CloneMethodName,
     /// Which demonstration of a file holding several (LASA .mat has 7), 1-based [default: 1].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = args::parse_demo, conflicts_with = "all_demos")]

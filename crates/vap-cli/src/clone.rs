@@ -2,7 +2,8 @@
 //!
 //! Each demonstration is encoded (the same options as `vap encode`), translated to the source
 //! (`--source`, or for several demonstrations the mean of their sources, so a set starts at one
-//! common point), then cloned to `--sink` with vap-core's cosine or ramp warp. The output is a
+//! common point), then cloned to `--sink` with vap-core's shape-keeping clone (default), the paper's cosine
+//! warp or the ramp. The output is a
 //! VAP document (SPEC §12) per clone: the cloned points, the trajectory they decode to at the
 //! demonstration's own sample times, the `clone` block (method, original sink, loss) and the
 //! original samples as `demonstration`, so the editor re-opens the clone over its data.
@@ -12,7 +13,7 @@ use std::fmt::Write as _;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde_json::{Map, json};
-use vap_core::clone::{CloneMethod, Cloned, clone_to_sink, shift_source};
+use vap_core::clone::{CloneMethod, Cloned, clone_to_sink_in, shift_source};
 use vap_core::{Encoding, Real};
 use vap_io::VapDocument;
 use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, Trajectory};
@@ -133,7 +134,8 @@ fn clone_one(
         Some(s) => shift_source(encoding.points(), s).map_err(core)?,
         None => encoding.points().clone(),
     };
-    let cloned = clone_to_sink(&shifted, sink, method).map_err(core)?;
+    let extent = vap_core::near::extent(job.demo.positions());
+    let cloned = clone_to_sink_in(&shifted, sink, method, Some(extent)).map_err(core)?;
     Ok(Outcome {
         source: shifted.column(0).iter().copied().collect(),
         encoding,

@@ -34,8 +34,14 @@ use crate::{CoreError, Real, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CloneMethod {
-    /// Keep each incidence row's direction (eq. 9); ramp fallback where no positive scale exists.
+    /// Keep the shape ([`clone_shape`]): the similarity about σ taking ζ to ζ̄ for an open
+    /// movement, the ramp for a closed one, blended smoothly in between. Never explodes: the
+    /// curve moves by at most 2.5 × the sink's move.
     #[default]
+    Shape,
+    /// The paper's per-axis scaling (eq. 9): keep each incidence row's direction, ramp
+    /// fallback where no positive scale exists. Each axis scales by (ζ̄_i − σ_i)/(ζ_i − σ_i),
+    /// which is unbounded as ζ_i − σ_i → 0.
     Cosine,
     /// p̄_k = p_k + (k/n)(ζ̄ − ζ) for every row.
     Ramp,
@@ -45,10 +51,174 @@ impl CloneMethod {
     /// The name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Shape => "shape",
             Self::Cosine => "cosine",
             Self::Ramp => "ramp",
         }
     }
+}
+
+/// Below this |ζ − σ| / extent, [`CloneMethod::Shape`] is the ramp alone (a closed or nearly
+/// closed movement: a similarity would scale it by the sink's move over a short span).
+pub const SHAPE_RAMP_BELOW: Real = 0.2;
+/// From this |ζ − σ| / extent on, [`CloneMethod::Shape`] is the similarity alone.
+pub const SHAPE_SIMILARITY_FROM: Real = 0.4;
+
+/// The shape-keeping clone: points (d × (n+1), n ≥ 1) moved so the sink lands on `new_sink`,
+/// the source kept, for a movement of the given `extent` (its bounding-box diagonal; the
+/// points' own when `None`).
+///
+/// With D = ζ − σ and D̄ = ζ̄ − σ, the **similarity** S(p) = σ + s·R·(p − σ) has s = ‖D̄‖/‖D‖
+/// and R the rotation by the angle between D and D̄ in their plane (identity on its
+/// complement), so S(ζ) = ζ̄ and every shape is kept exactly. S is affine and the basis sums
+/// to one, so the decoded curve is S of the old curve, and a curve point c moves by at most
+/// ‖c − σ‖·‖D̄ − D‖/‖D‖. That is large when ‖D‖ is small against the extent, so with
+/// ρ = ‖D‖/extent the result is w·S(P) + (1 − w)·ramp(P), w = smoothstep((ρ − 0.2)/0.2): the
+/// ramp (each point moves by at most ‖ζ̄ − ζ‖) below ρ = 0.2, the similarity from ρ = 0.4,
+/// continuous in between. The curve then moves by at most 2.5·‖ζ̄ − ζ‖ whatever the shape.
+/// Both ends are exact (σ untouched, ζ̄ written).
+///
+/// ```
+/// # use vap_core::clone::clone_shape;
+/// # use nalgebra::DMatrix;
+/// // An open L: doubling the span and turning it by 90° doubles and turns every point.
+/// let p = DMatrix::from_row_slice(2, 3, &[0.0, 1.0, 2.0,   0.0, 1.0, 0.0]);
+/// let c = clone_shape(&p, &[0.0, 4.0], None)?;
+/// assert!((c.points[(0, 1)] + 2.0).abs() < 1e-12 && (c.points[(1, 1)] - 2.0).abs() < 1e-12);
+/// assert_eq!((c.points[(0, 2)], c.points[(1, 2)]), (0.0, 4.0));
+/// # Ok::<(), vap_core::CoreError>(())
+/// ```
+pub fn clone_shape(
+    points: &DMatrix<Real>,
+    new_sink: &[Real],
+    extent: Option<Real>,
+) -> Result<Cloned> {
+    check_clone_inputs(points, new_sink)?;
+    let (d, k) = points.shape();
+    let n = k - 1;
+    let sigma: Vec<Real> = points.column(0).iter().copied().collect();
+    let span: Vec<Real> = (0..d).map(|i| points[(i, n)] - sigma[i]).collect();
+    let target: Vec<Real> = (0..d).map(|i| new_sink[i] - sigma[i]).collect();
+    let extent = extent.unwrap_or_else(|| {
+        (0..d)
+            .map(|i| {
+                let row = points.row(i);
+                (row.max() - row.min()).powi(2)
+            })
+            .sum::<Real>()
+            .sqrt()
+    });
+    let norm = |v: &[Real]| v.iter().map(|x| x * x).sum::<Real>().sqrt();
+    let (len, len_new) = (norm(&span), norm(&target));
+    let rho = if extent > 0.0 { len / extent } else { 0.0 };
+    let x = ((rho - SHAPE_RAMP_BELOW) / (SHAPE_SIMILARITY_FROM - SHAPE_RAMP_BELOW)).clamp(0.0, 1.0);
+    let w = if len > 0.0 && len_new > 0.0 {
+        x * x * (3.0 - 2.0 * x)
+    } else {
+        0.0
+    };
+    let mut out = points.clone();
+    for c in 1..n {
+        let ramp = c as Real / n as Real;
+        let v: Vec<Real> = (0..d).map(|i| points[(i, c)] - sigma[i]).collect();
+        let sim = if w > 0.0 {
+            similarity(&v, &span, &target, len, len_new)
+        } else {
+            v.clone()
+        };
+        for i in 0..d {
+            let ramped = points[(i, c)] + ramp * (new_sink[i] - points[(i, n)]);
+            out[(i, c)] = w * (sigma[i] + sim[i]) + (1.0 - w) * ramped;
+        }
+    }
+    for i in 0..d {
+        out[(i, n)] = new_sink[i];
+    }
+    if !out.iter().all(|v| v.is_finite()) {
+        return Err(CoreError::Numerical("cloned points overflow f64"));
+    }
+    let loss = total_cosine_loss(points, &out);
+    Ok(Cloned {
+        points: out,
+        loss,
+        fallback_rows: Vec::new(),
+    })
+}
+
+/// s·R·v for the similarity taking `from` (length `len` > 0) to `to` (length `len_to` > 0):
+/// R rotates in the plane of the two by the angle between them.
+fn similarity(v: &[Real], from: &[Real], to: &[Real], len: Real, len_to: Real) -> Vec<Real> {
+    let d = v.len();
+    let s = len_to / len;
+    let e1: Vec<Real> = from.iter().map(|x| x / len).collect();
+    let u: Vec<Real> = to.iter().map(|x| x / len_to).collect();
+    let cos = e1
+        .iter()
+        .zip(&u)
+        .map(|(a, b)| a * b)
+        .sum::<Real>()
+        .clamp(-1.0, 1.0);
+    // e2: the unit vector of u's part orthogonal to e1 (the plane's second axis).
+    let mut e2: Vec<Real> = (0..d).map(|i| u[i] - cos * e1[i]).collect();
+    let mut sin = norm2(&e2);
+    if sin <= 1e-15 {
+        if cos > 0.0 {
+            return v.iter().map(|x| s * x).collect();
+        }
+        // Opposite directions: a half turn in any plane through e1.
+        let axis = (0..d)
+            .min_by(|&a, &b| e1[a].abs().total_cmp(&e1[b].abs()))
+            .unwrap_or(0);
+        e2 = (0..d)
+            .map(|i| Real::from(u8::from(i == axis)) - e1[axis] * e1[i])
+            .collect();
+        let n2 = norm2(&e2);
+        if n2 == 0.0 {
+            // d = 1: the half turn is a reflection through σ.
+            return v.iter().map(|x| -s * x).collect();
+        }
+        e2.iter_mut().for_each(|x| *x /= n2);
+        sin = 0.0;
+    } else {
+        e2.iter_mut().for_each(|x| *x /= sin);
+    }
+    let a = v.iter().zip(&e1).map(|(x, y)| x * y).sum::<Real>();
+    let b = v.iter().zip(&e2).map(|(x, y)| x * y).sum::<Real>();
+    // v = a·e1 + b·e2 + rest; R turns (a, b) by the angle and keeps the rest.
+    let (ra, rb) = (cos * a - sin * b, sin * a + cos * b);
+    (0..d)
+        .map(|i| s * (v[i] + (ra - a) * e1[i] + (rb - b) * e2[i]))
+        .collect()
+}
+
+fn norm2(v: &[Real]) -> Real {
+    v.iter().map(|x| x * x).sum::<Real>().sqrt()
+}
+
+fn check_clone_inputs(points: &DMatrix<Real>, new_sink: &[Real]) -> Result<()> {
+    let (d, k) = points.shape();
+    if k < 2 {
+        return Err(CoreError::SizeMismatch {
+            what: "points (at least source and sink)",
+            expected: 2,
+            got: k,
+        });
+    }
+    if new_sink.len() != d {
+        return Err(CoreError::SizeMismatch {
+            what: "new sink vs dims",
+            expected: d,
+            got: new_sink.len(),
+        });
+    }
+    if let Some((index, &value)) = new_sink.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(CoreError::NonFinite {
+            what: "new sink",
+            index,
+            value,
+        });
+    }
+    Ok(())
 }
 
 /// A cloned set of points and how well each row kept its direction.
@@ -111,28 +281,23 @@ pub fn clone_to_sink(
     new_sink: &[Real],
     method: CloneMethod,
 ) -> Result<Cloned> {
+    clone_to_sink_in(points, new_sink, method, None)
+}
+
+/// As [`clone_to_sink`], for a movement of the given extent (its bounding-box diagonal), which
+/// [`CloneMethod::Shape`] weighs its similarity and ramp by (the points' own extent when
+/// `None`; far-off VAPs make that larger than the movement's).
+pub fn clone_to_sink_in(
+    points: &DMatrix<Real>,
+    new_sink: &[Real],
+    method: CloneMethod,
+    extent: Option<Real>,
+) -> Result<Cloned> {
+    if method == CloneMethod::Shape {
+        return clone_shape(points, new_sink, extent);
+    }
+    check_clone_inputs(points, new_sink)?;
     let (d, k) = points.shape();
-    if k < 2 {
-        return Err(CoreError::SizeMismatch {
-            what: "points (at least source and sink)",
-            expected: 2,
-            got: k,
-        });
-    }
-    if new_sink.len() != d {
-        return Err(CoreError::SizeMismatch {
-            what: "new sink vs dims",
-            expected: d,
-            got: new_sink.len(),
-        });
-    }
-    if let Some((index, &value)) = new_sink.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(CoreError::NonFinite {
-            what: "new sink",
-            index,
-            value,
-        });
-    }
     let n = k - 1;
     let mut out = points.clone();
     let mut fallback_rows = Vec::new();

@@ -24,7 +24,7 @@
 //! uv   m (samples)
 //! chan t, then d × chan (one per dim, over all samples)
 //! -- flags bit 2: (n + 1) · d × f64 points, source first, each point's d values together
-//! -- flags bit 3: u8 method (0 cosine, 1 ramp), d × f64 original sink, f64 loss
+//! -- flags bit 3: u8 method (0 cosine, 1 ramp, 2 shape), d × f64 original sink, f64 loss
 //! ```
 //!
 //! A channel (`chan`) is m values, stored in one of two ways, whichever the encoder finds exact:
@@ -346,6 +346,7 @@ fn payload(doc: &SharedDocument) -> Result<Vec<u8>> {
         out.push(match clone.method {
             CloneMethod::Cosine => 0,
             CloneMethod::Ramp => 1,
+            CloneMethod::Shape => 2,
         });
         for v in &clone.original_sink {
             put_f64(&mut out, *v);
@@ -781,6 +782,7 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
         let method = match r.u8("clone method")? {
             0 => CloneMethod::Cosine,
             1 => CloneMethod::Ramp,
+            2 => CloneMethod::Shape,
             other => return Err(bad(format!("unknown clone method {other}"))),
         };
         let original_sink = (0..d)
