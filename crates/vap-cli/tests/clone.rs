@@ -30,7 +30,8 @@ fn clone_document_starts_at_source_and_ends_exactly_at_new_sink() {
     let file = example(&dir, "sharp-turn");
     let enc = vap_json(&["encode", &file, "--order", "12", "--delta", "50", "--json"]);
     let doc = vap_json(&[
-        "clone", &file, "--order", "12", "--delta", "50", "--sink", "90,120", "--json",
+        "clone", &file, "--order", "12", "--delta", "50", "--sink", "90,120", "--method", "cosine",
+        "--json",
     ]);
     assert_eq!(doc["format"], "vap-document");
     assert_eq!(doc["version"], 1);
@@ -152,16 +153,46 @@ fn a_set_goes_to_one_common_source_and_sink() {
 }
 
 #[test]
+fn the_default_clone_keeps_the_shape_exactly() {
+    let dir = tmp("shape");
+    let file = example(&dir, "sharp-turn");
+    let enc = vap_json(&["encode", &file, "--order", "12", "--delta", "50", "--json"]);
+    let doc = vap_json(&[
+        "clone", &file, "--order", "12", "--delta", "50", "--sink", "-40,130", "--json",
+    ]);
+    assert_eq!(doc["clone"]["method"], "shape");
+    let (p0, p) = (points(&enc), points(&doc));
+    assert_eq!(p[0], p0[0]);
+    assert_eq!(p[12], vec![-40.0, 130.0]);
+    // An open movement: every distance between points scales by one factor.
+    let dist = |q: &[Vec<f64>], i: usize, j: usize| {
+        ((q[i][0] - q[j][0]).powi(2) + (q[i][1] - q[j][1]).powi(2)).sqrt()
+    };
+    let s = dist(&p, 0, 12) / dist(&p0, 0, 12);
+    for i in 0..13 {
+        for j in 0..i {
+            let want = s * dist(&p0, i, j);
+            assert!(
+                (dist(&p, i, j) - want).abs() < 1e-9 * (1.0 + want),
+                "{i}, {j}"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_sink_across_the_source_is_reported_with_its_loss() {
     let dir = tmp("across");
     let file = example(&dir, "reach");
-    let out = vap(&["clone", &file, "--order", "8", "--sink", "-50,-50"]);
+    let out = vap(&[
+        "clone", &file, "--order", "8", "--sink", "-50,-50", "--method", "cosine",
+    ]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("cosine loss"), "{text}");
     assert!(text.contains("ramp used there"), "{text}");
     let doc = vap_json(&[
-        "clone", &file, "--order", "8", "--sink", "-50,-50", "--json",
+        "clone", &file, "--order", "8", "--sink", "-50,-50", "--method", "cosine", "--json",
     ]);
     assert!(doc["clone"]["loss"].as_f64().unwrap() > 0.0);
     assert_eq!(doc["clone"]["fallback_dims"], serde_json::json!([0, 1]));

@@ -119,28 +119,40 @@ fn dragging_the_sink_clones_the_trajectory() {
     let before = current_points(h.state());
     let n = h.state().doc.order;
     let from = handle(&h, n);
-    // Away from the source in both coordinates: every row scales by λ > 0, loss 0.
+    // Away from the source: the shape-keeping clone of an open movement is a similarity.
     let source = handle(&h, 0);
     let away = (from - source).normalized() * 60.0;
     drag(&mut h, from, from + away);
     let app = h.state();
     let after = current_points(app);
     let clone = app.doc.clone.as_ref().expect("a clone");
+    assert_eq!(clone.method, vap_core::clone::CloneMethod::Shape);
     assert_eq!(after[0], before[0], "the clone starts at σ");
     assert_eq!(clone.original_sink, before[n]);
-    assert!(clone.loss < 1e-9, "loss {}", clone.loss);
     // The decoded clone ends exactly at the new sink.
     let d = app.derived.as_ref().unwrap();
     let last = d.curve.ncols() - 1;
     for (c, &v) in after[n].iter().enumerate() {
         assert_eq!(d.curve[(c, last)], v);
     }
-    // Incidence rows keep their direction.
-    for c in 0..after[0].len() {
-        let lambda = (after[n][c] - after[0][c]) / (before[n][c] - before[0][c]);
-        for i in 1..n {
-            let want = before[0][c] + lambda * (before[i][c] - before[0][c]);
-            assert!((after[i][c] - want).abs() < 1e-9 * (1.0 + want.abs()));
+    // Every distance between points scales by one factor: the shape is kept exactly.
+    let dist = |q: &[Vec<f64>], i: usize, j: usize| {
+        q[i].iter()
+            .zip(&q[j])
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let s = dist(&after, 0, n) / dist(&before, 0, n);
+    assert!(s > 1.0, "the sink moved away from the source: scale {s}");
+    for i in 0..=n {
+        for j in 0..i {
+            let want = s * dist(&before, i, j);
+            assert!(
+                (dist(&after, i, j) - want).abs() < 1e-9 * (1.0 + want),
+                "points {i}, {j}: {} against {want}",
+                dist(&after, i, j)
+            );
         }
     }
 }
