@@ -99,15 +99,7 @@ pub fn clone_shape(
     let sigma: Vec<Real> = points.column(0).iter().copied().collect();
     let span: Vec<Real> = (0..d).map(|i| points[(i, n)] - sigma[i]).collect();
     let target: Vec<Real> = (0..d).map(|i| new_sink[i] - sigma[i]).collect();
-    let extent = extent.unwrap_or_else(|| {
-        (0..d)
-            .map(|i| {
-                let row = points.row(i);
-                (row.max() - row.min()).powi(2)
-            })
-            .sum::<Real>()
-            .sqrt()
-    });
+    let extent = extent.unwrap_or_else(|| crate::near::extent(points));
     let norm = |v: &[Real]| v.iter().map(|x| x * x).sum::<Real>().sqrt();
     let (len, len_new) = (norm(&span), norm(&target));
     let rho = if extent > 0.0 { len / extent } else { 0.0 };
