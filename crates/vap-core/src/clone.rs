@@ -188,14 +188,8 @@ fn norm2(v: &[Real]) -> Real {
 }
 
 fn check_clone_inputs(points: &DMatrix<Real>, new_sink: &[Real]) -> Result<()> {
-    let (d, k) = points.shape();
-    if k < 2 {
-        return Err(CoreError::SizeMismatch {
-            what: "points (at least source and sink)",
-            expected: 2,
-            got: k,
-        });
-    }
+    let d = points.nrows();
+    check_member(points, d)?;
     if new_sink.len() != d {
         return Err(CoreError::SizeMismatch {
             what: "new sink vs dims",
