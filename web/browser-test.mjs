@@ -366,6 +366,39 @@ try {
   await page.screenshot({ path: path.join(outDir, "05-gallery.png") });
   await page.evaluate(() => window.vapStudio.showWindow("gallery", false));
 
+  // ----- the passage example's sink, dragged 5 units with the mouse: the shape is kept -----
+  {
+    check(await page.evaluate(() => window.vapStudio.openExample("passage")) === null, "the passage example opens");
+    await page.waitForTimeout(300);
+    const before = await page.evaluate(() => window.vapStudio.document());
+    check(before.fit?.kind === "near" && before.fit.reach <= 0.1, `the editor's default is the near fit (${JSON.stringify(before.fit)})`);
+    const hs = await page.evaluate(() => window.vapStudio.handles());
+    const n = before.points.length - 1;
+    check(hs.every((h) => h.visible), `every handle of the passage example is in view (${hs.filter((h) => !h.visible).map((h) => h.index)})`);
+    const src = hs.find((h) => h.index === 0);
+    const sink = hs.find((h) => h.index === n);
+    // Screen points per unit, from the source and sink (the view keeps an equal aspect ratio).
+    const dw = Math.hypot(before.points[n][0] - before.points[0][0], before.points[n][1] - before.points[0][1]);
+    const scale = Math.hypot(sink.x - src.x, sink.y - src.y) / dw;
+    const dx = 5 * scale;
+    await page.mouse.move(sink.x, sink.y);
+    await page.mouse.down();
+    for (let k = 1; k <= 10; k++) await page.mouse.move(sink.x + (dx * k) / 10, sink.y);
+    await page.mouse.up();
+    await page.waitForTimeout(200);
+    const after = await page.evaluate(() => window.vapStudio.document());
+    const moveX = after.points[n][0] - before.points[n][0];
+    check(after.clone?.method === "shape" && Math.abs(moveX - 5) < 0.5, `the sink drag cloned with the shape method, the sink moved ${moveX.toFixed(3)} units`);
+    const box = (pts) => [0, 1].map((c) => [Math.min(...pts.map((p) => p[c])), Math.max(...pts.map((p) => p[c]))]);
+    const [bx, by] = box(before.trajectory.positions);
+    const [ax, ay] = box(after.trajectory.positions);
+    const m = Math.abs(moveX) + 1e-9;
+    check(
+      ax[0] >= bx[0] - m && ax[1] <= bx[1] + m && ay[0] >= by[0] - m && ay[1] <= by[1] + m,
+      `the cloned curve stays within the original's bounds plus the move: x ${ax.map((v) => v.toFixed(2))} in ${bx.map((v) => v.toFixed(2))} ± ${m.toFixed(2)}, y ${ay.map((v) => v.toFixed(2))} in ${by.map((v) => v.toFixed(2))} ± ${m.toFixed(2)}`,
+    );
+  }
+
   // ----- figures: SVG parses, PNG decodes at the canvas's size -----
   await page.evaluate(() => window.vapStudio.openExample("passage"));
   await page.evaluate(() => window.vapStudio.setLabels(true));

@@ -53,6 +53,9 @@ pub struct CanvasState {
     pub scale: f64,
     /// Fit the view to the data on the next frame.
     pub fit_requested: bool,
+    /// The next fit includes every point, however far (else the movement and the points near
+    /// it: see [`view_box`]).
+    pub fit_all: bool,
     /// The handle under the pointer.
     pub hovered: Option<usize>,
     /// The last clicked handle.
@@ -68,6 +71,7 @@ impl Default for CanvasState {
             center: [0.0, 0.0],
             scale: 0.0,
             fit_requested: true,
+            fit_all: false,
             hovered: None,
             selected: None,
             drag: None,
@@ -279,8 +283,14 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         }
     }
     if app.canvas.fit_requested || app.canvas.scale <= 0.0 {
-        app.canvas.fit(lo, hi);
+        let points = &derived.points;
+        let pts: Vec<[f64; 2]> = (0..points.ncols())
+            .map(|i| [points[(dx, i)], points[(dy, i)]])
+            .collect();
+        let (flo, fhi) = view_box(lo, hi, &pts, derived.extent, app.canvas.fit_all);
+        app.canvas.fit(flo, fhi);
         app.canvas.fit_requested = false;
+        app.canvas.fit_all = false;
     }
 
     // Zoom around the pointer (wheel or pinch); pan by dragging the background (not while
@@ -373,13 +383,24 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         dash: Some((6.0, 4.0)),
     });
 
-    legend_ui(ui, &mut scene, &pal, app.draw_mode);
+    let legend = legend_ui(ui, &mut scene, &pal, app.draw_mode);
 
     // Handles (later interactions win hit-testing over the background). In draw mode they are
     // shown but not grabbed: every press on the canvas starts a stroke.
     let fitted_rows = derived.fitted_rows();
     let current_rows = derived.points_rows();
     let inner = rect.shrink(HANDLE_RADIUS + 2.0);
+    let visible: Vec<bool> = pts_screen
+        .iter()
+        .map(|p| inner.contains(*p) && p.x.is_finite() && p.y.is_finite())
+        .collect();
+    let groups = edge_groups(inner, legend, &pts_screen, &visible);
+    let mut group_of = vec![None; n + 1];
+    for (g, group) in groups.iter().enumerate() {
+        for &i in &group.members {
+            group_of[i] = Some(g);
+        }
+    }
     let mut on_screen = Vec::with_capacity(n + 1);
     let mut hovered = None;
     let mut command: Option<(Command, bool)> = None;
@@ -389,13 +410,13 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let order: Vec<usize> = (1..n).chain([0, n]).collect();
     for &i in &order {
         let p = pts_screen[i];
-        let visible = inner.contains(p) && p.x.is_finite() && p.y.is_finite();
-        let at = if visible { p } else { edge_point(inner, p) };
+        let group = group_of[i].map(|g| &groups[g]);
+        let at = group.map_or(p, |g| g.at);
         on_screen.push(HandleOnScreen {
             index: i,
             x: at.x,
             y: at.y,
-            visible,
+            visible: visible[i],
         });
         let colour = pal.handle(i, n);
         let r = (!app.draw_mode).then(|| {
@@ -407,7 +428,19 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         if active {
             hovered = Some(i);
         }
-        if visible {
+        if let Some(group) = group {
+            // One marker and one label per group, drawn with its first member.
+            if group.members.first() == Some(&i) {
+                let colour = if group.members.iter().all(|&k| k == 0 || k == n) {
+                    colour
+                } else {
+                    pal.vap
+                };
+                edge_marker(&mut scene, at, group.towards, colour, pal.outline);
+                let far = distance_outside(pts_world[i], lo, hi);
+                labels.push(group.label_prim(rect, legend, n, colour, far));
+            }
+        } else {
             let radius = if active {
                 HANDLE_RADIUS + 2.0
             } else {
@@ -449,23 +482,15 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     monospace: false,
                 });
             }
-        } else {
-            edge_marker(&mut scene, at, p, colour, pal.outline);
-            let dist = distance_outside(pts_world[i], lo, hi);
-            scene.push(Prim::Text {
-                pos: at + (rect.center() - at).normalized() * 14.0,
-                anchor: Align2::CENTER_CENTER,
-                text: format!("{} {}", point_name(i, n), short_num(dist)),
-                size: 11.0,
-                color: colour,
-                monospace: false,
-            });
         }
         let Some(r) = r else {
             continue;
         };
-        r.clone()
-            .on_hover_text(handle_tooltip(i, n, &current_rows[i], [dx, dy]));
+        let tip = match group {
+            Some(g) => g.tooltip(n, &pts_world, lo, hi),
+            None => handle_tooltip(i, n, &current_rows[i], [dx, dy]),
+        };
+        r.clone().on_hover_text(tip);
         if r.clicked() {
             app.canvas.selected = Some(i);
         }
@@ -587,7 +612,8 @@ fn draw_stroke(
 
 /// The legend (top right), each entry with a tooltip in plain words; drawn into the scene so
 /// figures carry it too.
-fn legend_ui(ui: &egui::Ui, scene: &mut Scene, pal: &Palette, draw_mode: bool) {
+/// Returns the rectangle it covers.
+fn legend_ui(ui: &egui::Ui, scene: &mut Scene, pal: &Palette, draw_mode: bool) -> Rect {
     let rect = scene.rect;
     let row = 18.0;
     let width = 150.0;
@@ -595,15 +621,16 @@ fn legend_ui(ui: &egui::Ui, scene: &mut Scene, pal: &Palette, draw_mode: bool) {
         rect.right() - 10.0,
         rect.top() + if draw_mode { 30.0 } else { 10.0 },
     );
+    let veil = Rect::from_min_max(
+        pos2(top_right.x - width - 6.0, top_right.y - 2.0),
+        pos2(
+            top_right.x + 4.0,
+            top_right.y + row * LEGEND.len() as f32 + 2.0,
+        ),
+    );
     // A veil under the legend keeps it readable over the curves.
     scene.push(Prim::Rect {
-        rect: Rect::from_min_max(
-            pos2(top_right.x - width - 6.0, top_right.y - 2.0),
-            pos2(
-                top_right.x + 4.0,
-                top_right.y + row * LEGEND.len() as f32 + 2.0,
-            ),
-        ),
+        rect: veil,
         fill: pal.background.gamma_multiply(0.8),
     });
     for (k, (name, help)) in LEGEND.iter().enumerate() {
@@ -632,6 +659,7 @@ fn legend_ui(ui: &egui::Ui, scene: &mut Scene, pal: &Palette, draw_mode: bool) {
         ui.interact(hit, ui.scope_id().with(("legend", k)), Sense::hover())
             .on_hover_text(*help);
     }
+    veil
 }
 
 /// Where a ray from the centre of `rect` to `p` leaves `rect`.
@@ -670,6 +698,194 @@ fn edge_marker(scene: &mut Scene, at: Pos2, towards: Pos2, colour: Color32, outl
         fill: colour,
         stroke: Stroke::new(1.0, outline),
     });
+}
+
+/// Handles outside the view, drawn as one marker on the canvas edge where the ray from the
+/// centre toward them leaves it. Handles whose markers would be closer than
+/// [`GROUP_SPACING`] share one, so a crowd of far VAPs is one readable marker.
+#[derive(Debug, Clone, PartialEq)]
+struct EdgeGroup {
+    /// Point indices, in increasing order.
+    members: Vec<usize>,
+    /// The marker's centre, on the border of the inner rectangle, never under the legend.
+    at: Pos2,
+    /// Where the marker points: the first member's screen position.
+    towards: Pos2,
+}
+
+/// Markers closer than this (screen points, along the edge) are one group.
+const GROUP_SPACING: f32 = 22.0;
+
+/// The position of `p` (on the border of `r`) along the border, clockwise from the top left.
+fn perimeter_position(r: Rect, p: Pos2) -> f32 {
+    let (w, h) = (r.width(), r.height());
+    let near = |a: f32, b: f32| (a - b).abs() < 0.5;
+    if near(p.y, r.top()) {
+        p.x - r.left()
+    } else if near(p.x, r.right()) {
+        w + (p.y - r.top())
+    } else if near(p.y, r.bottom()) {
+        w + h + (r.right() - p.x)
+    } else {
+        2.0 * w + h + (r.bottom() - p.y)
+    }
+}
+
+/// Moves a marker on the border of `inner` out from under the legend: down the right edge, or
+/// left along the top.
+fn clear_of_legend(inner: Rect, legend: Rect, at: Pos2) -> Pos2 {
+    let keep_out = legend.expand(HANDLE_RADIUS + 4.0);
+    if !keep_out.contains(at) {
+        return at;
+    }
+    if (at.x - inner.right()).abs() < 0.5 {
+        pos2(at.x, keep_out.bottom().min(inner.bottom()))
+    } else {
+        pos2(keep_out.left().max(inner.left()), at.y)
+    }
+}
+
+/// The groups of the handles that are not `visible`.
+fn edge_groups(inner: Rect, legend: Rect, screen: &[Pos2], visible: &[bool]) -> Vec<EdgeGroup> {
+    let mut out: Vec<(f32, usize, Pos2)> = screen
+        .iter()
+        .zip(visible)
+        .enumerate()
+        .filter(|(_, (_, v))| !**v)
+        .map(|(i, (p, _))| {
+            let at = clear_of_legend(inner, legend, edge_point(inner, *p));
+            (perimeter_position(inner, at), i, at)
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut groups: Vec<(Vec<(f32, usize, Pos2)>,)> = Vec::new();
+    for item in out {
+        match groups.last_mut() {
+            Some((g,)) if g.last().is_some_and(|last| item.0 - last.0 < GROUP_SPACING) => {
+                g.push(item);
+            }
+            _ => groups.push((vec![item],)),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(g,)| {
+            let (_, _, at) = g[g.len() / 2];
+            let mut members: Vec<usize> = g.iter().map(|x| x.1).collect();
+            members.sort_unstable();
+            EdgeGroup {
+                towards: screen[members[0]],
+                members,
+                at,
+            }
+        })
+        .collect()
+}
+
+impl EdgeGroup {
+    /// "p4 12.3" for one point (how far it lies beyond the movement's box); "p3, p5" for two;
+    /// "p3…p9 ×5" for more.
+    fn label(&self, n: usize, far: f64) -> String {
+        match self.members.as_slice() {
+            [one] => format!("{} {}", point_name(*one, n), short_num(far)),
+            [a, b] => format!("{}, {}", point_name(*a, n), point_name(*b, n)),
+            [first, .., last] => format!(
+                "{}…{} ×{}",
+                point_name(*first, n),
+                point_name(*last, n),
+                self.members.len()
+            ),
+            [] => String::new(),
+        }
+    }
+
+    /// The label beside the marker, inward from the edge it sits on, kept inside `rect` and off
+    /// the legend.
+    /// `far`: how far the first member lies beyond the movement's box.
+    fn label_prim(&self, rect: Rect, legend: Rect, n: usize, colour: Color32, far: f64) -> Prim {
+        let text = self.label(n, far);
+        let size = 11.0;
+        // Width estimate of proportional 11-point text; the clamp below needs no exact value.
+        let width = 6.2 * text.chars().count() as f32;
+        let height = size + 2.0;
+        let inner = rect.shrink(HANDLE_RADIUS + 2.0);
+        let side = if (self.at.x - inner.right()).abs() < 0.5 {
+            vec2(-1.0, 0.0)
+        } else if (self.at.x - inner.left()).abs() < 0.5 {
+            vec2(1.0, 0.0)
+        } else if (self.at.y - inner.top()).abs() < 0.5 {
+            vec2(0.0, 1.0)
+        } else {
+            vec2(0.0, -1.0)
+        };
+        let centre =
+            self.at + side * (14.0 + 0.5 * width * side.x.abs() + 0.5 * height * side.y.abs());
+        let half = vec2(0.5 * width, 0.5 * height);
+        let room = rect.shrink2(half + vec2(2.0, 2.0));
+        let mut c = pos2(
+            centre.x.clamp(room.left(), room.right().max(room.left())),
+            centre.y.clamp(room.top(), room.bottom().max(room.top())),
+        );
+        if Rect::from_center_size(c, 2.0 * half).intersects(legend) {
+            c.y = legend.bottom() + half.y + 4.0;
+        }
+        Prim::Text {
+            pos: c,
+            anchor: Align2::CENTER_CENTER,
+            text,
+            size,
+            color: colour,
+            monospace: false,
+        }
+    }
+
+    /// Which points the marker stands for and how far each is beyond the movement's box.
+    fn tooltip(&self, n: usize, world: &[[f64; 2]], lo: [f64; 2], hi: [f64; 2]) -> String {
+        let mut lines = vec![if self.members.len() == 1 {
+            "Outside the view, in the direction of the arrow. The number is how far it lies beyond the box around the movement, in the movement's units:".to_string()
+        } else {
+            format!(
+                "{} points outside the view, in the direction of the arrow, with how far each lies beyond the box around the movement (in the movement's units):",
+                self.members.len()
+            )
+        }];
+        for &i in &self.members {
+            lines.push(format!(
+                "  {}: {}",
+                point_label(i, n),
+                short_num(distance_outside(world[i], lo, hi))
+            ));
+        }
+        lines.push("Drag the arrow to pull the point in, or use \"Show all VAPs\" to zoom out to every point. The near fit keeps every VAP beside the movement.".into());
+        lines.join("\n")
+    }
+}
+
+/// The box "Fit view" shows: the samples' box (`lo`, `hi`) grown to hold each point within half
+/// the larger of the path's extent and the box's diagonal of it — every point of the near
+/// fit, whose reach is at most half the extent — or every finite point when `all`.
+pub fn view_box(
+    lo: [f64; 2],
+    hi: [f64; 2],
+    points: &[[f64; 2]],
+    extent: f64,
+    all: bool,
+) -> ([f64; 2], [f64; 2]) {
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt();
+    let allowed = 0.5 * extent.max(diag);
+    let (mut flo, mut fhi) = (lo, hi);
+    for p in points {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            continue;
+        }
+        if all || distance_outside(*p, lo, hi) <= allowed {
+            for k in 0..2 {
+                flo[k] = flo[k].min(p[k]);
+                fhi[k] = fhi[k].max(p[k]);
+            }
+        }
+    }
+    (flo, fhi)
 }
 
 fn distance_outside(w: [f64; 2], lo: [f64; 2], hi: [f64; 2]) -> f64 {

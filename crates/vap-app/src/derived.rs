@@ -1,7 +1,7 @@
 //! What the views show, derived from the [`Document`] by vap-core and cached.
 //!
-//! Refitting (a QR, plus the δ search when δ is automatic) happens only when the demonstration
-//! or the basis changes. Dragging a point only re-decodes: the basis is cached on the sample
+//! Refitting (a QR, plus the δ search when δ is automatic; the near fit's constrained rounds)
+//! happens only when the demonstration, the basis or the fit changes. Dragging a point only re-decodes: the basis is cached on the sample
 //! times (for the error readouts) and on a display grid (for the curve), so a drag frame costs
 //! two small matrix products.
 
@@ -10,6 +10,7 @@ use std::sync::Arc;
 use nalgebra::DMatrix;
 use vap_core::basis::{Basis, BasisKind};
 use vap_core::delta::{DeltaResult, encode_auto};
+use vap_core::near::{Fit, NearOptions, NearReport, encode_near, encode_near_auto, reach};
 use vap_core::{Demonstration, Encoder, ErrorMeasures, Real};
 
 use crate::document::{DemoData, Document, Family, to_matrix};
@@ -26,6 +27,8 @@ struct FitKey {
     /// δ, or `None` when automatic (the result does not depend on the stored value then).
     delta: Option<u64>,
     endpoints: vap_core::Endpoints,
+    /// The near fit's reach (`None` for the free fit).
+    near: Option<u64>,
 }
 
 impl PartialEq for FitKey {
@@ -36,6 +39,7 @@ impl PartialEq for FitKey {
             && self.order == other.order
             && self.delta == other.delta
             && self.endpoints == other.endpoints
+            && self.near == other.near
     }
 }
 
@@ -47,6 +51,7 @@ impl FitKey {
             order: doc.order,
             delta: (!doc.delta_auto).then(|| doc.delta.to_bits()),
             endpoints: doc.endpoints,
+            near: (doc.fit == Fit::Near).then(|| doc.reach.to_bits()),
         }
     }
 }
@@ -65,8 +70,17 @@ pub struct Derived {
     pub fitted_points: DMatrix<Real>,
     /// The fit's own error measures.
     pub fitted_error: ErrorMeasures,
-    /// What the automatic δ search found (when δ is automatic).
+    /// What the free automatic δ search found (free fit, δ automatic).
     pub auto: Option<DeltaResult>,
+    /// What the near fit's joint search did (near fit, δ automatic).
+    pub near: Option<NearReport>,
+    /// The δ the automatic search chose (either fit), to record in the document.
+    pub auto_delta: Option<Real>,
+    /// The path's extent: the bounding-box diagonal of the samples in all d dims.
+    pub extent: Real,
+    /// The fitted points' reach: the farthest inner VAP's distance from the path over the
+    /// path's extent.
+    pub fitted_reach: Real,
     /// Manipulability μ_A = s_max / s_min of the basis on 1000 uniform samples (SPEC §5); +∞
     /// for a numerically singular basis, NaN if it could not be computed.
     pub manipulability: Real,
@@ -85,6 +99,8 @@ pub struct Derived {
     pub curve: DMatrix<Real>,
     /// Error measures of the current points against the samples.
     pub error: ErrorMeasures,
+    /// The current points' reach (as [`Self::fitted_reach`]).
+    pub reach: Real,
     /// ‖E_j‖ per sample of the current points.
     pub error_per_sample: Vec<Real>,
     /// Wall time of the last re-decode, in milliseconds.
@@ -118,7 +134,7 @@ impl Derived {
         let mut found = None;
         if cache.as_ref().is_none_or(|c| c.key != key) {
             let fresh = Self::fit(key, doc)?;
-            found = fresh.auto.as_ref().map(|a| a.delta);
+            found = fresh.auto_delta;
             *cache = Some(fresh);
         }
         if let Some(c) = cache.as_mut() {
@@ -132,22 +148,41 @@ impl Derived {
         let demo = doc.demo.to_demo()?;
         let t_norm = demo.t_norm();
         let f = demo.positions();
-        let (enc, auto) = if doc.family == Family::NBernstein && doc.delta_auto {
-            // The search's own fit at δ* is the encoding (no second fit).
-            let (enc, found) =
-                encode_auto(&demo, doc.order, doc.endpoints).map_err(|e| e.to_string())?;
-            (enc, Some(found))
-        } else {
+        let auto_search = doc.family == Family::NBernstein && doc.delta_auto;
+        let opts = NearOptions::with_reach(doc.reach);
+        let fixed_basis = || {
             let kind = match doc.family {
                 Family::Bernstein => BasisKind::Bernstein,
                 Family::NBernstein => BasisKind::NBernstein { delta: doc.delta },
             };
-            let basis = Basis::new(kind, doc.order).map_err(|e| e.to_string())?;
-            let enc = Encoder::new()
-                .encode(&basis, doc.endpoints, &t_norm, f)
-                .map_err(|e| e.to_string())?;
-            (enc, None)
+            Basis::new(kind, doc.order).map_err(|e| e.to_string())
         };
+        let (enc, auto, near) = match (doc.fit, auto_search) {
+            // The search's own fit at δ* is the encoding (no second fit).
+            (Fit::Free, true) => {
+                let (enc, found) =
+                    encode_auto(&demo, doc.order, doc.endpoints).map_err(|e| e.to_string())?;
+                (enc, Some(found), None)
+            }
+            (Fit::Near, true) => {
+                let (enc, report) = encode_near_auto(&demo, doc.order, doc.endpoints, &opts)
+                    .map_err(|e| e.to_string())?;
+                (enc, None, Some(report))
+            }
+            (Fit::Free, false) => {
+                let enc = Encoder::new()
+                    .encode(&fixed_basis()?, doc.endpoints, &t_norm, f)
+                    .map_err(|e| e.to_string())?;
+                (enc, None, None)
+            }
+            (Fit::Near, false) => {
+                let enc = encode_near(&demo, &fixed_basis()?, doc.endpoints, &opts)
+                    .map_err(|e| e.to_string())?;
+                (enc, None, None)
+            }
+        };
+        let auto_delta = auto_search.then(|| enc.basis().kind().delta()).flatten();
+        let fitted_reach = reach(enc.points(), f);
         let basis = enc.basis().clone();
         let cols_samples = basis.columns(&t_norm).map_err(|e| e.to_string())?;
         let grid: Vec<Real> = vap_core::demo::uniform_grid(DISPLAY_SAMPLES);
@@ -166,6 +201,10 @@ impl Derived {
             basis,
             fitted_error: enc.error(),
             auto,
+            near,
+            auto_delta,
+            fitted_reach,
+            extent: vap_core::near::extent(f),
             manipulability,
             fit_ms,
             cols_samples,
@@ -176,6 +215,7 @@ impl Derived {
             points_key: Some(Vec::new()), // forces the first refresh
             curve: DMatrix::zeros(d, 0),
             error: ErrorMeasures::default(),
+            reach: fitted_reach,
             error_per_sample: Vec::new(),
             decode_ms: 0.0,
             demo,
@@ -202,6 +242,11 @@ impl Derived {
         let resid = self.demo.positions() - recon;
         self.error_per_sample = resid.column_iter().map(|c| c.norm()).collect();
         self.error = ErrorMeasures::of(&resid);
+        self.reach = if doc.points.is_some() {
+            reach(&points, self.demo.positions())
+        } else {
+            self.fitted_reach
+        };
         self.points = points;
         self.points_key = doc.points.clone();
         self.decode_ms = (now_secs() - start) * 1000.0;

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use vap_core::clone::{CloneMethod, clone_to_sink_in, shift_source, total_cosine_loss};
+use vap_core::near::{DEFAULT_REACH, Fit};
 use vap_core::{Demonstration, Endpoints};
 
 /// A demonstration as stored in the document (times in seconds, one position per sample).
@@ -123,6 +124,12 @@ pub struct Document {
     pub delta_auto: bool,
     /// Pinned or paper endpoints.
     pub endpoints: Endpoints,
+    /// How the inner points are fitted. Autosaves without it are free fits (what they showed).
+    #[serde(default)]
+    pub fit: Fit,
+    /// The near fit's reach r: every VAP within r × the path's extent of the path.
+    #[serde(default = "default_reach")]
+    pub reach: f64,
     /// Which two dims the canvas shows (x, y).
     pub view_dims: [usize; 2],
     /// The edited points (n + 1, each d values), or `None` while they are the fitted ones.
@@ -153,6 +160,10 @@ pub enum Command {
     AutoDeltaFound(f64),
     /// Pinned or paper endpoints.
     SetEndpoints(Endpoints),
+    /// Near or free fit.
+    SetFit(Fit),
+    /// The near fit's reach r (a fraction of the extent, ≥ 0).
+    SetReach(f64),
     /// Which dims to show.
     SetViewDims([usize; 2]),
     /// Move point `index` (1 … n−1: a VAP) to `to` (d values). `base` are the current points.
@@ -181,7 +192,9 @@ impl Command {
     /// Whether a run of these commands in one gesture should be one undo step.
     pub fn coalesces_with(&self, previous: &Self) -> bool {
         match (self, previous) {
-            (Self::SetDelta(_), Self::SetDelta(_)) | (Self::SetOrder(_), Self::SetOrder(_)) => true,
+            (Self::SetDelta(_), Self::SetDelta(_))
+            | (Self::SetOrder(_), Self::SetOrder(_))
+            | (Self::SetReach(_), Self::SetReach(_)) => true,
             (Self::MoveVap { index: a, .. }, Self::MoveVap { index: b, .. }) => a == b,
             (Self::CloneTo { .. }, Self::CloneTo { .. })
             | (Self::ShiftSource { .. }, Self::ShiftSource { .. }) => true,
@@ -196,10 +209,11 @@ impl Command {
 }
 
 impl Document {
-    /// A fresh document for a demonstration: N-Bernstein, n = 12 (less for short demos), auto δ.
+    /// A fresh document for a demonstration: N-Bernstein, n = 12 (less for short demos), auto δ,
+    /// the near fit at the default reach.
     ///
-    /// 12 rather than the CLI's 20: few enough handles to grab, and on hand movements the VAPs
-    /// then sit near the curve (at 20 the automatic δ often lets some fly off the view).
+    /// 12 rather than the CLI's 20: few enough handles to grab. The near fit keeps every handle
+    /// beside the part of the movement it shapes (the free fit's VAPs can leave the view).
     pub fn new(demo: DemoData) -> Self {
         let m = demo.t.len();
         let order = 12.min(m.saturating_sub(1)).max(1);
@@ -211,6 +225,8 @@ impl Document {
             delta: 100.0,
             delta_auto: true,
             endpoints: Endpoints::Pinned,
+            fit: Fit::Near,
+            reach: DEFAULT_REACH,
             points: None,
             clone: None,
         }
@@ -285,6 +301,19 @@ impl Document {
             }
             Command::SetEndpoints(endpoints) => {
                 self.endpoints = endpoints;
+                self.clear_edits();
+            }
+            Command::SetFit(fit) => {
+                self.fit = fit;
+                self.clear_edits();
+            }
+            Command::SetReach(reach) => {
+                if !(reach.is_finite() && reach >= 0.0) {
+                    return Err(format!(
+                        "the reach must be finite and at least 0, got {reach}"
+                    ));
+                }
+                self.reach = reach;
                 self.clear_edits();
             }
             Command::SetViewDims(dims) => {
@@ -371,6 +400,10 @@ impl Document {
     }
 }
 
+fn default_reach() -> f64 {
+    DEFAULT_REACH
+}
+
 /// x = dim 0, y = dim 1 (or dim 0 again for 1-D data).
 pub fn default_view_dims(d: usize) -> [usize; 2] {
     [0, if d > 1 { 1 } else { 0 }]
@@ -388,4 +421,63 @@ pub fn from_matrix(points: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .column_iter()
         .map(|c| c.iter().copied().collect())
         .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)] // exact values are the point: settings and fits are copied, not recomputed
+mod tests {
+    use super::*;
+    use crate::derived::Derived;
+
+    fn example() -> Document {
+        Document::new(crate::gallery::demo("sharp-turn").unwrap())
+    }
+
+    #[test]
+    fn a_new_document_is_the_near_fit_and_the_switch_drops_edits() {
+        let mut doc = example();
+        assert_eq!((doc.fit, doc.reach), (Fit::Near, DEFAULT_REACH));
+        doc.points = Some(vec![vec![0.0, 0.0]; doc.order + 1]);
+        doc.apply(Command::SetFit(Fit::Free)).unwrap();
+        assert_eq!((doc.fit, doc.points.as_ref()), (Fit::Free, None));
+        doc.apply(Command::SetReach(0.05)).unwrap();
+        assert_eq!(doc.reach, 0.05);
+        let before = doc.clone();
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            let e = doc.apply(Command::SetReach(bad)).unwrap_err();
+            assert!(e.contains("reach"), "{e}");
+            assert_eq!(doc, before, "a refused command changes nothing");
+        }
+        assert!(Command::SetReach(0.2).coalesces_with(&Command::SetReach(0.1)));
+    }
+
+    #[test]
+    fn autosaves_without_a_fit_read_as_the_free_fit() {
+        let mut v = serde_json::to_value(example()).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("fit");
+        o.remove("reach");
+        let doc: Document = serde_json::from_value(v).unwrap();
+        assert_eq!((doc.fit, doc.reach), (Fit::Free, DEFAULT_REACH));
+    }
+
+    #[test]
+    fn the_near_fit_keeps_every_vap_within_the_limit_at_a_small_cost() {
+        let mut doc = example();
+        doc.order = 30;
+        let mut near = None;
+        Derived::update(&mut near, &doc).unwrap();
+        let near = near.unwrap();
+        doc.apply(Command::SetFit(Fit::Free)).unwrap();
+        let mut free = None;
+        Derived::update(&mut free, &doc).unwrap();
+        let free = free.unwrap();
+        assert!(free.fitted_reach > DEFAULT_REACH, "{}", free.fitted_reach);
+        assert!(near.fitted_reach <= DEFAULT_REACH, "{}", near.fitted_reach);
+        assert_eq!(near.reach, near.fitted_reach);
+        assert!(near.fitted_error.l2 >= free.fitted_error.l2);
+        assert!(near.near.is_some() && near.auto_delta.is_some());
+        // The δ recorded in the document is the near search's.
+        assert_eq!(near.auto_delta, near.basis.kind().delta());
+    }
 }

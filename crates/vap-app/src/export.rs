@@ -2,14 +2,15 @@
 //!
 //! Export writes the points exactly as shown (edited, cloned or fitted), the decoded trajectory
 //! at the demonstration's own sample times, the demonstration itself (so the file re-opens with
-//! its data) and an `"editor"` block with the editor-only settings. Import restores the same
+//! its data), the fit (near or free, with the fitted points' reach) and an `"editor"` block with the editor-only settings. Import restores the same
 //! state: the same demonstration, basis, δ, endpoints, points and clone, bit for bit.
 
 use serde_json::{Map, Value, json};
 use vap_core::Endpoints;
 use vap_core::clone::CloneMethod;
+use vap_core::near::{DEFAULT_REACH, Fit};
 use vap_io::VapDocument;
-use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, Trajectory};
+use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, Trajectory};
 
 use crate::derived::Derived;
 use crate::document::{CloneState, DemoData, Document, Family, default_view_dims};
@@ -22,9 +23,10 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
     extra.insert(
         "editor".into(),
         // `nbernstein_delta`: the δ the editor keeps for N-Bernstein while another basis is shown
-        // (the basis block has none then), so switching back after a reload finds it again.
+        // (the basis block has none then), so switching back after a reload finds it again;
+        // `reach` likewise keeps the near fit's setting while the free fit is shown.
         json!({ "delta_auto": doc.delta_auto, "view_dims": doc.view_dims, "edited": doc.points.is_some(),
-                "nbernstein_delta": doc.delta }),
+                "nbernstein_delta": doc.delta, "reach": doc.reach }),
     );
     Ok(VapDocument {
         format: FORMAT.into(),
@@ -51,6 +53,11 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
                 .collect(),
             extra: Map::new(),
         },
+        fit: Some(FitBlock::new(
+            doc.fit.name(),
+            derived.fitted_reach,
+            (doc.fit == Fit::Near).then_some(doc.reach),
+        )),
         clone: doc.clone.as_ref().map(|c| CloneBlock {
             method: c.method.name().into(),
             original_sink: c.original_sink.clone(),
@@ -115,6 +122,18 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
         original_sink: c.original_sink.clone(),
         loss: c.loss,
     });
+    // Without a fit block the points are the paper's free fit.
+    let fit = match vd.fit.as_ref().map(|f| f.kind.as_str()) {
+        Some("near") => Fit::Near,
+        _ => Fit::Free,
+    };
+    let reach = vd
+        .fit
+        .as_ref()
+        .and_then(|f| f.reach_limit)
+        .or_else(|| editor.and_then(|e| e.get("reach")).and_then(Value::as_f64))
+        .filter(|r| r.is_finite() && *r >= 0.0)
+        .unwrap_or(DEFAULT_REACH);
     // Points are kept as written unless the file says they are the plain fit.
     let edited = flag("edited").unwrap_or(true) || clone.is_some();
     Ok(Document {
@@ -125,6 +144,8 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
         // A δ written by hand stays that δ; only documents that say so follow the search.
         delta_auto: flag("delta_auto").unwrap_or(false),
         endpoints,
+        fit,
+        reach,
         view_dims,
         points: edited.then(|| vd.points.clone()),
         clone,

@@ -30,8 +30,9 @@ pub const GALLERY: [Example; 5] = [
         file: "sharp-turn.csv",
         title: "A sharp turn",
         text: "Two quick strokes joined by a 100 degree turn, as when a tool changes direction. \
-               Try: switch between N-Bernstein and Bernstein at the same n. With N-Bernstein the \
-               VAPs stay close to the corner they shape; with Bernstein they fly far away. Then \
+               Try: set the fit to free and switch between N-Bernstein and Bernstein at the \
+               same n. With N-Bernstein the VAPs stay close to the corner they shape; with \
+               Bernstein they fly far away (the near fit keeps them by the path). Then \
                move the δ slider by hand: a small δ rounds the corner off, a large one keeps \
                it sharp.",
         csv: include_str!("../../../assets/examples/sharp-turn.csv"),

@@ -4,6 +4,7 @@
 use egui::{Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints};
 use vap_core::Endpoints;
+use vap_core::near::Fit;
 use vap_io::{Arm, Group, JigsawsSelection};
 
 use crate::app::{ERROR_COLOR, Figure, Prefs, Theme, VapApp, basis_color, has_delta};
@@ -74,10 +75,20 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
             if ui
                 .button("Fit view")
-                .on_hover_text("Zoom to the movement (or double-click the canvas)")
+                .on_hover_text("Zoom to the movement and the points near it (or double-click the canvas)")
                 .clicked()
             {
                 app.canvas.fit_requested = true;
+            }
+            let off_view = app.handles_on_screen.iter().filter(|h| !h.visible).count();
+            if ui
+                .add_enabled(off_view > 0, egui::Button::new("Show all VAPs"))
+                .on_hover_text("Zoom out until every point is in view, however far the fit put it")
+                .on_disabled_hover_text("Every point is in view")
+                .clicked()
+            {
+                app.canvas.fit_requested = true;
+                app.canvas.fit_all = true;
             }
             ui.separator();
             let was_drawing = app.draw_mode;
@@ -476,6 +487,8 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
     }
 
+    fit_ui(app, ui);
+
     let mut endpoints = app.doc.endpoints;
     ui.horizontal(|ui| {
         ui.label("endpoints")
@@ -489,6 +502,55 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     });
     if endpoints != app.doc.endpoints {
         app.run(Command::SetEndpoints(endpoints), false);
+    }
+}
+
+/// What the reach readout means, for its tooltip.
+const REACH_HELP: &str = "How far the VAP farthest from the movement is from it, as a fraction of the movement's size (the diagonal of its bounding box). The near fit keeps every VAP within the limit, so each handle sits beside the part of the movement it shapes; the free fit puts the VAPs wherever the error is smallest, which can be far off the view.";
+
+/// The near / free switch, the near fit's reach limit and the reach of the points shown.
+fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+    let mut fit = app.doc.fit;
+    ui.horizontal(|ui| {
+        ui.label("fit").on_hover_text("How the VAPs are placed");
+        ui.selectable_value(&mut fit, Fit::Near, "near")
+            .on_hover_text("Every VAP stays within the reach limit of the movement: the handles sit by the part of the curve they shape, at a small cost in error.");
+        ui.selectable_value(&mut fit, Fit::Free, "free")
+            .on_hover_text("The paper's fit: the smallest error, wherever that puts the VAPs (at large n some fly far off the movement).");
+    });
+    if fit != app.doc.fit {
+        app.run(Command::SetFit(fit), false);
+    }
+    if app.doc.fit == Fit::Near {
+        let mut limit = app.doc.reach;
+        let r = ui
+            .add(
+                egui::Slider::new(&mut limit, 0.0..=0.5)
+                    .clamping(egui::SliderClamping::Edits)
+                    .text("reach limit")
+                    .custom_formatter(|v, _| short_num(v)),
+            )
+            .on_hover_text("The farthest a VAP may be from the movement, as a fraction of its size. Smaller: handles closer to the curve, a larger error.");
+        if (limit - app.doc.reach).abs() > 0.0 {
+            app.run(Command::SetReach(limit), r.dragged());
+        }
+        if r.drag_stopped() {
+            app.end_gesture();
+        }
+    }
+    if let Some(d) = &app.derived {
+        ui.horizontal(|ui| {
+            ui.label("VAP reach").on_hover_text(REACH_HELP);
+            ui.monospace(if d.reach.is_finite() {
+                short_num(d.reach)
+            } else {
+                "infinite".into()
+            })
+            .on_hover_text(REACH_HELP);
+            if app.doc.fit == Fit::Near {
+                ui.weak(format!("limit {}", short_num(app.doc.reach)));
+            }
+        });
     }
 }
 
@@ -538,6 +600,17 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             short_num(a.delta),
             a.evaluated.len()
         ));
+    }
+    if let (Some(r), Some(delta)) = (&d.near, d.auto_delta) {
+        ui.weak(format!("near δ* = {}", short_num(delta)));
+        if !r.free_was_near {
+            ui.weak(format!(
+                "free fit: δ* = {}, l2 {}",
+                short_num(r.free_delta),
+                short_num(r.free_l2)
+            ))
+            .on_hover_text("What the free fit at its own automatic δ would give: a smaller error, VAPs farther from the movement");
+        }
     }
 }
 

@@ -50,6 +50,8 @@ pub fn shared_of(doc: &Document) -> SharedDocument {
         delta: doc.delta,
         delta_auto: doc.delta_auto,
         endpoints: doc.endpoints,
+        fit: doc.fit,
+        reach: doc.reach,
         view_dims: doc.view_dims,
         points: doc.points.clone(),
         clone: doc.clone.as_ref().map(|c| SharedClone {
@@ -118,6 +120,8 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
     doc.delta = shared.delta;
     doc.delta_auto = shared.delta_auto;
     doc.endpoints = shared.endpoints;
+    doc.fit = shared.fit;
+    doc.reach = shared.reach;
     doc.view_dims = shared.view_dims;
     doc.points = shared.points.clone();
     doc.clone = shared.clone.as_ref().map(|c| CloneState {

@@ -158,6 +158,22 @@ impl WebHandle {
         }
     }
 
+    /// Chooses the fit, "near" or "free"; with a number, the near fit's reach limit too.
+    #[wasm_bindgen(js_name = setFit)]
+    pub fn set_fit(&self, name: &str, reach: Option<f64>) -> Option<String> {
+        let fit = match name {
+            "near" => vap_core::near::Fit::Near,
+            "free" => vap_core::near::Fit::Free,
+            other => return Some(format!("setFit takes \"near\" or \"free\", got {other:?}")),
+        };
+        if let Some(r) = reach
+            && let Some(e) = self.command(Command::SetReach(r))
+        {
+            return Some(e);
+        }
+        self.command(Command::SetFit(fit))
+    }
+
     fn command(&self, c: Command) -> Option<String> {
         let r = self
             .with_app(|a| a.apply(c).err())

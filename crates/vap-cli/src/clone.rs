@@ -14,9 +14,10 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde_json::{Map, json};
 use vap_core::clone::{CloneMethod, Cloned, clone_to_sink_in, shift_source};
+use vap_core::near::Fit;
 use vap_core::{Encoding, Real};
 use vap_io::VapDocument;
-use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, Trajectory};
+use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, Trajectory};
 
 use crate::cli::CloneArgs;
 use crate::encode::{Settings, encode_demo};
@@ -71,7 +72,7 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
         let docs = jobs
             .iter()
             .zip(&outcomes)
-            .map(|(job, o)| document(job, o, method))
+            .map(|(job, o)| document(job, o, method, settings))
             .collect::<Result<Vec<_>>>()
             .map_err(|e| vec![e])?;
         return match docs.as_slice() {
@@ -144,7 +145,7 @@ fn clone_one(
 }
 
 /// The VAP document of one clone.
-fn document(job: &Job, o: &Outcome, method: CloneMethod) -> Result<VapDocument> {
+fn document(job: &Job, o: &Outcome, method: CloneMethod, s: Settings) -> Result<VapDocument> {
     let demo = &job.demo;
     let core = |e| CliError::core(&job.file, e);
     let basis = o.encoding.basis().clone();
@@ -189,6 +190,12 @@ fn document(job: &Job, o: &Outcome, method: CloneMethod) -> Result<VapDocument> 
             positions: columns(&curve),
             extra: Map::new(),
         },
+        // The fit of the encoding that was cloned: its points' reach over the demonstration.
+        fit: Some(FitBlock::new(
+            s.fit.name(),
+            vap_core::near::reach(o.encoding.points(), demo.positions()),
+            (s.fit == Fit::Near).then_some(s.reach),
+        )),
         clone: Some(CloneBlock {
             method: method.name().into(),
             original_sink: o.encoding.sink(),

@@ -6,14 +6,16 @@
 //!   "points": [[x, y], ...],
 //!   "duration_secs": 3.56,
 //!   "trajectory": { "t": [...], "positions": [[x, y], ...] },
-//!   "clone": { "method": "cosine", "original_sink": [x, y], "loss": 0.0 },
+//!   "fit": { "kind": "near", "reach": 0.083, "reach_limit": 0.1 },
+//!   "clone": { "method": "shape", "original_sink": [x, y], "loss": 0.0 },
 //!   "demonstration": { "t": [...], "positions": [[x, y], ...] } }
 //! ```
 //!
 //! These structs are the file format, deliberately independent of vap-core's types so the
 //! format changes only on purpose. The names above are fixed; fields this version does not
 //! know are kept in `extra` (at the top level and in every block) and written back, so a
-//! document round-trips through an older VAP Studio. `clone` is present for clones only;
+//! document round-trips through an older VAP Studio. `fit` says how the inner points were
+//! chosen; a document without it reads as the free fit. `clone` is present for clones only;
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
 //! with its data.
 //!
@@ -57,6 +59,9 @@ pub struct VapDocument {
     pub duration_secs: f64,
     /// The decoded trajectory, t in seconds.
     pub trajectory: Trajectory,
+    /// How the encoding the points came from was fitted; `None` (absent) is the free fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<FitBlock>,
     /// For clones: how the clone was made.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clone: Option<CloneBlock>,
@@ -96,6 +101,38 @@ pub struct Trajectory {
 
 /// The samples of a source demonstration: the same shape as a [`Trajectory`].
 pub type Samples = Trajectory;
+
+/// `"fit"`: how the inner points were chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitBlock {
+    /// `"free"` (plain least squares) or `"near"` (every inner point within reach of the path).
+    pub kind: String,
+    /// The fitted inner points' farthest distance from the demonstration's path over its extent
+    /// (before any edit or clone moved them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<f64>,
+    /// The near fit's limit r on `reach`; absent for the free fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach_limit: Option<f64>,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl FitBlock {
+    /// The block for a fit of `kind` ("free" or "near") whose points have `reach`.
+    pub fn new(kind: &str, reach: f64, reach_limit: Option<f64>) -> Self {
+        Self {
+            kind: kind.to_owned(),
+            reach: reach.is_finite().then_some(reach),
+            reach_limit,
+            extra: Map::new(),
+        }
+    }
+}
+
+/// The fit kinds a document may name.
+pub const FIT_KINDS: [&str; 2] = ["free", "near"];
 
 /// `"clone"`: how a clone was made from an original encoding.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -247,6 +284,7 @@ pub fn read_document(source_name: &str, bytes: &[u8]) -> Result<VapDocument> {
 /// - `duration_secs` finite and > 0;
 /// - `trajectory` (and `demonstration`): as many positions as times, each of `dims.len()`
 ///   finite coordinates, times finite and strictly increasing;
+/// - `fit`: `kind` one of [`FIT_KINDS`], `reach` and `reach_limit` (where given) finite and ≥ 0;
 /// - `clone`: `original_sink` of `dims.len()` finite coordinates, a finite `loss`.
 pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
     let invalid = |problem: String| IoError::InvalidDocument {
@@ -305,6 +343,23 @@ pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
     check_samples("trajectory", &doc.trajectory, d).map_err(invalid)?;
     if let Some(demo) = &doc.demonstration {
         check_samples("demonstration", demo, d).map_err(invalid)?;
+    }
+    if let Some(fit) = &doc.fit {
+        if !FIT_KINDS.contains(&fit.kind.as_str()) {
+            return Err(invalid(format!(
+                "\"fit.kind\" must be \"free\" or \"near\", got {:?}",
+                fit.kind
+            )));
+        }
+        for (what, value) in [("reach", fit.reach), ("reach_limit", fit.reach_limit)] {
+            if let Some(v) = value
+                && !(v.is_finite() && v >= 0.0)
+            {
+                return Err(invalid(format!(
+                    "\"fit.{what}\" must be finite and at least 0, got {v}"
+                )));
+            }
+        }
     }
     if let Some(clone) = &doc.clone {
         check_rows(
@@ -440,6 +495,7 @@ mod tests {
                 positions: vec![vec![0.0, 1.0], vec![0.5, 0.5], vec![1.0, 0.0]],
                 extra: Map::new(),
             },
+            fit: None,
             clone: None,
             demonstration: None,
             extra: Map::new(),
@@ -504,6 +560,28 @@ mod tests {
         assert!(v.get("clone").is_none() && v.get("demonstration").is_none());
         assert_eq!(v["basis"]["delta"], Value::Null);
         assert_eq!(read_str(&v.to_string()).unwrap(), plain);
+    }
+
+    #[test]
+    fn the_fit_block_round_trips_and_is_checked() {
+        let mut d = doc();
+        d.fit = Some(FitBlock::new("near", 0.083, Some(0.1)));
+        let v = json_of(&d);
+        assert_eq!(
+            v["fit"],
+            serde_json::json!({"kind": "near", "reach": 0.083, "reach_limit": 0.1})
+        );
+        assert_eq!(read_str(&v.to_string()).unwrap(), d);
+        // Absent: the free fit (documents written before the near fit existed).
+        assert_eq!(read_str(&json_of(&doc()).to_string()).unwrap().fit, None);
+        let p = invalid(&with(|v| v["fit"] = serde_json::json!({"kind": "tight"})));
+        assert!(p.contains("fit.kind") && p.contains("tight"), "{p}");
+        let p = invalid(&with(|v| {
+            v["fit"] = serde_json::json!({"kind": "near", "reach_limit": -0.5});
+        }));
+        assert!(p.contains("fit.reach_limit") && p.contains("-0.5"), "{p}");
+        d.fit = Some(FitBlock::new("near", 0.05, Some(f64::NAN)));
+        assert!(to_json(&d).is_err());
     }
 
     #[test]

@@ -11,7 +11,8 @@
 //! `uv` byte length and UTF-8:
 //!
 //! ```text
-//! u8   flags        bit 0 δ automatic, bit 1 paper endpoints, bit 2 points follow, bit 3 clone follows
+//! u8   flags        bit 0 δ automatic, bit 1 paper endpoints, bit 2 points follow, bit 3 clone follows,
+//!                   bit 4 the near fit (else the free fit), bit 5 the reach follows (else the default)
 //! u8   basis        0 N-Bernstein, 1 Bernstein
 //! uv   order n
 //! f64  δ
@@ -25,6 +26,7 @@
 //! chan t, then d × chan (one per dim, over all samples)
 //! -- flags bit 2: (n + 1) · d × f64 points, source first, each point's d values together
 //! -- flags bit 3: u8 method (0 cosine, 1 ramp, 2 shape), d × f64 original sink, f64 loss
+//! -- flags bit 5: f64 the near fit's reach r
 //! ```
 //!
 //! A channel (`chan`) is m values, stored in one of two ways, whichever the encoder finds exact:
@@ -55,6 +57,7 @@ use base64::Engine;
 use base64::engine::general_purpose::URL_SAFE_NO_PAD;
 use vap_core::Endpoints;
 use vap_core::clone::CloneMethod;
+use vap_core::near::{DEFAULT_REACH, Fit};
 
 use crate::error::{IoError, Result, too_large};
 
@@ -162,6 +165,10 @@ pub struct SharedDocument {
     pub delta_auto: bool,
     /// Endpoint rule.
     pub endpoints: Endpoints,
+    /// Near or free fit (links without the flag are free fits).
+    pub fit: Fit,
+    /// The near fit's reach r (kept for the free fit too, so switching back restores it).
+    pub reach: f64,
     /// The dims the canvas shows (x, y).
     pub view_dims: [usize; 2],
     /// Edited points (n + 1 of d values), `None` while they are the fitted ones.
@@ -184,7 +191,10 @@ const FLAG_DELTA_AUTO: u8 = 1;
 const FLAG_PAPER: u8 = 2;
 const FLAG_POINTS: u8 = 4;
 const FLAG_CLONE: u8 = 8;
-const FLAGS_KNOWN: u8 = FLAG_DELTA_AUTO | FLAG_PAPER | FLAG_POINTS | FLAG_CLONE;
+const FLAG_NEAR: u8 = 16;
+const FLAG_REACH: u8 = 32;
+const FLAGS_KNOWN: u8 =
+    FLAG_DELTA_AUTO | FLAG_PAPER | FLAG_POINTS | FLAG_CLONE | FLAG_NEAR | FLAG_REACH;
 
 /// The fragment (without `#`) for `doc`: `v1.` and the payload.
 ///
@@ -300,6 +310,13 @@ fn payload(doc: &SharedDocument) -> Result<Vec<u8>> {
     if doc.clone.is_some() {
         flags |= FLAG_CLONE;
     }
+    if doc.fit == Fit::Near {
+        flags |= FLAG_NEAR;
+    }
+    let reach_follows = doc.reach.to_bits() != DEFAULT_REACH.to_bits();
+    if reach_follows {
+        flags |= FLAG_REACH;
+    }
     out.push(flags);
     out.push(match doc.basis {
         SharedBasis::NBernstein => 0,
@@ -353,6 +370,9 @@ fn payload(doc: &SharedDocument) -> Result<Vec<u8>> {
         }
         put_f64(&mut out, clone.loss);
     }
+    if reach_follows {
+        put_f64(&mut out, doc.reach);
+    }
     Ok(out)
 }
 
@@ -396,6 +416,12 @@ fn check(doc: &SharedDocument) -> Result<()> {
         return Err(invalid(format!(
             "view dims {:?} outside {d} dims",
             doc.view_dims
+        )));
+    }
+    if !(doc.reach.is_finite() && doc.reach >= 0.0) {
+        return Err(invalid(format!(
+            "the reach must be finite and at least 0, got {}",
+            doc.reach
         )));
     }
     if let Some(points) = &doc.points
@@ -763,6 +789,12 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
         } else {
             Endpoints::Pinned
         },
+        fit: if flags & FLAG_NEAR != 0 {
+            Fit::Near
+        } else {
+            Fit::Free
+        },
+        reach: DEFAULT_REACH,
         view_dims,
         points: None,
         clone: None,
@@ -794,6 +826,12 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
             original_sink,
             loss,
         });
+    }
+    if flags & FLAG_REACH != 0 {
+        doc.reach = r.finite("reach")?;
+        if doc.reach < 0.0 {
+            return Err(bad(format!("a negative reach {}", doc.reach)));
+        }
     }
     if r.left() != 0 {
         return Err(bad(format!("{} bytes left over", r.left())));
@@ -863,6 +901,8 @@ mod tests {
             delta: 123.456_789_012_345_67,
             delta_auto: true,
             endpoints: Endpoints::Pinned,
+            fit: Fit::Near,
+            reach: DEFAULT_REACH,
             view_dims: [0, 1],
             points: None,
             clone: None,
@@ -902,6 +942,8 @@ mod tests {
             delta: 0.1 + 0.2,
             delta_auto: false,
             endpoints: Endpoints::Paper,
+            fit: Fit::Free,
+            reach: 0.25,
             view_dims: [1, 0],
             points: Some(vec![
                 vec![0.0, -1e-300],
@@ -1051,10 +1093,14 @@ mod tests {
             1e-3f64..1e6,
             any::<bool>(),
             any::<bool>(),
-            any::<u64>(),
+            (
+                any::<u64>(),
+                any::<bool>(),
+                prop_oneof![Just(DEFAULT_REACH), 0.0..1.0f64],
+            ),
         )
             .prop_map(
-                |(source, order, bern, auto, paper, delta, edited, cloned, seed)| {
+                |(source, order, bern, auto, paper, delta, edited, cloned, (seed, near, reach))| {
                     let d = match &source {
                         SharedSource::Samples { dims, .. } => dims.len(),
                         SharedSource::Example { dim_count, .. } => *dim_count,
@@ -1082,6 +1128,8 @@ mod tests {
                         } else {
                             Endpoints::Pinned
                         },
+                        fit: if near { Fit::Near } else { Fit::Free },
+                        reach,
                         view_dims: [0, d - 1],
                         points,
                         clone: cloned.then(|| SharedClone {

@@ -200,7 +200,8 @@ fn order_and_delta_change_through_the_widgets() {
     h.run();
     let app = h.state();
     assert!(app.doc.delta_auto);
-    let found = app.derived.as_ref().unwrap().auto.as_ref().unwrap().delta;
+    // The δ the (near) search chose is the one recorded.
+    let found = app.derived.as_ref().unwrap().auto_delta.unwrap();
     assert_eq!(app.doc.delta, found);
 }
 

@@ -1,6 +1,6 @@
 //! Export → import is bit-exact (issue 7), as a property: random editor documents — awkward
 //! magnitudes (1e9 offsets, 1e-9 scales, −0.0, subnormals), uneven times, both bases, both
-//! endpoint rules, edited points and clones — exported as VAP documents and opened again give
+//! endpoint rules, near and free fits, edited points and clones — exported as VAP documents and opened again give
 //! the same document, and export the same bytes again.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -13,6 +13,7 @@ use vap_app::VapApp;
 use vap_app::document::{CloneState, DemoData, Document, Family};
 use vap_core::Endpoints;
 use vap_core::clone::CloneMethod;
+use vap_core::near::Fit;
 
 fn harness(app: VapApp) -> Harness<'static, VapApp> {
     common::harness_sized(app, Vec2::new(1000.0, 700.0))
@@ -38,8 +39,10 @@ fn document() -> impl Strategy<Value = Document> {
         any::<bool>(),
         any::<u8>(),
         -3.0..6.0f64,
+        any::<bool>(),
+        0.0..0.5f64,
     )
-        .prop_flat_map(|(m, d, order, nb, pinned, edits, log_delta)| {
+        .prop_flat_map(|(m, d, order, nb, pinned, edits, log_delta, near, reach)| {
             let times = proptest::collection::vec(1e-3..1.0f64, m);
             let samples = proptest::collection::vec(proptest::collection::vec(coord(), d), m);
             let points =
@@ -77,6 +80,8 @@ fn document() -> impl Strategy<Value = Document> {
                         } else {
                             Endpoints::Paper
                         },
+                        fit: if near { Fit::Near } else { Fit::Free },
+                        reach,
                         view_dims: [0, 1],
                         points: edited.then_some(points),
                         clone: cloned.then(|| CloneState {

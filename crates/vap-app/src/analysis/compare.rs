@@ -1,18 +1,20 @@
 //! Compare bases: N-Bernstein, Bernstein and DMP on the loaded demonstration at the same order
 //! n (DMP with K = n + 1 weights per dim: as many parameters per dim as the n + 1 points), the
-//! δ-error curve of N-Bernstein (log δ) with the current and automatic δ, and manipulability
+//! δ-error curve of N-Bernstein (log δ) with the current and automatic δ (and the near fit's δ
+//! with its error, when the near fit is on), and manipulability
 //! μ_A against n for the three bases (SPEC §5).
 //!
 //! The three fits are computed at once when their inputs change (a few QRs and one RK4 rollout);
 //! the δ curve and the manipulability table are filled a few points per frame.
 
 use egui::{Color32, RichText};
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 use vap_core::basis::Basis;
 use vap_core::delta::{DeltaSearch, search_delta};
 use vap_core::demo::uniform_grid;
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability, manipulability};
+use vap_core::near::Fit;
 use vap_core::{Encoder, Endpoints, ErrorMeasures, Real};
 
 use super::{FRAME_BUDGET_MS, decimated, demo_fingerprint, run_budgeted};
@@ -263,6 +265,9 @@ pub fn update(app: &mut VapApp) -> bool {
     })
 }
 
+/// The near fit's marks on the δ-error curve.
+const NEAR_COLOUR: Color32 = Color32::from_rgb(20, 150, 110);
+
 const COLOURS: [Color32; 3] = [
     Color32::from_rgb(30, 110, 220),
     Color32::from_rgb(220, 120, 20),
@@ -363,6 +368,12 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ));
     }
     let current = app.doc.delta.log10();
+    // The near fit's δ and its own error there (the curve is the free fit's error).
+    let near = (app.doc.fit == Fit::Near)
+        .then_some(app.derived.as_ref())
+        .flatten()
+        .and_then(|d| Some((d.basis.kind().delta()?, d.fitted_error.l2)))
+        .filter(|(delta, l2)| delta.is_finite() && *delta > 0.0 && l2.is_finite());
     let response = Plot::new("delta_curve")
         .height(160.0)
         .allow_drag(false)
@@ -394,10 +405,29 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                         .style(egui_plot::LineStyle::dashed_loose()),
                 );
             }
+            if let Some((delta, l2)) = near {
+                plot.vline(
+                    VLine::new("near fit's δ", delta.log10())
+                        .color(NEAR_COLOUR)
+                        .style(egui_plot::LineStyle::dotted_dense()),
+                );
+                plot.points(
+                    Points::new("near fit's l2", vec![[delta.log10(), l2]])
+                        .radius(4.0)
+                        .color(NEAR_COLOUR),
+                );
+            }
             plot.pointer_coordinate()
         });
     let r = &response.response;
     app.analysis.compare.delta_plot_rect = Some(*response.transform.frame());
+    if let Some((delta, l2)) = near {
+        ui.weak(format!(
+            "near fit: δ = {}, l2 {} (the curve is the free fit's l2)",
+            short_num(delta),
+            short_num(l2)
+        ));
+    }
     if let Some(a) = curve.auto.filter(|a| a.is_finite()) {
         ui.horizontal(|ui| {
             ui.weak(format!("automatic δ* = {}", short_num(a)));

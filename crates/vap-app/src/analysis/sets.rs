@@ -310,6 +310,9 @@ impl SetState {
             delta,
             delta_auto: false,
             endpoints: Endpoints::Pinned,
+            // The optimum is a set of points, not a fit; refitting it is the free fit's job.
+            fit: vap_core::near::Fit::Free,
+            reach: vap_core::near::DEFAULT_REACH,
             points: Some(from_matrix(out.optimized.encoding.points())),
             clone: None,
         })
