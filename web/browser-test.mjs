@@ -123,6 +123,27 @@ try {
   check(typeof bad === "string" && bad.includes("bad.csv") && bad.includes("line 3"), `a bad file gives a clear error: ${bad}`);
   doc = await page.evaluate(() => window.vapStudio.document());
   check(doc.name.includes("passage"), "the bad file left the document alone");
+  // Arguments of the wrong type get a message, not a wasm fault; the document stays.
+  {
+    const wrong = await page.evaluate(() => {
+      const s = window.vapStudio;
+      return {
+        text: s.loadText("a.csv", 12345),
+        link: s.openLink(12345),
+        order: s.setOrder(2 ** 32 + 5),
+        half: s.setOrder(2.5),
+        set: s.loadSet(["a.csv", "b.csv"], ["t,x\n0,1\n1,2\n"]),
+        fit: s.setFit("tight"),
+      };
+    });
+    check(/loadText: the text must be a string, got number/.test(wrong.text ?? ""), `loadText(name, 12345): ${wrong.text}`);
+    check(/openLink: the link must be a string/.test(wrong.link ?? ""), `openLink(12345): ${wrong.link}`);
+    check(/setOrder: the order must be a whole number/.test(wrong.order ?? "") && /2.5/.test(wrong.half ?? ""), `setOrder(2**32 + 5): ${wrong.order}; setOrder(2.5): ${wrong.half}`);
+    check(/2 file names but 1 text;/.test(wrong.set ?? ""), `loadSet with fewer texts than names: ${wrong.set}`);
+    check(/near.*free/.test(wrong.fit ?? ""), `setFit("tight"): ${wrong.fit}`);
+    const still = await page.evaluate(() => window.vapStudio.document());
+    check(still.name === doc.name && still.points.length === doc.points.length, "wrong arguments left the document alone");
+  }
   check(await page.evaluate(() => window.vapStudio.setOrder(12)) === null, "setOrder(12)");
   check(await page.evaluate(() => window.vapStudio.setDelta(250)) === null, "setDelta(250)");
   await page.waitForTimeout(200);
@@ -392,7 +413,10 @@ try {
     const box = (pts) => [0, 1].map((c) => [Math.min(...pts.map((p) => p[c])), Math.max(...pts.map((p) => p[c]))]);
     const [bx, by] = box(before.trajectory.positions);
     const [ax, ay] = box(after.trajectory.positions);
-    const m = Math.abs(moveX) + 1e-9;
+    // The similarity scales the shape about the source by |ζ̄ − σ| / |ζ − σ|, so a point beyond
+    // the sink (seen from the source) moves a little more than the sink: 10 % slack on the move.
+    // (The per-axis cosine clone takes this curve to |y| ≈ 2400.)
+    const m = 1.1 * Math.abs(moveX);
     check(
       ax[0] >= bx[0] - m && ax[1] <= bx[1] + m && ay[0] >= by[0] - m && ay[1] <= by[1] + m,
       `the cloned curve stays within the original's bounds plus the move: x ${ax.map((v) => v.toFixed(2))} in ${bx.map((v) => v.toFixed(2))} ± ${m.toFixed(2)}, y ${ay.map((v) => v.toFixed(2))} in ${by.map((v) => v.toFixed(2))} ± ${m.toFixed(2)}`,

@@ -120,6 +120,26 @@ impl Autosave {
     }
 }
 
+/// The longest file name the editor keeps, in characters.
+pub const MAX_NAME_CHARS: usize = 120;
+/// The longest status message, in characters.
+pub const MAX_STATUS_CHARS: usize = 600;
+
+/// At most `max` characters of `text` (`max` ≥ 3): its start and its end around an ellipsis.
+/// Names and messages from outside can be of any length, and egui lays out every character of
+/// a label each frame.
+pub fn shortened(text: &str, max: usize) -> String {
+    let count = text.chars().count();
+    if count <= max {
+        return text.to_string();
+    }
+    let tail = max / 3;
+    let head = max.saturating_sub(tail + 1);
+    let start: String = text.chars().take(head).collect();
+    let end: String = text.chars().skip(count - tail).collect();
+    format!("{start}…{end}")
+}
+
 /// The storage key of the preferences (theme, labels).
 pub const PREFS_KEY: &str = "vap-studio-prefs";
 
@@ -745,8 +765,8 @@ impl VapApp {
     }
 
     /// A sender for files that arrive later (web file picker, drag and drop).
-    pub fn file_sender(&self) -> mpsc::Sender<(String, Vec<u8>)> {
-        self.file_tx.clone()
+    pub fn file_sender(&self) -> crate::platform::FileSink {
+        crate::platform::FileSink::new(self.file_tx.clone(), self.ctx.clone())
     }
 
     // ----- commands -----
@@ -872,14 +892,14 @@ impl VapApp {
     /// Shows an error in the status bar.
     pub fn set_error(&mut self, text: impl Into<String>) {
         self.status = Some(Status {
-            text: text.into(),
+            text: shortened(&text.into(), MAX_STATUS_CHARS),
             is_error: true,
         });
     }
 
     pub fn set_info(&mut self, text: impl Into<String>) {
         self.status = Some(Status {
-            text: text.into(),
+            text: shortened(&text.into(), MAX_STATUS_CHARS),
             is_error: false,
         });
     }
@@ -896,6 +916,9 @@ impl VapApp {
     /// Opens a file's bytes. On failure the document is unchanged and the error is returned
     /// (and shown).
     pub fn open_bytes(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        // A file's name is shown in the panel and in messages; its end (the extension, which
+        // picks the reader) is kept.
+        let name = &shortened(name, MAX_NAME_CHARS);
         let result = self.open_bytes_inner(name, bytes);
         match &result {
             Ok(()) => self.set_info(format!("Opened {name}.")),
@@ -1014,7 +1037,7 @@ impl VapApp {
             #[cfg(target_arch = "wasm32")]
             crate::platform::read_dropped(file, name, self.file_sender());
             #[cfg(not(target_arch = "wasm32"))]
-            crate::platform::read_dropped(&file, name, &self.file_tx);
+            crate::platform::read_dropped(&file, name, &self.file_sender());
         }
     }
 
@@ -1222,6 +1245,31 @@ mod tests {
                 .map(|j| vec![(j as f64 * 0.37).sin() * 1e3, 1.0 / 3.0 + j as f64])
                 .collect(),
         }
+    }
+
+    #[test]
+    fn long_names_and_messages_are_shortened_keeping_both_ends() {
+        assert_eq!(shortened("passage.csv", 20), "passage.csv");
+        let long = format!("{}.csv", "a".repeat(1_000_000));
+        let s = shortened(&long, MAX_NAME_CHARS);
+        assert_eq!(s.chars().count(), MAX_NAME_CHARS);
+        assert!(
+            s.starts_with("aaa") && s.ends_with("aaa.csv") && s.contains('…'),
+            "{s}"
+        );
+        let mut app = VapApp::with_document(None);
+        let before = app.doc.clone();
+        let e = app.open_bytes(&long, b"t,x\n0,1\n1,oops\n").unwrap_err();
+        assert!(e.chars().count() < 400 && e.contains("line 3"), "{e}");
+        let status = &app.status.as_ref().unwrap().text;
+        assert!(status.chars().count() <= MAX_STATUS_CHARS, "{status}");
+        assert_eq!(app.doc, before, "the refused file changed nothing");
+        app.open_bytes(&long, b"t,x\n0,1\n1,2\n2,4\n").unwrap();
+        let name = &app.doc.demo.name;
+        assert!(
+            name.chars().count() <= MAX_NAME_CHARS && name.contains('…'),
+            "{name}"
+        );
     }
 
     #[test]

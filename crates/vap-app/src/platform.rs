@@ -2,8 +2,33 @@
 
 use std::sync::mpsc::Sender;
 
-/// Asks the user for a file; its name and bytes arrive on `sender` (maybe later, on the web).
-pub fn pick_file(sender: Sender<(String, Vec<u8>)>) {
+/// Where picked and dropped files go: a channel, and the context to wake when one arrives. The
+/// frame loop sleeps until an event, and a finished read is none: without the wake-up a file
+/// would wait for the next mouse move.
+#[derive(Debug, Clone)]
+pub struct FileSink {
+    tx: Sender<(String, Vec<u8>)>,
+    ctx: Option<egui::Context>,
+}
+
+impl FileSink {
+    /// Files go to `tx`; `ctx` (none in headless tests) is woken for each.
+    pub fn new(tx: Sender<(String, Vec<u8>)>, ctx: Option<egui::Context>) -> Self {
+        Self { tx, ctx }
+    }
+
+    /// Hands a file over and asks for a frame to take it.
+    pub fn send(&self, name: String, bytes: Vec<u8>) {
+        // A closed channel means the app is gone; there is no one left to tell.
+        let _ = self.tx.send((name, bytes));
+        if let Some(ctx) = &self.ctx {
+            ctx.request_repaint();
+        }
+    }
+}
+
+/// Asks the user for a file; its name and bytes arrive at `sink` (maybe later, on the web).
+pub fn pick_file(sink: FileSink) {
     let dialog = rfd::AsyncFileDialog::new()
         .add_filter(
             "Demonstrations and VAP documents",
@@ -13,7 +38,7 @@ pub fn pick_file(sender: Sender<(String, Vec<u8>)>) {
     let task = async move {
         if let Some(file) = dialog.pick_file().await {
             let bytes = file.read().await;
-            let _ = sender.send((file.file_name(), bytes));
+            sink.send(file.file_name(), bytes);
         }
     };
     spawn(task);
@@ -115,34 +140,22 @@ pub fn page_url_without_fragment() -> Option<String> {
         .filter(|u| !u.is_empty())
 }
 
-/// Reads a dropped file; its bytes arrive on `sender` (asynchronously in the browser).
+/// Reads a dropped file; its bytes arrive at `sink` (asynchronously in the browser).
 #[cfg(target_arch = "wasm32")]
-pub fn read_dropped(
-    file: egui::DroppedFileHandle,
-    name: String,
-    sender: Sender<(String, Vec<u8>)>,
-) {
+pub fn read_dropped(file: egui::DroppedFileHandle, name: String, sink: FileSink) {
     wasm_bindgen_futures::spawn_local(async move {
         match file.bytes_async().await {
-            Ok(bytes) => {
-                let _ = sender.send((name, bytes));
-            }
+            Ok(bytes) => sink.send(name, bytes),
             Err(e) => log::error!("{name}: {e}"),
         }
     });
 }
 
-/// Reads a dropped file; its bytes arrive on `sender`.
+/// Reads a dropped file; its bytes arrive at `sink`.
 #[cfg(not(target_arch = "wasm32"))]
-pub fn read_dropped(
-    file: &egui::DroppedFileHandle,
-    name: String,
-    sender: &Sender<(String, Vec<u8>)>,
-) {
+pub fn read_dropped(file: &egui::DroppedFileHandle, name: String, sink: &FileSink) {
     match file.bytes() {
-        Ok(bytes) => {
-            let _ = sender.send((name, bytes));
-        }
+        Ok(bytes) => sink.send(name, bytes),
         Err(e) => log::error!("{name}: {e}"),
     }
 }

@@ -430,6 +430,13 @@ impl WebHandle {
     /// returns the error message, or `None`.
     #[wasm_bindgen(js_name = loadSet)]
     pub fn load_set(&self, names: Vec<String>, texts: Vec<String>) -> Option<String> {
+        if names.len() != texts.len() {
+            return Some(format!(
+                "loadSet: {} file names but {} texts; give one text per name",
+                names.len(),
+                texts.len()
+            ));
+        }
         let files: Vec<(String, Vec<u8>)> = names
             .into_iter()
             .zip(texts)

@@ -411,7 +411,10 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("Add demonstration files to the set (CSV, TSV, LASA .mat, JIGSAWS)")
             .clicked()
         {
-            pick_files(app.analysis.set.file_tx.clone());
+            pick_files(crate::platform::FileSink::new(
+                app.analysis.set.file_tx.clone(),
+                app.egui_ctx(),
+            ));
         }
         let from_file = app
             .choice
@@ -798,8 +801,8 @@ pub fn open_in_editor(app: &mut VapApp) {
     }
 }
 
-/// Asks for several files; they arrive on `sender`.
-fn pick_files(sender: mpsc::Sender<(String, Vec<u8>)>) {
+/// Asks for several files; they arrive at `sink`.
+fn pick_files(sink: crate::platform::FileSink) {
     let dialog = rfd::AsyncFileDialog::new()
         .add_filter("Demonstrations", &["csv", "tsv", "txt", "mat"])
         .add_filter("All files", &["*"]);
@@ -807,7 +810,7 @@ fn pick_files(sender: mpsc::Sender<(String, Vec<u8>)>) {
         if let Some(files) = dialog.pick_files().await {
             for file in files {
                 let bytes = file.read().await;
-                let _ = sender.send((file.file_name(), bytes));
+                sink.send(file.file_name(), bytes);
             }
         }
     };
