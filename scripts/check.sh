@@ -74,12 +74,14 @@ check_deps() {
 }
 check_deps vap-core "${ui_crates}|vap-io|vap-cli|vap-app"
 check_deps vap-io "${ui_crates}|vap-cli|vap-app"
+check_deps vap-editor "${ui_crates}|js-sys|vap-cli|vap-app"
 set -x
 
 cargo clippy --workspace --all-targets -- -D warnings
 
 if [[ $quick -eq 1 ]]; then
-    # The model's unit and property tests; the editor model lives in vap-app's lib for now.
+    # The unit and property tests of the core, vap-io, the editor model (vap-editor) and the
+    # views' own logic (vap-app's lib).
     # Every test target of the two crates but vap-io's LASA test (it downloads the data set).
     io_tests=()
     for f in crates/vap-io/tests/*.rs; do
@@ -88,6 +90,7 @@ if [[ $quick -eq 1 ]]; then
     done
     cargo test -p vap-core --lib --tests
     cargo test -p vap-io --lib "${io_tests[@]}"
+    cargo test -p vap-editor
     cargo test -p vap-app --lib
     set +x
     echo "check.sh: quick checks passed (scripts/check.sh without --quick runs everything)"

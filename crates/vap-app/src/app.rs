@@ -13,112 +13,10 @@ use crate::document::{Command, DemoData, Document, Family};
 use crate::figure::{PlotColors, Scene, Series};
 use crate::gallery::GALLERY;
 use crate::{draw, export, figure, share};
-
-/// The storage key of the autosaved document (everything but its samples: [`Autosave`]).
-pub const AUTOSAVE_KEY: &str = "vap-studio-document";
-
-/// The storage key of the autosaved demonstration (its samples), written only when it changes.
-pub const AUTOSAVE_DEMO_KEY: &str = "vap-studio-demonstration";
-
-/// Browsers keep about 5 million characters per site; a demonstration whose packed text is
-/// larger than this is not autosaved (the user is told to export instead), so the edits' key
-/// always fits. Packed (deflated JSON), 100 000 samples of 3 dims take about 2 million.
-pub const MAX_AUTOSAVED_DEMO_CHARS: usize = 4_000_000;
-
-/// The autosaved samples: base64 of the deflated JSON (numbers as text compress about 2.5×).
-fn pack(json: &str) -> String {
-    use base64::Engine as _;
-    use std::io::Write as _;
-    let mut z = flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::fast());
-    // Writing into a Vec cannot fail.
-    let _ = z.write_all(json.as_bytes());
-    let bytes = z.finish().unwrap_or_default();
-    base64::engine::general_purpose::STANDARD_NO_PAD.encode(bytes)
-}
-
-/// [`pack`] undone; `None` for text that is not packed samples (at most 1 GiB inflated).
-fn unpack(text: &str) -> Option<String> {
-    use base64::Engine as _;
-    use std::io::Read as _;
-    let bytes = base64::engine::general_purpose::STANDARD_NO_PAD
-        .decode(text)
-        .ok()?;
-    let mut json = String::new();
-    flate2::read::DeflateDecoder::new(bytes.as_slice())
-        .take(1 << 30)
-        .read_to_string(&mut json)
-        .ok()?;
-    Some(json)
-}
-
-/// What [`AUTOSAVE_KEY`] holds: the document with its samples left out, and a fingerprint of
-/// the samples stored under [`AUTOSAVE_DEMO_KEY`]. A drag frame then writes a few hundred
-/// bytes, not the whole recording (100 000 samples are ~4 MB of JSON).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Autosave {
-    /// [`crate::analysis::demo_fingerprint`] of the demonstration.
-    pub demo: u64,
-    /// The document; its `demo` is empty.
-    pub doc: Document,
-}
-
-impl Autosave {
-    /// Writes `doc`; the samples only if they are not `saved_demo` (the ones written last).
-    /// Returns the samples now stored, or an error message when they are too large to keep.
-    pub fn store(
-        storage: &mut dyn eframe::Storage,
-        doc: &Document,
-        saved_demo: Option<&Arc<DemoData>>,
-    ) -> Result<Arc<DemoData>, String> {
-        if !saved_demo.is_some_and(|d| Arc::ptr_eq(d, &doc.demo)) {
-            let json = serde_json::to_string(&*doc.demo).map_err(|e| e.to_string())?;
-            let text = pack(&json);
-            if text.len() > MAX_AUTOSAVED_DEMO_CHARS {
-                storage.remove_string(AUTOSAVE_DEMO_KEY);
-                storage.remove_string(AUTOSAVE_KEY);
-                return Err(format!(
-                    "This demonstration ({} samples, {:.1} MB packed) is too large for the \
-                     browser's autosave: export the document (Export JSON) to keep your edits.",
-                    doc.demo.t.len(),
-                    text.len() as f64 / 1e6
-                ));
-            }
-            storage.set_string(AUTOSAVE_DEMO_KEY, text);
-        }
-        let empty = DemoData {
-            name: String::new(),
-            dims: Vec::new(),
-            t: Vec::new(),
-            positions: Vec::new(),
-        };
-        let edits = Self {
-            demo: crate::analysis::demo_fingerprint(&doc.demo),
-            doc: Document {
-                demo: Arc::new(empty),
-                ..doc.clone()
-            },
-        };
-        store_json(storage, AUTOSAVE_KEY, &edits);
-        Ok(doc.demo.clone())
-    }
-
-    /// The autosaved document, if both parts are there and belong together.
-    pub fn load(storage: &dyn eframe::Storage) -> Option<Document> {
-        let edits = load_json::<Self>(storage, AUTOSAVE_KEY)?;
-        let demo: DemoData = storage
-            .get_string(AUTOSAVE_DEMO_KEY)
-            .and_then(|packed| unpack(&packed))
-            .and_then(|json| serde_json::from_str(&json).ok())?;
-        if crate::analysis::demo_fingerprint(&demo) != edits.demo {
-            log::warn!("the autosaved edits belong to another demonstration; starting afresh");
-            return None;
-        }
-        Some(Document {
-            demo: Arc::new(demo),
-            ..edits.doc
-        })
-    }
-}
+pub use vap_editor::autosave::{
+    AUTOSAVE_DEMO_KEY, AUTOSAVE_KEY, Autosave, MAX_AUTOSAVED_DEMO_CHARS,
+};
+use vap_editor::autosave::{Store, StoreRead};
 
 /// The longest file name the editor keeps, in characters.
 pub const MAX_NAME_CHARS: usize = 120;
@@ -143,13 +41,9 @@ pub fn shortened(text: &str, max: usize) -> String {
 /// The storage key of the preferences (theme, labels).
 pub const PREFS_KEY: &str = "vap-studio-prefs";
 
-/// Stores `value` as JSON (exact for every f64: serde_json's float_roundtrip). JSON rather
-/// than eframe's RON helpers: the web build then needs no RON code (about 460 KB of wasm).
+/// Stores `value` as JSON under `key` ([`vap_editor::autosave::store_json`]).
 pub fn store_json<T: Serialize>(storage: &mut dyn eframe::Storage, key: &str, value: &T) {
-    match serde_json::to_string(value) {
-        Ok(text) => storage.set_string(key, text),
-        Err(e) => log::warn!("could not autosave {key}: {e}"),
-    }
+    vap_editor::autosave::store_json(&mut Host(storage), key, value);
 }
 
 /// The value stored under `key` by [`store_json`], if it is there and reads.
@@ -157,10 +51,39 @@ pub fn load_json<T: serde::de::DeserializeOwned>(
     storage: &dyn eframe::Storage,
     key: &str,
 ) -> Option<T> {
-    let text = storage.get_string(key)?;
-    serde_json::from_str(&text)
-        .map_err(|e| log::warn!("the autosaved {key} does not read ({e}); starting afresh"))
-        .ok()
+    vap_editor::autosave::load_json(&ReadHost(storage), key)
+}
+
+/// eframe's storage as the model's [`Store`].
+struct Host<'a>(&'a mut dyn eframe::Storage);
+
+impl StoreRead for Host<'_> {
+    fn get(&self, key: &str) -> Option<String> {
+        self.0.get_string(key)
+    }
+}
+
+impl Store for Host<'_> {
+    fn set(&mut self, key: &str, value: String) {
+        self.0.set_string(key, value);
+    }
+    fn remove(&mut self, key: &str) {
+        self.0.remove_string(key);
+    }
+}
+
+/// eframe's storage, read only.
+struct ReadHost<'a>(&'a dyn eframe::Storage);
+
+impl StoreRead for ReadHost<'_> {
+    fn get(&self, key: &str) -> Option<String> {
+        self.0.get_string(key)
+    }
+}
+
+/// The autosaved document in `storage`, if both parts are there and belong together.
+pub fn load_autosave(storage: &dyn eframe::Storage) -> Option<Document> {
+    Autosave::load(&ReadHost(storage))
 }
 
 /// The example shown on first start (ours: generated by `vap example sharp-turn`).
@@ -382,7 +305,7 @@ impl VapApp {
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         let restored = cc
             .storage
-            .and_then(Autosave::load)
+            .and_then(load_autosave)
             .filter(|doc| doc.demo.to_demo().is_ok());
         let prefs = cc
             .storage
@@ -834,7 +757,7 @@ impl VapApp {
         {
             return;
         }
-        match Autosave::store(storage, &self.doc, self.autosaved_demo.as_ref()) {
+        match Autosave::store(&mut Host(storage), &self.doc, self.autosaved_demo.as_ref()) {
             Ok(demo) => self.autosaved_demo = Some(demo),
             Err(message) => {
                 self.set_error(message);
@@ -1277,7 +1200,7 @@ mod tests {
         let mut storage = Memory::default();
         let mut app = VapApp::with_document(Some(Document::new(demo(500))));
         app.autosave(&mut storage);
-        assert_eq!(Autosave::load(&storage).as_ref(), Some(&app.doc));
+        assert_eq!(load_autosave(&storage).as_ref(), Some(&app.doc));
         // A drag: edits change, the samples are the same — only the small key is written.
         let rows = app.derived.as_ref().unwrap().points_rows();
         let mut to = rows[3].clone();
@@ -1296,27 +1219,28 @@ mod tests {
         assert_eq!(storage.writes[AUTOSAVE_KEY], 3);
         assert!(storage.values[AUTOSAVE_KEY].len() < 2000);
         assert!(
-            unpack(&storage.values[AUTOSAVE_DEMO_KEY]).is_some_and(|j| j.contains("demo of 500"))
+            vap_editor::autosave::unpack(&storage.values[AUTOSAVE_DEMO_KEY])
+                .is_some_and(|j| j.contains("demo of 500"))
         );
-        assert_eq!(unpack("not base64 ~"), None);
-        let restored = Autosave::load(&storage).unwrap();
+        assert_eq!(vap_editor::autosave::unpack("not base64 ~"), None);
+        let restored = load_autosave(&storage).unwrap();
         assert_eq!(restored, app.doc);
         assert!(restored.points.is_some());
         // Another demonstration: its samples are written.
         app.run(Command::LoadDemo(Box::new(demo(80))), false);
         app.autosave(&mut storage);
         assert_eq!(storage.writes[AUTOSAVE_DEMO_KEY], 2);
-        assert_eq!(Autosave::load(&storage).unwrap(), app.doc);
+        assert_eq!(load_autosave(&storage).unwrap(), app.doc);
     }
 
     #[test]
     fn edits_of_another_demonstration_are_not_restored() {
         let mut storage = Memory::default();
         let doc = Document::new(demo(300));
-        Autosave::store(&mut storage, &doc, None).unwrap();
-        let other = pack(&serde_json::to_string(&demo(301)).unwrap());
+        Autosave::store(&mut Host(&mut storage), &doc, None).unwrap();
+        let other = vap_editor::autosave::pack(&serde_json::to_string(&demo(301)).unwrap());
         storage.set_string(AUTOSAVE_DEMO_KEY, other);
-        assert_eq!(Autosave::load(&storage), None);
+        assert_eq!(load_autosave(&storage), None);
     }
 
     #[test]
@@ -1324,7 +1248,7 @@ mod tests {
         let mut storage = Memory::default();
         let mut app = VapApp::with_document(Some(Document::new(demo(200))));
         app.autosave(&mut storage);
-        assert!(Autosave::load(&storage).is_some());
+        assert!(load_autosave(&storage).is_some());
         // Random digits do not compress: 200 000 samples of noise overflow the limit.
         let mut noisy = demo(200_000);
         let mut x = 0x9e37_79b9_7f4a_7c15_u64;
@@ -1346,7 +1270,7 @@ mod tests {
         );
         assert!(status.text.contains("200000 samples"), "{}", status.text);
         // Nothing stale is left to be restored, and later frames do not try again.
-        assert_eq!(Autosave::load(&storage), None);
+        assert_eq!(load_autosave(&storage), None);
         let writes = storage.writes.clone();
         app.set_info("next");
         app.autosave(&mut storage);

@@ -3,30 +3,25 @@
 //! One egui/eframe app for three hosts: the native binary (`vap-studio`), the browser (wasm,
 //! wgpu: WebGPU where available, WebGL2 otherwise) and the headless tests (egui_kittest).
 //!
-//! - [`document`]: the serde [`document::Document`] and the [`document::Command`]s that change it;
-//! - [`derived`]: the encoding and curves computed from it by vap-core, cached;
+//! The model — the document, its commands, the fit cache, the gallery, share links and VAP
+//! documents — is the UI-free crate `vap_editor`, re-exported here under the same module names.
+//! This crate holds the views and the host:
+//!
 //! - `canvas`, `panels`: views that read the app and emit commands;
 //! - [`draw`]: draw mode, a stroke on the canvas as a demonstration;
-//! - [`gallery`]: the bundled examples and what to try with each;
-//! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
 //! - [`figure`]: the canvas and the plots as SVG and PNG;
-//! - [`export`]: the VAP document of SPEC §12, both ways;
 //! - [`fonts`]: the bundled fonts (egui's defaults cut to what the UI shows).
 
 pub mod analysis;
 pub mod app;
 pub mod canvas;
-pub mod derived;
-pub mod document;
 pub mod draw;
-pub mod export;
 pub mod figure;
 pub mod fonts;
-pub mod gallery;
 mod panels;
 mod platform;
 pub mod probe;
-pub mod share;
+pub use vap_editor::{derived, document, export, gallery, share};
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 
@@ -42,11 +37,11 @@ mod tests {
             include_str!("app.rs"),
             include_str!("canvas.rs"),
             include_str!("panels.rs"),
-            include_str!("document.rs"),
-            include_str!("export.rs"),
+            include_str!("../../vap-editor/src/document.rs"),
+            include_str!("../../vap-editor/src/export.rs"),
             include_str!("draw.rs"),
-            include_str!("gallery.rs"),
-            include_str!("share.rs"),
+            include_str!("../../vap-editor/src/gallery.rs"),
+            include_str!("../../vap-editor/src/share.rs"),
             include_str!("figure.rs"),
             include_str!("analysis/mod.rs"),
             include_str!("analysis/compare.rs"),

@@ -47,6 +47,11 @@ impl WebHandle {
         canvas: web_sys::HtmlCanvasElement,
         renderer: Option<String>,
     ) -> Result<(), JsValue> {
+        vap_editor::set_clock(|| {
+            web_sys::window()
+                .and_then(|w| w.performance())
+                .map_or(0.0, |p| p.now() / 1000.0)
+        });
         let webgpu = match renderer.as_deref() {
             Some("gl") => false,
             Some("webgpu") => true,

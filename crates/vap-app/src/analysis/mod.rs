@@ -28,10 +28,7 @@ pub mod sets;
 pub mod skills;
 pub mod worker;
 
-use std::hash::{Hash, Hasher};
-
 use crate::app::VapApp;
-use crate::document::DemoData;
 
 /// Milliseconds of incremental analysis work per frame (curves, manipulability, features).
 pub const FRAME_BUDGET_MS: f64 = 6.0;
@@ -137,33 +134,7 @@ pub fn frame_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
 }
 
-/// A cheap fingerprint of a demonstration: its name, shape and a few hundred samples (enough
-/// to tell files apart without hashing 380 000 JIGSAWS values every frame).
-pub fn demo_fingerprint(demo: &DemoData) -> u64 {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    demo.name.hash(&mut h);
-    demo.dims.hash(&mut h);
-    demo.t.len().hash(&mut h);
-    let m = demo.t.len();
-    let stride = (m / 256).max(1);
-    for j in (0..m).step_by(stride).chain(m.checked_sub(1)) {
-        demo.t[j].to_bits().hash(&mut h);
-        for v in &demo.positions[j] {
-            v.to_bits().hash(&mut h);
-        }
-    }
-    h.finish()
-}
-
-/// A fingerprint of a matrix's values (points change on every drag).
-pub fn matrix_fingerprint(m: &nalgebra::DMatrix<f64>) -> u64 {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    m.shape().hash(&mut h);
-    for v in m.iter() {
-        v.to_bits().hash(&mut h);
-    }
-    h.finish()
-}
+pub use vap_editor::fingerprint::{demo_fingerprint, matrix_fingerprint};
 
 /// Every `stride`-th index of 0..len, the last one included.
 pub fn decimated(len: usize, max: usize) -> impl Iterator<Item = usize> {

@@ -107,18 +107,29 @@ pub struct Derived {
     pub decode_ms: f64,
 }
 
-/// Seconds since some fixed point, for timings (works on wasm too).
+/// Where [`now_secs`] reads the time: set by the host (the web build has no `Instant`).
+static CLOCK: std::sync::OnceLock<fn() -> f64> = std::sync::OnceLock::new();
+
+/// Installs the clock of the timings (seconds since some fixed point); the first call wins.
+/// Without one, native builds use `std::time::Instant` and the web build reads 0 (timings
+/// then show 0 ms).
+pub fn set_clock(clock: fn() -> f64) {
+    // A clock set twice keeps the first: timings stay on one time base.
+    let _ = CLOCK.set(clock);
+}
+
+/// Seconds since some fixed point, for timings.
 pub fn now_secs() -> f64 {
+    if let Some(clock) = CLOCK.get() {
+        return clock();
+    }
     #[cfg(target_arch = "wasm32")]
     {
-        web_sys::window()
-            .and_then(|w| w.performance())
-            .map_or(0.0, |p| p.now() / 1000.0)
+        0.0
     }
     #[cfg(not(target_arch = "wasm32"))]
     {
-        use std::sync::OnceLock;
-        static START: OnceLock<std::time::Instant> = OnceLock::new();
+        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
         START
             .get_or_init(std::time::Instant::now)
             .elapsed()

@@ -1,0 +1,25 @@
+//! # vap-editor — VAP Studio's editor model, with no UI
+//!
+//! Everything the editor knows and does, apart from drawing it: the views (vap-app, on egui)
+//! read this model and hand it commands. No UI, windowing or browser crate is a dependency
+//! (scripts/check.sh enforces it), so all of it is tested without a window.
+//!
+//! - [`document`]: the serde [`document::Document`] (what autosave stores and undo snapshots)
+//!   and the [`document::Command`]s that change it;
+//! - [`derived`]: the encoding and curves computed from it by vap-core, cached;
+//! - [`gallery`]: the bundled examples and what to try with each;
+//! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
+//! - [`export`]: the VAP document, both ways;
+//! - [`fingerprint`]: stable hashes (the autosave's key);
+//! - [`autosave`]: the document in a key-value store, restored on the next start.
+
+pub mod autosave;
+pub mod derived;
+pub mod document;
+pub mod export;
+pub mod fingerprint;
+pub mod gallery;
+pub mod share;
+
+pub use derived::{Derived, set_clock};
+pub use document::{Command, Document};
