@@ -13,6 +13,7 @@ use crate::document::{Command, DemoData, Document, Family};
 use crate::figure::{PlotColors, Scene, Series};
 use crate::gallery::GALLERY;
 use crate::{draw, export, figure, share};
+use vap_editor::Editor;
 pub use vap_editor::autosave::{
     AUTOSAVE_DEMO_KEY, AUTOSAVE_KEY, Autosave, MAX_AUTOSAVED_DEMO_CHARS,
 };
@@ -207,15 +208,8 @@ pub struct JigsawsSource {
 
 /// The VAP Studio editor: one type for the native binary, the web entry point and the tests.
 pub struct VapApp {
-    /// What the user made.
-    pub doc: Document,
-    undo: Vec<Document>,
-    redo: Vec<Document>,
-    last_command: Option<Command>,
-    /// Continuing gesture: the next command of the same kind joins the current undo step.
-    gesture_open: bool,
-    /// What the views draw (kept in sync with `doc`).
-    pub derived: Option<Derived>,
+    /// What the user made, its fit and its history: the model, changed only by commands.
+    pub editor: Editor,
     /// Status bar message.
     pub status: Option<Status>,
     /// Canvas view (pan/zoom, hover, drag).
@@ -293,9 +287,8 @@ pub struct VapApp {
 impl std::fmt::Debug for VapApp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("VapApp")
-            .field("doc", &self.doc.demo.name)
-            .field("undo", &self.undo.len())
-            .field("redo", &self.redo.len())
+            .field("doc", &self.editor.doc().demo.name)
+            .field("history", &self.editor.history_len())
             .finish_non_exhaustive()
     }
 }
@@ -358,13 +351,9 @@ impl VapApp {
         };
         let (file_tx, file_rx) = mpsc::channel();
         let (shot_tx, shot_rx) = mpsc::channel();
+        let (editor, fit_error) = Editor::new(doc);
         let mut app = Self {
-            doc,
-            undo: Vec::new(),
-            redo: Vec::new(),
-            last_command: None,
-            gesture_open: false,
-            derived: None,
+            editor,
             status,
             canvas: CanvasState::default(),
             choice: None,
@@ -403,7 +392,9 @@ impl VapApp {
             analysis: Default::default(),
             fonts_installed: false,
         };
-        app.sync();
+        if let Some(e) = fit_error {
+            app.set_error(e.to_string());
+        }
         app
     }
 
@@ -461,10 +452,14 @@ impl VapApp {
             Ok(()) => {
                 self.choice = None;
                 self.jigsaws = None;
-                let rmse = self.derived.as_ref().map_or(f64::NAN, |d| d.error.rmse);
+                let rmse = self
+                    .editor
+                    .derived()
+                    .as_ref()
+                    .map_or(f64::NAN, |d| d.error.rmse);
                 self.set_info(format!(
                     "Drew {samples} samples in {secs:.2} s, encoded with n = {}: rmse {}. Draw again to replace it, or Undo.",
-                    self.doc.order,
+                    self.editor.doc().order,
                     crate::canvas::short_num(rmse)
                 ));
             }
@@ -478,7 +473,7 @@ impl VapApp {
     /// fragment (in the browser), or `VAP_STUDIO_URL` plus the fragment natively (the fragment
     /// alone without it).
     pub fn share_link(&self) -> Result<String, String> {
-        let fragment = share::fragment_of(&self.doc)?;
+        let fragment = share::fragment_of(self.editor.doc())?;
         let base = crate::platform::page_url_without_fragment().unwrap_or_default();
         Ok(format!("{base}#{fragment}"))
     }
@@ -514,14 +509,15 @@ impl VapApp {
                 self.canvas.fit_requested = true;
                 self.choice = None;
                 self.jigsaws = None;
-                let undo = if self.undo.is_empty() {
+                let undo = if self.editor.history_len().0 == 0 {
                     ""
                 } else {
                     " Undo brings back what you had before."
                 };
                 self.set_info(format!(
                     "Opened a shared link: {}, n = {}.{undo}",
-                    self.doc.demo.name, self.doc.order
+                    self.editor.doc().demo.name,
+                    self.editor.doc().order
                 ));
             }
             Err(e) => self.set_error(e.clone()),
@@ -534,7 +530,7 @@ impl VapApp {
     /// A figure as SVG ([`Figure::Plots`] has none: ask for its PNG).
     pub fn figure_svg(&self, figure: Figure) -> Result<String, String> {
         let d = self
-            .derived
+            .derived()
             .as_ref()
             .ok_or_else(|| "nothing to draw yet".to_string())?;
         let colors = PlotColors::for_theme(self.dark);
@@ -566,10 +562,13 @@ impl VapApp {
                 Ok(figure::plot_svg(
                     &format!(
                         "Basis functions a_i(t): {}, n = {}{}",
-                        self.doc.family.label(),
-                        self.doc.order,
-                        if crate::app::has_delta(self.doc.family) {
-                            format!(", δ = {}", crate::canvas::short_num(self.doc.delta))
+                        self.editor.doc().family.label(),
+                        self.editor.doc().order,
+                        if crate::app::has_delta(self.editor.doc().family) {
+                            format!(
+                                ", δ = {}",
+                                crate::canvas::short_num(self.editor.doc().delta)
+                            )
                         } else {
                             String::new()
                         }
@@ -694,57 +693,32 @@ impl VapApp {
 
     // ----- commands -----
 
+    /// The document.
+    pub fn doc(&self) -> &Document {
+        self.editor.doc()
+    }
+
+    /// What the views draw: the document's fit (none only when the core could not fit it).
+    pub fn derived(&self) -> &Option<Derived> {
+        self.editor.derived()
+    }
+
     /// Applies a command as its own undo step.
     pub fn apply(&mut self, command: Command) -> Result<(), String> {
         self.apply_gesture(command, false)
     }
 
     /// Applies a command; with `continuing`, commands of the same kind as the previous one
-    /// join its undo step (a drag, a slider being moved).
+    /// join its undo step (a drag, a slider being moved). A refused command changes nothing.
     pub fn apply_gesture(&mut self, command: Command, continuing: bool) -> Result<(), String> {
-        let before = self.doc.clone();
-        let joins = continuing
-            && self.gesture_open
-            && self
-                .last_command
-                .as_ref()
-                .is_some_and(|prev| command.coalesces_with(prev));
-        let undoable = command.is_undoable();
-        let mut next = self.doc.clone();
-        next.apply(command.clone())?;
-        // Fit first: a document the core cannot encode is refused as a whole.
-        let mut derived = self.derived.take();
-        match Derived::update(&mut derived, &next) {
-            Ok(found) => {
-                if let (Some(delta), true) = (found, next.delta_auto) {
-                    next.delta = delta;
-                }
-            }
-            Err(e) => {
-                // Restore the previous derived state for the unchanged document.
-                let mut old = None;
-                let _ = Derived::update(&mut old, &self.doc);
-                self.derived = old;
-                return Err(e);
-            }
+        let before = self.editor.history_len();
+        let doc_before = self.editor.doc().clone();
+        self.editor
+            .apply(command, continuing)
+            .map_err(|e| e.to_string())?;
+        if self.editor.history_len() != before || *self.editor.doc() != doc_before {
+            self.dirty = true;
         }
-        self.derived = derived;
-        if next == before {
-            return Ok(());
-        }
-        if undoable && !joins {
-            self.undo.push(before);
-            if self.undo.len() > 500 {
-                self.undo.remove(0);
-            }
-        }
-        if undoable {
-            self.redo.clear();
-            self.last_command = Some(command);
-            self.gesture_open = true;
-        }
-        self.doc = next;
-        self.dirty = true;
         Ok(())
     }
 
@@ -753,15 +727,19 @@ impl VapApp {
         if self
             .too_large_to_autosave
             .as_ref()
-            .is_some_and(|d| Arc::ptr_eq(d, &self.doc.demo))
+            .is_some_and(|d| Arc::ptr_eq(d, &self.editor.doc().demo))
         {
             return;
         }
-        match Autosave::store(&mut Host(storage), &self.doc, self.autosaved_demo.as_ref()) {
+        match Autosave::store(
+            &mut Host(storage),
+            self.editor.doc(),
+            self.autosaved_demo.as_ref(),
+        ) {
             Ok(demo) => self.autosaved_demo = Some(demo),
             Err(message) => {
                 self.set_error(message);
-                self.too_large_to_autosave = Some(self.doc.demo.clone());
+                self.too_large_to_autosave = Some(self.editor.doc().demo.clone());
                 self.autosaved_demo = None;
             }
         }
@@ -769,46 +747,34 @@ impl VapApp {
 
     /// Ends the current gesture: the next command starts a new undo step.
     pub fn end_gesture(&mut self) {
-        self.gesture_open = false;
+        self.editor.end_gesture();
     }
 
     /// Undo the last edit.
     pub fn undo(&mut self) {
-        if let Some(prev) = self.undo.pop() {
-            self.redo.push(std::mem::replace(&mut self.doc, prev));
-            self.after_history_move();
-        }
+        let moved = self.editor.undo();
+        self.after_history_move(moved);
     }
 
     /// Redo the last undone edit.
     pub fn redo(&mut self) {
-        if let Some(next) = self.redo.pop() {
-            self.undo.push(std::mem::replace(&mut self.doc, next));
-            self.after_history_move();
-        }
+        let moved = self.editor.redo();
+        self.after_history_move(moved);
     }
 
     /// How many steps can be undone / redone.
     pub fn history_len(&self) -> (usize, usize) {
-        (self.undo.len(), self.redo.len())
+        self.editor.history_len()
     }
 
-    fn after_history_move(&mut self) {
-        self.gesture_open = false;
-        self.last_command = None;
-        self.dirty = true;
-        self.sync();
-    }
-
-    /// Brings the derived cache up to date (after undo, restore, …).
-    fn sync(&mut self) {
-        match Derived::update(&mut self.derived, &self.doc) {
-            Ok(found) => {
-                if let (Some(delta), true) = (found, self.doc.delta_auto) {
-                    self.doc.delta = delta;
-                }
+    fn after_history_move(&mut self, moved: Result<bool, vap_editor::EditorError>) {
+        match moved {
+            Ok(true) => self.dirty = true,
+            Ok(false) => {}
+            Err(e) => {
+                self.dirty = true;
+                self.set_error(e.to_string());
             }
-            Err(e) => self.set_error(e),
         }
     }
 
@@ -918,10 +884,10 @@ impl VapApp {
     /// The current encoding (or clone) as a VAP document (SPEC §12), pretty JSON.
     pub fn export_json(&self) -> Result<String, String> {
         let derived = self
-            .derived
+            .derived()
             .as_ref()
             .ok_or_else(|| "nothing to export yet".to_string())?;
-        let vd = export::vap_from_document(&self.doc, derived)?;
+        let vd = export::vap_from_document(self.editor.doc(), derived)?;
         vap_io::to_json(&vd).map_err(|e| e.to_string())
     }
 
@@ -932,7 +898,8 @@ impl VapApp {
 
     /// The document's name made safe for a file name.
     pub fn file_stem(&self) -> String {
-        self.doc
+        self.editor
+            .doc()
             .demo
             .name
             .chars()
@@ -1025,7 +992,7 @@ impl VapApp {
             self.prefs_dirty = true;
         }
         let frame_ms = (now_secs() - start) * 1000.0;
-        if let Some(d) = &self.derived {
+        if let Some(d) = &self.editor.derived() {
             self.timings.push((d.decode_ms, frame_ms));
             if self.timings.len() > 240 {
                 self.timings.remove(0);
@@ -1181,14 +1148,18 @@ mod tests {
             "{s}"
         );
         let mut app = VapApp::with_document(None);
-        let before = app.doc.clone();
+        let before = app.editor.doc().clone();
         let e = app.open_bytes(&long, b"t,x\n0,1\n1,oops\n").unwrap_err();
         assert!(e.chars().count() < 400 && e.contains("line 3"), "{e}");
         let status = &app.status.as_ref().unwrap().text;
         assert!(status.chars().count() <= MAX_STATUS_CHARS, "{status}");
-        assert_eq!(app.doc, before, "the refused file changed nothing");
+        assert_eq!(
+            *app.editor.doc(),
+            before,
+            "the refused file changed nothing"
+        );
         app.open_bytes(&long, b"t,x\n0,1\n1,2\n2,4\n").unwrap();
-        let name = &app.doc.demo.name;
+        let name = &app.editor.doc().demo.name;
         assert!(
             name.chars().count() <= MAX_NAME_CHARS && name.contains('…'),
             "{name}"
@@ -1200,19 +1171,12 @@ mod tests {
         let mut storage = Memory::default();
         let mut app = VapApp::with_document(Some(Document::new(demo(500))));
         app.autosave(&mut storage);
-        assert_eq!(load_autosave(&storage).as_ref(), Some(&app.doc));
+        assert_eq!(load_autosave(&storage).as_ref(), Some(app.editor.doc()));
         // A drag: edits change, the samples are the same — only the small key is written.
-        let rows = app.derived.as_ref().unwrap().points_rows();
+        let rows = app.editor.derived().as_ref().unwrap().points_rows();
         let mut to = rows[3].clone();
         to[0] += 1.5;
-        app.run(
-            Command::MoveVap {
-                base: rows,
-                index: 3,
-                to,
-            },
-            false,
-        );
+        app.run(Command::DragPoint { index: 3, to }, false);
         app.autosave(&mut storage);
         app.autosave(&mut storage);
         assert_eq!(storage.writes[AUTOSAVE_DEMO_KEY], 1);
@@ -1224,13 +1188,13 @@ mod tests {
         );
         assert_eq!(vap_editor::autosave::unpack("not base64 ~"), None);
         let restored = load_autosave(&storage).unwrap();
-        assert_eq!(restored, app.doc);
+        assert_eq!(restored, *app.editor.doc());
         assert!(restored.points.is_some());
         // Another demonstration: its samples are written.
         app.run(Command::LoadDemo(Box::new(demo(80))), false);
         app.autosave(&mut storage);
         assert_eq!(storage.writes[AUTOSAVE_DEMO_KEY], 2);
-        assert_eq!(load_autosave(&storage).unwrap(), app.doc);
+        assert_eq!(load_autosave(&storage).unwrap(), *app.editor.doc());
     }
 
     #[test]

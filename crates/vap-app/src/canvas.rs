@@ -39,7 +39,6 @@ pub struct HandleOnScreen {
 struct Drag {
     index: usize,
     base: Vec<Vec<f64>>,
-    fitted: Vec<Vec<f64>>,
     /// World offset from the pointer to the handle centre when the drag began.
     grab: [f64; 2],
 }
@@ -187,31 +186,6 @@ impl Palette {
     }
 }
 
-/// The edit that dragging point `i` of `base` (rows: points) to `to` makes: the source shifts
-/// everything, the sink clones the fitted trajectory (SPEC §7), a VAP moves alone.
-pub fn drag_command(i: usize, base: &[Vec<f64>], fitted: &[Vec<f64>], to: Vec<f64>) -> Command {
-    let n = base.len().saturating_sub(1);
-    if i == 0 {
-        Command::ShiftSource {
-            base: base.to_vec(),
-            new_source: to,
-        }
-    } else if i == n {
-        Command::CloneTo {
-            base: base.to_vec(),
-            fitted_sink: fitted.get(n).cloned().unwrap_or_default(),
-            fitted: fitted.to_vec(),
-            new_sink: to,
-        }
-    } else {
-        Command::MoveVap {
-            base: base.to_vec(),
-            index: i,
-            to,
-        }
-    }
-}
-
 /// The palette of the current theme.
 pub fn palette(ui: &egui::Ui) -> Palette {
     Palette::for_theme(ui.visuals().dark_mode)
@@ -255,7 +229,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         rect,
         fill: pal.background,
     });
-    let Some(derived) = app.derived.as_ref() else {
+    let Some(derived) = app.editor.derived().as_ref() else {
         scene.push(Prim::Text {
             pos: rect.center(),
             anchor: Align2::CENTER_CENTER,
@@ -268,7 +242,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         app.canvas_scene = scene;
         return;
     };
-    let [dx, dy] = app.doc.view_dims;
+    let [dx, dy] = app.editor.doc().view_dims;
     let f = derived.demo.positions();
     let m = f.ncols();
     let world = |c: usize| [f[(dx, c)], f[(dy, c)]];
@@ -316,7 +290,13 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
 
     let view = app.canvas.clone();
-    grid_scene(&mut scene, &view, &pal, &app.doc.demo.dims, [dx, dy]);
+    grid_scene(
+        &mut scene,
+        &view,
+        &pal,
+        &app.editor.doc().demo.dims,
+        [dx, dy],
+    );
 
     // Raw samples, decimated for drawing.
     let stride = m.div_ceil(MAX_DRAWN_SAMPLES).max(1);
@@ -387,7 +367,6 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
     // Handles (later interactions win hit-testing over the background). In draw mode they are
     // shown but not grabbed: every press on the canvas starts a stroke.
-    let fitted_rows = derived.fitted_rows();
     let current_rows = derived.points_rows();
     let inner = rect.shrink(HANDLE_RADIUS + 2.0);
     let visible: Vec<bool> = pts_screen
@@ -505,7 +484,6 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             app.canvas.drag = Some(Drag {
                 index: i,
                 base: current_rows.clone(),
-                fitted: fitted_rows.clone(),
                 grab: [pts_world[i][0] - pw[0], pts_world[i][1] - pw[1]],
             });
             app.canvas.selected = Some(i);
@@ -520,7 +498,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             let mut to = drag.base[i].clone();
             to[dx] = target[0];
             to[dy] = target[1];
-            let cmd = drag_command(i, &drag.base, &drag.fitted, to);
+            let cmd = Command::DragPoint { index: i, to };
             command = Some((cmd, !r.drag_started()));
         }
         if r.drag_stopped() {
@@ -530,7 +508,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     scene.prims.extend(labels);
 
     if app.draw_mode {
-        let dims = &app.doc.demo.dims;
+        let dims = &app.editor.doc().demo.dims;
         let names = if dx == dy {
             ["x".to_string(), "y".to_string()]
         } else {

@@ -67,7 +67,7 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 app.redo();
             }
             if ui
-                .add_enabled(app.doc.points.is_some(), egui::Button::new("Reset edits"))
+                .add_enabled(app.editor.doc().points.is_some(), egui::Button::new("Reset edits"))
                 .on_hover_text("Put every VAP back where the fit placed it")
                 .clicked()
             {
@@ -189,7 +189,7 @@ pub fn gallery_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                             ui.with_layout(
                                 egui::Layout::right_to_left(egui::Align::Center),
                                 |ui| {
-                                    let current = app.doc.demo.name == example.name;
+                                    let current = app.editor.doc().demo.name == example.name;
                                     if ui
                                         .add(egui::Button::new("Open").selected(current))
                                         .on_hover_text(format!(
@@ -302,7 +302,7 @@ pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     );
                 }
             }
-            if let Some(d) = &app.derived {
+            if let Some(d) = &app.editor.derived() {
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                     ui.weak(format!(
                         "fit {:.1} ms · decode {:.2} ms",
@@ -334,12 +334,15 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.heading("Demonstration").on_hover_text(
         "The recorded movement being encoded: a file, a gallery example or a stroke you drew",
     );
-    ui.label(RichText::new(&app.doc.demo.name).strong());
+    ui.label(RichText::new(&app.editor.doc().demo.name).strong());
     ui.label(format!(
         "{} samples × {} dims, {:.2} s",
-        app.doc.demo.t.len(),
-        app.doc.dim_count(),
-        app.derived.as_ref().map_or(0.0, |d| d.demo.duration_secs())
+        app.editor.doc().demo.t.len(),
+        app.editor.doc().dim_count(),
+        app.editor
+            .derived()
+            .as_ref()
+            .map_or(0.0, |d| d.demo.duration_secs())
     ));
     let mut pick = None;
     if let Some(choice) = &app.choice {
@@ -401,10 +404,10 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     if let Some(sel) = jig {
         app.choose_jigsaws(sel);
     }
-    let d = app.doc.dim_count();
+    let d = app.editor.doc().dim_count();
     if d > 2 {
-        let mut dims = app.doc.view_dims;
-        let names = app.doc.demo.dims.clone();
+        let mut dims = app.editor.doc().view_dims;
+        let names = app.editor.doc().demo.dims.clone();
         for (axis, label) in [(0, "x axis"), (1, "y axis")] {
             egui::ComboBox::from_label(label)
                 .selected_text(names[dims[axis]].clone())
@@ -416,7 +419,7 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 .response
                 .on_hover_text("Which dimension the canvas shows across (x) or up (y); the encoding uses all of them");
         }
-        if dims != app.doc.view_dims {
+        if dims != app.editor.doc().view_dims {
             app.run(Command::SetViewDims(dims), false);
             app.canvas.fit_requested = true;
         }
@@ -426,7 +429,7 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.heading("Encoding")
         .on_hover_text("How the movement is turned into points: the basis, how many points (n) and how local each one is (δ)");
-    let mut family = app.doc.family;
+    let mut family = app.editor.doc().family;
     ui.horizontal(|ui| {
         ui.label("basis").on_hover_text("The family of blending curves that turns points into a movement");
         ui.selectable_value(&mut family, Family::NBernstein, Family::NBernstein.label())
@@ -434,24 +437,24 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ui.selectable_value(&mut family, Family::Bernstein, Family::Bernstein.label())
             .on_hover_text("Plain Bernstein, a Bézier curve: every point pulls on the whole movement, so as n grows the inner points fly far away.");
     });
-    if family != app.doc.family {
+    if family != app.editor.doc().family {
         app.run(Command::SetFamily(family), false);
     }
 
-    let mut order = app.doc.order;
-    let max = app.doc.max_order();
+    let mut order = app.editor.doc().order;
+    let max = app.editor.doc().max_order();
     let r = ui
         .add(egui::Slider::new(&mut order, 1..=max).text("order n"))
         .on_hover_text("How many points encode the movement: n + 1 of them, the source, n − 1 VAPs and the sink. More points follow the movement more closely but each one matters less.");
-    if order != app.doc.order {
+    if order != app.editor.doc().order {
         app.run(Command::SetOrder(order), r.dragged());
     }
     if r.drag_stopped() {
         app.end_gesture();
     }
 
-    if has_delta(app.doc.family) {
-        let mut delta = app.doc.delta;
+    if has_delta(app.editor.doc().family) {
+        let mut delta = app.editor.doc().delta;
         ui.horizontal(|ui| {
             let r = ui
                 .add(
@@ -463,7 +466,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                         .custom_formatter(|v, _| short_num(v)),
                 )
                 .on_hover_text("How local each VAP's pull is. Small δ: every VAP bends the whole curve a little (like Bernstein). Large δ: each VAP bends only the part of the movement passing near it. Technically δ = 1/σ² of Gaussian weights in time.");
-            if (delta - app.doc.delta).abs() > 0.0 {
+            if (delta - app.editor.doc().delta).abs() > 0.0 {
                 app.run(Command::SetDelta(delta), r.dragged());
             }
             if r.drag_stopped() {
@@ -471,7 +474,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
         });
         ui.horizontal(|ui| {
-            let auto = app.doc.delta_auto;
+            let auto = app.editor.doc().delta_auto;
             if ui
                 .add_enabled(!auto, egui::Button::new("auto δ"))
                 .on_hover_text("Let the editor choose δ: it tries many values and keeps the one whose curve comes closest to the movement")
@@ -489,7 +492,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
     fit_ui(app, ui);
 
-    let mut endpoints = app.doc.endpoints;
+    let mut endpoints = app.editor.doc().endpoints;
     ui.horizontal(|ui| {
         ui.label("endpoints")
             .on_hover_text("How the source and sink are found");
@@ -500,7 +503,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ui.selectable_value(&mut endpoints, Endpoints::Paper, "paper")
             .on_hover_text("As in the paper: fit all points at once, then move source and sink onto the first and last samples");
     });
-    if endpoints != app.doc.endpoints {
+    if endpoints != app.editor.doc().endpoints {
         app.run(Command::SetEndpoints(endpoints), false);
     }
 }
@@ -510,7 +513,7 @@ const REACH_HELP: &str = "How far the VAP farthest from the movement is from it,
 
 /// The near / free switch, the near fit's reach limit and the reach of the points shown.
 fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let mut fit = app.doc.fit;
+    let mut fit = app.editor.doc().fit;
     ui.horizontal(|ui| {
         ui.label("fit").on_hover_text("How the VAPs are placed");
         ui.selectable_value(&mut fit, Fit::Near, "near")
@@ -518,11 +521,11 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ui.selectable_value(&mut fit, Fit::Free, "free")
             .on_hover_text("The paper's fit: the smallest error, wherever that puts the VAPs (at large n some fly far off the movement).");
     });
-    if fit != app.doc.fit {
+    if fit != app.editor.doc().fit {
         app.run(Command::SetFit(fit), false);
     }
-    if app.doc.fit == Fit::Near {
-        let mut limit = app.doc.reach;
+    if app.editor.doc().fit == Fit::Near {
+        let mut limit = app.editor.doc().reach;
         let r = ui
             .add(
                 egui::Slider::new(&mut limit, 0.0..=0.5)
@@ -531,14 +534,14 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     .custom_formatter(|v, _| short_num(v)),
             )
             .on_hover_text("The farthest a VAP may be from the movement, as a fraction of its size. Smaller: handles closer to the curve, a larger error.");
-        if (limit - app.doc.reach).abs() > 0.0 {
+        if (limit - app.editor.doc().reach).abs() > 0.0 {
             app.run(Command::SetReach(limit), r.dragged());
         }
         if r.drag_stopped() {
             app.end_gesture();
         }
     }
-    if let Some(d) = &app.derived {
+    if let Some(d) = &app.editor.derived() {
         ui.horizontal(|ui| {
             ui.label("VAP reach").on_hover_text(REACH_HELP);
             ui.monospace(if d.reach.is_finite() {
@@ -547,8 +550,8 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 "infinite".into()
             })
             .on_hover_text(REACH_HELP);
-            if app.doc.fit == Fit::Near {
-                ui.weak(format!("limit {}", short_num(app.doc.reach)));
+            if app.editor.doc().fit == Fit::Near {
+                ui.weak(format!("limit {}", short_num(app.editor.doc().reach)));
             }
         });
     }
@@ -558,7 +561,7 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.heading("Error").on_hover_text(
         "How far the encoding is from the movement, and how well the points can steer it",
     );
-    let Some(d) = &app.derived else {
+    let Some(d) = &app.editor.derived() else {
         return;
     };
     egui::Grid::new("errors").num_columns(2).show(ui, |ui| {
@@ -587,10 +590,10 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
         ui.end_row();
     });
-    if app.doc.points.is_some() {
+    if app.editor.doc().points.is_some() {
         ui.weak(format!("fitted: l2 {}", short_num(d.fitted_error.l2)));
     }
-    if let Some(c) = &app.doc.clone {
+    if let Some(c) = &app.editor.doc().clone {
         ui.label(format!("clone: cosine loss {}", short_num(c.loss)))
             .on_hover_text("How much the clone bent the movement's shape: 0 when every VAP kept its direction from the source (SPEC §7)");
     }
@@ -616,7 +619,7 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
 /// The basis curves over t, the hovered VAP's highlighted, and the error over time.
 pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let Some(d) = &app.derived else {
+    let Some(d) = &app.editor.derived() else {
         return;
     };
     let highlight = app.canvas.hovered.or(app.canvas.selected);

@@ -220,7 +220,7 @@ impl WebHandle {
         self.with_app(|a| {
             serde_json::to_string(&serde_json::json!({
                 "frames": a.timings,
-                "fit_ms": a.derived.as_ref().map(|d| d.fit_ms),
+                "fit_ms": a.derived().as_ref().map(|d| d.fit_ms),
             }))
             .unwrap_or_default()
         })
@@ -287,7 +287,7 @@ impl WebHandle {
     /// Number of samples of the current demonstration.
     #[wasm_bindgen(js_name = demoLength)]
     pub fn demo_length(&self) -> usize {
-        self.with_app(|a| a.doc.demo.t.len()).unwrap_or(0)
+        self.with_app(|a| a.doc().demo.t.len()).unwrap_or(0)
     }
 
     /// Turns draw mode on or off.
@@ -530,7 +530,7 @@ impl WebHandle {
     /// `{"nbernstein": {l2, rmse, max} | {"error"}, "bernstein": …, "dmp": …, "weights"}`.
     #[wasm_bindgen]
     pub fn compare(&self) -> String {
-        self.with_app(|a| match crate::analysis::compare::compute_fits(&a.doc) {
+        self.with_app(|a| match crate::analysis::compare::compute_fits(&a.doc()) {
             Ok(f) => {
                 let e = |k: usize| match &f.fits[k].error {
                     Ok(e) => serde_json::json!({ "l2": e.l2, "rmse": e.rmse, "max": e.max }),

@@ -139,18 +139,18 @@ pub fn now_secs() -> f64 {
 
 impl Derived {
     /// Brings `cache` up to date with `doc`. Returns the automatic δ when a search ran, so the
-    /// caller can record it in the document.
+    /// caller can record it in the document. On an error `cache` is left as it was.
     pub fn update(cache: &mut Option<Self>, doc: &Document) -> Result<Option<Real>, String> {
         let key = FitKey::of(doc);
-        let mut found = None;
-        if cache.as_ref().is_none_or(|c| c.key != key) {
-            let fresh = Self::fit(key, doc)?;
-            found = fresh.auto_delta;
-            *cache = Some(fresh);
-        }
-        if let Some(c) = cache.as_mut() {
+        if let Some(c) = cache.as_mut().filter(|c| c.key == key) {
+            // Fails before it changes anything.
             c.refresh_points(doc)?;
+            return Ok(None);
         }
+        let mut fresh = Self::fit(key, doc)?;
+        fresh.refresh_points(doc)?;
+        let found = fresh.auto_delta;
+        *cache = Some(fresh);
         Ok(found)
     }
 

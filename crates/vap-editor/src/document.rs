@@ -154,10 +154,8 @@ pub enum Command {
     SetOrder(usize),
     /// Set δ by hand (turns automatic δ off).
     SetDelta(f64),
-    /// Follow the automatic δ; the app fills in the value it found.
+    /// Follow the automatic δ (the editor records the δ the search finds).
     SetDeltaAuto,
-    /// Record the δ the automatic search found (not an edit of its own).
-    AutoDeltaFound(f64),
     /// Pinned or paper endpoints.
     SetEndpoints(Endpoints),
     /// Near or free fit.
@@ -166,24 +164,10 @@ pub enum Command {
     SetReach(f64),
     /// Which dims to show.
     SetViewDims([usize; 2]),
-    /// Move point `index` (1 … n−1: a VAP) to `to` (d values). `base` are the current points.
-    MoveVap {
-        base: Vec<Vec<f64>>,
-        index: usize,
-        to: Vec<f64>,
-    },
-    /// Clone to a new sink, starting from `base` (the points when the drag began).
-    CloneTo {
-        base: Vec<Vec<f64>>,
-        fitted_sink: Vec<f64>,
-        fitted: Vec<Vec<f64>>,
-        new_sink: Vec<f64>,
-    },
-    /// Move the source, and everything with it (SPEC §7 source shift).
-    ShiftSource {
-        base: Vec<Vec<f64>>,
-        new_source: Vec<f64>,
-    },
+    /// Drag point `index` to `to` (d values): a VAP moves alone, the source shifts everything
+    /// with it, the sink clones the movement (the shape-keeping clone). The points the gesture
+    /// started from are the editor's business ([`crate::editor::Editor`]), not the command's.
+    DragPoint { index: usize, to: Vec<f64> },
     /// Back to the fitted points.
     ResetEdits,
 }
@@ -195,17 +179,20 @@ impl Command {
             (Self::SetDelta(_), Self::SetDelta(_))
             | (Self::SetOrder(_), Self::SetOrder(_))
             | (Self::SetReach(_), Self::SetReach(_)) => true,
-            (Self::MoveVap { index: a, .. }, Self::MoveVap { index: b, .. }) => a == b,
-            (Self::CloneTo { .. }, Self::CloneTo { .. })
-            | (Self::ShiftSource { .. }, Self::ShiftSource { .. }) => true,
+            (Self::DragPoint { index: a, .. }, Self::DragPoint { index: b, .. }) => a == b,
             _ => false,
         }
     }
+}
 
-    /// Whether the command is recorded in the undo history.
-    pub fn is_undoable(&self) -> bool {
-        !matches!(self, Self::AutoDeltaFound(_))
-    }
+/// What a drag starts from: the points when the gesture began and the fitted points (the
+/// clone's reference for its loss and its original sink).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DragBase {
+    /// The points when the drag began (n + 1 rows of d).
+    pub base: Vec<Vec<f64>>,
+    /// The fitted points (n + 1 rows of d).
+    pub fitted: Vec<Vec<f64>>,
 }
 
 impl Document {
@@ -246,9 +233,16 @@ impl Document {
             .clamp(1, MAX_EDITOR_ORDER)
     }
 
-    /// Applies a command. Returns an error message (and leaves the document unchanged) if the
-    /// command does not fit the document.
+    /// Applies a command that needs no fit ([`Command::DragPoint`] does: see
+    /// [`Self::apply_drag`]). Returns an error message (and leaves the document unchanged) if
+    /// the command does not fit the document.
     pub fn apply(&mut self, command: Command) -> Result<(), String> {
+        self.apply_drag(command, None)
+    }
+
+    /// Applies a command; a [`Command::DragPoint`] starts from `drag`. Returns an error message
+    /// (and leaves the document unchanged) if the command does not fit the document.
+    pub fn apply_drag(&mut self, command: Command, drag: Option<&DragBase>) -> Result<(), String> {
         match command {
             Command::LoadDemo(demo) => {
                 demo.to_demo()?;
@@ -294,11 +288,6 @@ impl Document {
                 self.delta_auto = true;
                 self.clear_edits();
             }
-            Command::AutoDeltaFound(delta) => {
-                if delta.is_finite() && delta > 0.0 {
-                    self.delta = delta;
-                }
-            }
             Command::SetEndpoints(endpoints) => {
                 self.endpoints = endpoints;
                 self.clear_edits();
@@ -322,56 +311,56 @@ impl Document {
                 }
                 self.view_dims = dims;
             }
-            Command::MoveVap { base, index, to } => {
-                let n = self.order;
-                self.check_shape(&base)?;
-                if index == 0 || index >= n || to.len() != self.dim_count() {
-                    return Err(format!("cannot move point {index} of {}", n + 1));
-                }
-                if !to.iter().all(|v| v.is_finite()) {
-                    return Err("a point must have finite coordinates".into());
-                }
-                let mut points = base;
-                points[index] = to;
-                self.points = Some(points);
-            }
-            Command::CloneTo {
-                base,
-                fitted_sink,
-                fitted,
-                new_sink,
-            } => {
-                self.check_shape(&base)?;
-                self.check_shape(&fitted)?;
-                let cloned = clone_to_sink_in(
-                    &to_matrix(&base),
-                    &new_sink,
-                    CloneMethod::Shape,
-                    Some(self.demo.extent()),
-                )
-                .map_err(|e| e.to_string())?;
-                let original_sink = self
-                    .clone
-                    .as_ref()
-                    .map_or(fitted_sink, |c| c.original_sink.clone());
-                let loss = total_cosine_loss(&to_matrix(&fitted), &cloned.points);
-                self.points = Some(from_matrix(&cloned.points));
-                self.clone = Some(CloneState {
-                    method: CloneMethod::Shape,
-                    original_sink,
-                    loss,
-                });
-            }
-            Command::ShiftSource { base, new_source } => {
-                self.check_shape(&base)?;
-                let shifted =
-                    shift_source(&to_matrix(&base), &new_source).map_err(|e| e.to_string())?;
-                if !shifted.iter().all(|v| v.is_finite()) {
-                    return Err("the shifted points are not finite".into());
-                }
-                self.points = Some(from_matrix(&shifted));
+            Command::DragPoint { index, to } => {
+                let drag = drag.ok_or("a drag needs the points it starts from")?;
+                self.drag(drag, index, to)?;
             }
             Command::ResetEdits => self.clear_edits(),
+        }
+        Ok(())
+    }
+
+    /// Point `index` of `drag.base` to `to`: a VAP alone, the source with everything, the sink
+    /// by cloning.
+    fn drag(&mut self, drag: &DragBase, index: usize, to: Vec<f64>) -> Result<(), String> {
+        let n = self.order;
+        self.check_shape(&drag.base)?;
+        self.check_shape(&drag.fitted)?;
+        if index > n || to.len() != self.dim_count() {
+            return Err(format!("cannot move point {index} of {}", n + 1));
+        }
+        if !to.iter().all(|v| v.is_finite()) {
+            return Err("a point must have finite coordinates".into());
+        }
+        if index == 0 {
+            let shifted = shift_source(&to_matrix(&drag.base), &to).map_err(|e| e.to_string())?;
+            if !shifted.iter().all(|v| v.is_finite()) {
+                return Err("the shifted points are not finite".into());
+            }
+            self.points = Some(from_matrix(&shifted));
+        } else if index == n {
+            let cloned = clone_to_sink_in(
+                &to_matrix(&drag.base),
+                &to,
+                CloneMethod::Shape,
+                Some(self.demo.extent()),
+            )
+            .map_err(|e| e.to_string())?;
+            let original_sink = self
+                .clone
+                .as_ref()
+                .map_or_else(|| drag.fitted[n].clone(), |c| c.original_sink.clone());
+            let loss = total_cosine_loss(&to_matrix(&drag.fitted), &cloned.points);
+            self.points = Some(from_matrix(&cloned.points));
+            self.clone = Some(CloneState {
+                method: CloneMethod::Shape,
+                original_sink,
+                loss,
+            });
+        } else {
+            let mut points = drag.base.clone();
+            points[index] = to;
+            self.points = Some(points);
         }
         Ok(())
     }

@@ -6,6 +6,8 @@
 //!
 //! - [`document`]: the serde [`document::Document`] (what autosave stores and undo snapshots)
 //!   and the [`document::Command`]s that change it;
+//! - [`editor`]: the [`Editor`] — document, fit and undo history, changed only by
+//!   [`Editor::apply`];
 //! - [`derived`]: the encoding and curves computed from it by vap-core, cached;
 //! - [`gallery`]: the bundled examples and what to try with each;
 //! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
@@ -16,6 +18,7 @@
 pub mod autosave;
 pub mod derived;
 pub mod document;
+pub mod editor;
 pub mod export;
 pub mod fingerprint;
 pub mod gallery;
@@ -23,3 +26,4 @@ pub mod share;
 
 pub use derived::{Derived, set_clock};
 pub use document::{Command, Document};
+pub use editor::{Editor, EditorError};

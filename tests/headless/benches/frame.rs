@@ -65,7 +65,7 @@ fn drag_bench(
     app.run(Command::SetDelta(delta), false);
     app.run(Command::SetOrder(order), false);
     setup(&mut app);
-    assert_eq!(app.doc.demo.t.len(), m);
+    assert_eq!(app.doc().demo.t.len(), m);
     let mut time = 0.0;
     let mut frame = |app: &mut VapApp, events: Vec<Event>| {
         time += 1.0 / 60.0;
@@ -108,7 +108,7 @@ fn drag_bench(
             frame(&mut app, vec![Event::PointerMoved(start + wiggle)])
         });
     });
-    assert!(app.doc.points.is_some(), "the bench must actually drag");
+    assert!(app.doc().points.is_some(), "the bench must actually drag");
 }
 
 fn benches(c: &mut Criterion) {

@@ -51,21 +51,21 @@ fn compare_reports_the_errors_vap_core_computes() {
     assert!(h.state().analysis.open.compare);
     let frames = run_until(&mut h, 400, |a| a.analysis.compare.is_complete());
     let app = h.state();
-    let demo = app.doc.demo.to_demo().unwrap();
+    let demo = app.doc().demo.to_demo().unwrap();
     let (t, f) = (demo.t_norm(), demo.positions());
-    let n = app.doc.order;
+    let n = app.doc().order;
     let mut enc = Encoder::new();
     let nb = enc
         .encode(
-            &Basis::nbernstein(n, app.doc.delta).unwrap(),
-            app.doc.endpoints,
+            &Basis::nbernstein(n, app.doc().delta).unwrap(),
+            app.doc().endpoints,
             &t,
             f,
         )
         .unwrap()
         .error();
     let b = enc
-        .encode(&Basis::bernstein(n).unwrap(), app.doc.endpoints, &t, f)
+        .encode(&Basis::bernstein(n).unwrap(), app.doc().endpoints, &t, f)
         .unwrap()
         .error();
     let dmp = Dmp::fit(&demo, &DmpParams::new(n + 1))
@@ -78,10 +78,10 @@ fn compare_reports_the_errors_vap_core_computes() {
     assert_eq!(fits.fits[2].error.as_ref().unwrap(), &dmp);
     assert_eq!(fits.weights, n + 1);
     // The shown N-Bernstein fit is the editor's own (automatic δ).
-    assert_eq!(nb, app.derived.as_ref().unwrap().fitted_error);
+    assert_eq!(nb, app.derived().as_ref().unwrap().fitted_error);
     // The δ curve's automatic marker is the editor's δ*, and the curve's minimum is no lower.
     let curve = app.analysis.compare.delta_curve.as_ref().unwrap();
-    assert_eq!(curve.auto, Some(app.doc.delta));
+    assert_eq!(curve.auto, Some(app.doc().delta));
     let min = curve
         .points
         .iter()
@@ -113,16 +113,16 @@ fn compare_reports_the_errors_vap_core_computes() {
     h.drop_at(at);
     h.run_ok();
     let app = h.state();
-    assert!(!app.doc.delta_auto, "a click on the curve sets δ by hand");
+    assert!(!app.doc().delta_auto, "a click on the curve sets δ by hand");
     let want = 10f64.powf(-2.0 + 0.25 * 7.0);
     assert!(
-        (app.doc.delta.log10() - want.log10()).abs() < 0.3,
+        (app.doc().delta.log10() - want.log10()).abs() < 0.3,
         "δ {} vs about {want}",
-        app.doc.delta
+        app.doc().delta
     );
     assert_eq!(
-        app.derived.as_ref().unwrap().basis.kind().delta(),
-        Some(app.doc.delta)
+        app.derived().as_ref().unwrap().basis.kind().delta(),
+        Some(app.doc().delta)
     );
 }
 
@@ -136,12 +136,12 @@ fn curvature_window_and_colour_toggle() {
     let app = h.state();
     assert!(app.analysis.colour_by_kappa);
     let st = &app.analysis.curvature;
-    let d = app.derived.as_ref().unwrap();
+    let d = app.derived().as_ref().unwrap();
     let enc = st.encoded.as_ref().unwrap();
     assert_eq!(enc.len(), d.grid.len());
     let direct = vap_core::Encoding::from_points(
         d.basis.clone(),
-        app.doc.endpoints,
+        app.doc().endpoints,
         d.points.clone(),
         Default::default(),
     )
@@ -246,7 +246,7 @@ fn optimising_with_a_fixed_budget_reports_what_vap_core_computes() {
     h.get_by_label("max κ");
     h.get_by_label("L_Recons");
     // Open in the editor: the document now holds the optimum; undo restores the example.
-    let before = h.state().doc.clone();
+    let before = h.state().doc().clone();
     h.get_by_label("Open in editor").click();
     h.run_ok();
     let app = h.state();
@@ -255,14 +255,14 @@ fn optimising_with_a_fixed_budget_reports_what_vap_core_computes() {
         "{:?}",
         app.status
     );
-    let points = app.derived.as_ref().unwrap().points.clone();
+    let points = app.derived().as_ref().unwrap().points.clone();
     assert_eq!(&points, direct.encoding.points());
-    assert!(app.doc.demo.name.starts_with("optimised set"));
+    assert!(app.doc().demo.name.starts_with("optimised set"));
     let json = app.export_json().unwrap();
     let vd = vap_io::read_document("opt.json", json.as_bytes()).unwrap();
     assert_eq!(vd.points.len(), 13);
     h.state_mut().undo();
-    assert_eq!(h.state().doc, before);
+    assert_eq!(*h.state().doc(), before);
 }
 
 #[test]
@@ -390,16 +390,16 @@ fn small_multiples_switch_the_canvas_dims() {
     h.state_mut().open_bytes(name, text.as_bytes()).unwrap();
     h.state_mut().analysis.open.dims = true;
     h.run_ok();
-    assert_eq!(h.state().doc.view_dims, [0, 1]);
+    assert_eq!(h.state().doc().view_dims, [0, 1]);
     assert_eq!(h.state().analysis.dims.raw.len(), 3);
     // The third row's "y" button.
     h.get_all_by_label("to y").nth(2).unwrap().click();
     h.run_ok();
-    assert_eq!(h.state().doc.view_dims, [0, 2]);
-    assert_eq!(h.state().handles_on_screen.len(), h.state().doc.order + 1);
+    assert_eq!(h.state().doc().view_dims, [0, 2]);
+    assert_eq!(h.state().handles_on_screen.len(), h.state().doc().order + 1);
     h.get_all_by_label("to x").nth(1).unwrap().click();
     h.run_ok();
-    assert_eq!(h.state().doc.view_dims, [1, 2]);
+    assert_eq!(h.state().doc().view_dims, [1, 2]);
 }
 
 /// Frame times with every analysis window open and the optimisation running on a LASA-size
@@ -463,7 +463,7 @@ fn the_3d_view_drags_a_vap_in_the_view_plane_and_orbits() {
     h.state_mut().analysis.open.orbit = true;
     h.run_ok();
     h.get_by_label("Reset view");
-    let n = h.state().doc.order;
+    let n = h.state().doc().order;
     let handles = h.state().analysis.orbit.handles_on_screen.clone();
     assert_eq!(handles.len(), n + 1);
     // A VAP drawn inside the view, clear of every other handle.

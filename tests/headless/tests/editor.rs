@@ -31,7 +31,7 @@ fn handle(h: &Harness<'_, VapApp>, index: usize) -> Pos2 {
 
 /// The inner handle drawn inside the view that is closest to the middle index.
 fn visible_vap_near_middle(h: &Harness<'_, VapApp>) -> usize {
-    let n = h.state().doc.order;
+    let n = h.state().doc().order;
     h.state()
         .handles_on_screen
         .iter()
@@ -46,14 +46,14 @@ fn starts_with_the_bundled_example_encoded() {
     let h = harness(VapApp::with_document(None));
     let app = h.state();
     assert!(
-        app.doc.demo.name.contains("sharp-turn"),
+        app.doc().demo.name.contains("sharp-turn"),
         "{}",
-        app.doc.demo.name
+        app.doc().demo.name
     );
-    let d = app.derived.as_ref().unwrap();
+    let d = app.derived().as_ref().unwrap();
     assert!(d.error.rmse.is_finite() && d.error.rmse > 0.0);
-    assert_eq!(app.handles_on_screen.len(), app.doc.order + 1);
-    assert!(app.doc.delta_auto && app.doc.delta > 0.0);
+    assert_eq!(app.handles_on_screen.len(), app.doc().order + 1);
+    assert!(app.doc().delta_auto && app.doc().delta > 0.0);
     // The controls are there, by label.
     h.get_by_label("auto δ");
     h.get_by_label("Export JSON");
@@ -63,7 +63,7 @@ fn starts_with_the_bundled_example_encoded() {
 fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
     let mut h = harness(VapApp::with_document(None));
     let before = current_points(h.state());
-    let n = h.state().doc.order;
+    let n = h.state().doc().order;
     let k = visible_vap_near_middle(&h);
     let from = handle(&h, k);
     let delta = Vec2::new(40.0, -25.0);
@@ -71,7 +71,7 @@ fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
     let app = h.state();
     let after = current_points(app);
     let scale = app.canvas.scale;
-    let [dx, dy] = app.doc.view_dims;
+    let [dx, dy] = app.doc().view_dims;
     let want_x = before[k][dx] + f64::from(delta.x) / scale;
     let want_y = before[k][dy] - f64::from(delta.y) / scale;
     assert!(
@@ -88,8 +88,8 @@ fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
         assert_eq!(after[i], before[i], "point {i} moved");
     }
     // The curve moved by Δ·a_k(t): the decoded curve changed, the error readout too.
-    assert!(app.doc.points.is_some());
-    let d = app.derived.as_ref().unwrap();
+    assert!(app.doc().points.is_some());
+    let d = app.derived().as_ref().unwrap();
     assert!(
         d.error.l2 > d.fitted_error.l2,
         "an edit away from the fit must raise the error"
@@ -99,7 +99,7 @@ fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
     h.run();
     assert_eq!(
-        h.state().doc.points,
+        h.state().doc().points,
         None,
         "undo restores the fitted points"
     );
@@ -117,7 +117,7 @@ fn dragging_a_vap_moves_exactly_that_vap_by_the_dragged_amount() {
 fn dragging_the_sink_clones_the_trajectory() {
     let mut h = harness(VapApp::with_document(None));
     let before = current_points(h.state());
-    let n = h.state().doc.order;
+    let n = h.state().doc().order;
     let from = handle(&h, n);
     // Away from the source: the shape-keeping clone of an open movement is a similarity.
     let source = handle(&h, 0);
@@ -125,12 +125,12 @@ fn dragging_the_sink_clones_the_trajectory() {
     drag(&mut h, from, from + away);
     let app = h.state();
     let after = current_points(app);
-    let clone = app.doc.clone.as_ref().expect("a clone");
+    let clone = app.doc().clone.as_ref().expect("a clone");
     assert_eq!(clone.method, vap_core::clone::CloneMethod::Shape);
     assert_eq!(after[0], before[0], "the clone starts at σ");
     assert_eq!(clone.original_sink, before[n]);
     // The decoded clone ends exactly at the new sink.
-    let d = app.derived.as_ref().unwrap();
+    let d = app.derived().as_ref().unwrap();
     let last = d.curve.ncols() - 1;
     for (c, &v) in after[n].iter().enumerate() {
         assert_eq!(d.curve[(c, last)], v);
@@ -160,55 +160,55 @@ fn dragging_the_sink_clones_the_trajectory() {
 #[test]
 fn order_and_delta_change_through_the_widgets() {
     let mut h = harness(VapApp::with_document(None));
-    let n0 = h.state().doc.order;
+    let n0 = h.state().doc().order;
     // The order slider: focus it and step with the keyboard.
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "order n")
         .focus();
     h.run();
     h.key_press(egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().doc.order, n0 + 1);
+    assert_eq!(h.state().doc().order, n0 + 1);
     assert_eq!(h.state().handles_on_screen.len(), n0 + 2);
     // Bernstein, then back to N-Bernstein with the automatic δ.
     h.get_by_label("Bernstein").click();
     h.run();
-    assert_eq!(h.state().doc.family, vap_app::document::Family::Bernstein);
+    assert_eq!(h.state().doc().family, vap_app::document::Family::Bernstein);
     h.get_by_label("N-Bernstein").click();
     h.run();
     // The δ slider: a keyboard step sets δ by hand.
-    let auto_delta = h.state().doc.delta;
+    let auto_delta = h.state().doc().delta;
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "δ")
         .focus();
     h.run();
     h.key_press(egui::Key::ArrowLeft);
     h.run();
     assert!(
-        !h.state().doc.delta_auto,
+        !h.state().doc().delta_auto,
         "moving the δ slider sets δ by hand"
     );
     assert!(
-        h.state().doc.delta < auto_delta,
+        h.state().doc().delta < auto_delta,
         "{} vs {auto_delta}",
-        h.state().doc.delta
+        h.state().doc().delta
     );
     assert_eq!(
-        h.state().derived.as_ref().unwrap().basis.kind().delta(),
-        Some(h.state().doc.delta),
+        h.state().derived().as_ref().unwrap().basis.kind().delta(),
+        Some(h.state().doc().delta),
         "the encoding follows the slider"
     );
     h.get_by_label("auto δ").click();
     h.run();
     let app = h.state();
-    assert!(app.doc.delta_auto);
+    assert!(app.doc().delta_auto);
     // The δ the (near) search chose is the one recorded.
-    let found = app.derived.as_ref().unwrap().auto_delta.unwrap();
-    assert_eq!(app.doc.delta, found);
+    let found = app.derived().as_ref().unwrap().auto_delta.unwrap();
+    assert_eq!(app.doc().delta, found);
 }
 
 #[test]
 fn export_and_reimport_restore_the_same_state() {
     let mut h = harness(VapApp::with_document(None));
-    let n = h.state().doc.order;
+    let n = h.state().doc().order;
     let from = handle(&h, visible_vap_near_middle(&h));
     drag(&mut h, from, from + Vec2::new(15.0, 10.0));
     let sink = handle(&h, n);
@@ -217,7 +217,7 @@ fn export_and_reimport_restore_the_same_state() {
     let doc = vap_io::read_document("export.json", json.as_bytes()).unwrap();
     assert_eq!(doc.points.len(), n + 1);
     assert!(doc.clone.is_some());
-    let saved = h.state().doc.clone();
+    let saved = h.state().doc().clone();
     // Load something else, then the export back.
     h.state_mut().run(Command::SetOrder(5), false);
     h.run();
@@ -226,7 +226,7 @@ fn export_and_reimport_restore_the_same_state() {
         .unwrap();
     h.run();
     assert_eq!(
-        h.state().doc,
+        *h.state().doc(),
         saved,
         "re-import must restore the exact document"
     );
@@ -240,7 +240,7 @@ fn export_and_reimport_restore_the_same_state() {
 #[test]
 fn a_bad_file_shows_the_error_and_keeps_the_document() {
     let mut h = harness(VapApp::with_document(None));
-    let saved = h.state().doc.clone();
+    let saved = h.state().doc().clone();
     let err = h
         .state_mut()
         .open_bytes("broken.csv", b"t,x,y\n0,1,2\n0.1,abc,3\n")
@@ -250,7 +250,7 @@ fn a_bad_file_shows_the_error_and_keeps_the_document() {
         "{err}"
     );
     h.run();
-    assert_eq!(h.state().doc, saved);
+    assert_eq!(*h.state().doc(), saved);
     let status = h.state().status.clone().unwrap();
     assert!(status.is_error && status.text.contains("broken.csv"));
     h.get_by_label_contains("broken.csv");
@@ -262,12 +262,12 @@ fn three_dimensional_data_shows_a_chosen_pair() {
     let (name, text) = vap_app::app::EXAMPLES[3];
     h.state_mut().open_bytes(name, text.as_bytes()).unwrap();
     h.run();
-    assert_eq!(h.state().doc.dim_count(), 3);
+    assert_eq!(h.state().doc().dim_count(), 3);
     h.state_mut().run(Command::SetViewDims([0, 2]), false);
     h.run();
     let app = h.state();
-    assert_eq!(app.doc.view_dims, [0, 2]);
-    assert_eq!(app.handles_on_screen.len(), app.doc.order + 1);
+    assert_eq!(app.doc().view_dims, [0, 2]);
+    assert_eq!(app.handles_on_screen.len(), app.doc().order + 1);
 }
 
 /// One small rendered snapshot of the main view (wgpu on lavapipe where there is no GPU).

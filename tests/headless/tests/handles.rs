@@ -33,25 +33,25 @@ fn off_view(app: &VapApp) -> Vec<usize> {
 
 fn assert_all_in_view(h: &Harness<'_, VapApp>, what: &str) {
     let app = h.state();
-    assert_eq!(app.doc.fit, Fit::Near, "{what}: the editor's default fit");
-    assert_eq!(app.handles_on_screen.len(), app.doc.order + 1, "{what}");
+    assert_eq!(app.doc().fit, Fit::Near, "{what}: the editor's default fit");
+    assert_eq!(app.handles_on_screen.len(), app.doc().order + 1, "{what}");
     let rect = app.canvas.rect;
     for s in &app.handles_on_screen {
         assert!(
             s.visible && rect.contains(pos2(s.x, s.y)),
             "{what}: handle {} of {} at ({}, {}) is not inside the canvas {rect:?}",
             s.index,
-            app.doc.order + 1,
+            app.doc().order + 1,
             s.x,
             s.y
         );
     }
-    let d = app.derived.as_ref().unwrap();
+    let d = app.derived().as_ref().unwrap();
     assert!(
-        d.fitted_reach <= app.doc.reach + 1e-12,
+        d.fitted_reach <= app.doc().reach + 1e-12,
         "{what}: reach {} over the limit {}",
         d.fitted_reach,
-        app.doc.reach
+        app.doc().reach
     );
 }
 
@@ -64,7 +64,7 @@ fn every_example_keeps_its_handles_in_view_at_the_default_fit() {
             h.run();
             fit_view(&mut h);
             assert_all_in_view(&h, &format!("{} at n = 12, {size:?}", example.name));
-            let n = h.state().doc.max_order().min(30);
+            let n = h.state().doc().max_order().min(30);
             h.state_mut().apply(Command::SetOrder(n)).unwrap();
             h.run();
             fit_view(&mut h);

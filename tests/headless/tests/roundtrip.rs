@@ -105,12 +105,12 @@ proptest! {
     #[test]
     fn export_then_import_is_bit_exact(doc in document()) {
         let h = harness(VapApp::with_document(Some(doc.clone())));
-        prop_assert_eq!(&h.state().doc, &doc, "the app keeps the document it was given");
+        prop_assert_eq!(h.state().doc(), &doc, "the app keeps the document it was given");
         let json = h.state().export_json().unwrap();
         let mut other = harness(VapApp::with_document(None));
         other.state_mut().open_bytes("export.json", json.as_bytes()).unwrap();
         other.run();
-        prop_assert_eq!(&other.state().doc, &doc, "import restores the exact document");
+        prop_assert_eq!(other.state().doc(), &doc, "import restores the exact document");
         prop_assert_eq!(other.state().export_json().unwrap(), json, "and exports the same bytes");
     }
 }

@@ -78,13 +78,13 @@ fn draw_stroke(h: &mut Harness<'_, VapApp>, moves: usize, dt: f64) -> (Pos2, Pos
 #[test]
 fn drawing_a_stroke_makes_an_encoded_demonstration_with_its_timing() {
     let mut h = harness(app());
-    let before = h.state().doc.clone();
+    let before = h.state().doc().clone();
     h.get_by_label("Draw").click();
     h.run();
     assert!(h.state().draw_mode);
     let (from, to) = draw_stroke(&mut h, 60, 0.02);
     let app = h.state();
-    let demo = &app.doc.demo;
+    let demo = &app.doc().demo;
     assert!(demo.name.starts_with("drawn stroke"), "{}", demo.name);
     // The press, one sample per move, and none extra at the release (it did not move).
     assert_eq!(demo.t.len(), 61, "one sample per frame that moved");
@@ -99,8 +99,8 @@ fn drawing_a_stroke_makes_an_encoded_demonstration_with_its_timing() {
     let last = demo.positions.last().unwrap();
     assert!((last[0] - x1).abs() < step && (last[1] - y1).abs() < step);
     // Encoded at once: n + 1 points, a finite error.
-    let d = app.derived.as_ref().unwrap();
-    assert_eq!(d.points.ncols(), app.doc.order + 1);
+    let d = app.derived().as_ref().unwrap();
+    assert_eq!(d.points.ncols(), app.doc().order + 1);
     assert!(d.error.rmse.is_finite(), "{}", d.error.rmse);
     assert!(
         app.status
@@ -113,7 +113,7 @@ fn drawing_a_stroke_makes_an_encoded_demonstration_with_its_timing() {
     assert_eq!(h.state().history_len().0, 1);
     h.state_mut().undo();
     h.run();
-    assert_eq!(h.state().doc, before);
+    assert_eq!(*h.state().doc(), before);
 }
 
 #[test]
@@ -124,7 +124,7 @@ fn a_hasty_stroke_has_fewer_samples_than_a_careful_one() {
     let mut hasty = harness(app());
     hasty.state_mut().draw_mode = true;
     draw_stroke(&mut hasty, 20, 0.016);
-    let (c, h) = (&careful.state().doc.demo, &hasty.state().doc.demo);
+    let (c, h) = (&careful.state().doc().demo, &hasty.state().doc().demo);
     assert!(c.t.len() > 4 * h.t.len(), "{} vs {}", c.t.len(), h.t.len());
     assert!(c.t.last().unwrap() > &(8.0 * h.t.last().unwrap()));
 }
@@ -132,10 +132,10 @@ fn a_hasty_stroke_has_fewer_samples_than_a_careful_one() {
 #[test]
 fn a_click_in_draw_mode_is_not_a_demonstration() {
     let mut h = harness(app());
-    let before = h.state().doc.clone();
+    let before = h.state().doc().clone();
     h.state_mut().draw_mode = true;
     draw_stroke(&mut h, 3, 0.02);
-    assert_eq!(h.state().doc, before);
+    assert_eq!(*h.state().doc(), before);
     let status = h.state().status.clone().unwrap();
     assert!(
         !status.is_error && status.text.contains("4 samples"),
@@ -161,11 +161,11 @@ fn the_gallery_lists_every_example_and_opens_each() {
         h.get_all_by_label("Open").nth(k).unwrap().click();
         h.run();
         let app = h.state();
-        assert_eq!(app.doc.demo.name, e.name);
-        assert_eq!(*app.doc.demo, vap_app::gallery::demo(e.name).unwrap());
+        assert_eq!(app.doc().demo.name, e.name);
+        assert_eq!(*app.doc().demo, vap_app::gallery::demo(e.name).unwrap());
         assert_eq!(
-            app.derived.as_ref().unwrap().points.ncols(),
-            app.doc.order + 1
+            app.derived().as_ref().unwrap().points.ncols(),
+            app.doc().order + 1
         );
         assert!(app.status.as_ref().unwrap().text.contains(e.title));
     }
@@ -204,7 +204,7 @@ fn the_labels_overlay_names_source_sink_and_vaps() {
     let visible_vaps = app
         .handles_on_screen
         .iter()
-        .filter(|s| s.visible && s.index > 0 && s.index < app.doc.order)
+        .filter(|s| s.visible && s.index > 0 && s.index < app.doc().order)
         .count();
     let vap_labels = t.iter().filter(|t| t.starts_with("VAP ")).count();
     assert_eq!(vap_labels, visible_vaps);
@@ -289,13 +289,13 @@ fn a_link_restores_the_view_and_undo_brings_back_the_previous_document() {
     let mut h = harness(app());
     // An edited example: move a VAP, change δ by hand.
     h.state_mut().run(Command::SetDelta(77.25), false);
-    let base = h.state().derived.as_ref().unwrap().points_rows();
+    let base = h.state().derived().as_ref().unwrap().points_rows();
     let mut to = base[4].clone();
     to[0] += 3.5;
     h.state_mut()
-        .run(Command::MoveVap { base, index: 4, to }, false);
+        .run(Command::DragPoint { index: 4, to }, false);
     h.run();
-    let shown = h.state().doc.clone();
+    let shown = h.state().doc().clone();
     let json = h.state().export_json().unwrap();
     // "Copy link": the link goes to the clipboard and into the link window.
     h.get_by_label("Copy link").click();
@@ -316,13 +316,13 @@ fn a_link_restores_the_view_and_undo_brings_back_the_previous_document() {
     let mut other = harness(app());
     other.state_mut().open_example("tremor").unwrap();
     other.run();
-    let theirs = other.state().doc.clone();
+    let theirs = other.state().doc().clone();
     other
         .state_mut()
         .open_link(&format!("https://teach.example/vap/?renderer=gl{link}"))
         .unwrap();
     other.run();
-    assert_eq!(other.state().doc, shown);
+    assert_eq!(*other.state().doc(), shown);
     assert_eq!(
         other.state().export_json().unwrap(),
         json,
@@ -330,12 +330,12 @@ fn a_link_restores_the_view_and_undo_brings_back_the_previous_document() {
     );
     other.state_mut().undo();
     other.run();
-    assert_eq!(other.state().doc, theirs, "undo brings back their work");
+    assert_eq!(*other.state().doc(), theirs, "undo brings back their work");
 
     // A broken link changes nothing and says so.
     let err = other.state_mut().open_link("#v1.garbage!").unwrap_err();
     assert!(err.starts_with("share link:"), "{err}");
-    assert_eq!(other.state().doc, theirs);
+    assert_eq!(*other.state().doc(), theirs);
     let err = other.state_mut().open_link("#v7.AAAA").unwrap_err();
     assert!(err.contains("update VAP Studio"), "{err}");
 }
@@ -358,7 +358,7 @@ fn the_link_window_opens_a_pasted_link() {
     h.run();
     h.get_by_label("Open").click();
     h.run();
-    assert_eq!(h.state().doc, source.state().doc);
+    assert_eq!(h.state().doc(), source.state().doc());
     assert!(h.state().link_input.is_empty());
 }
 
@@ -416,10 +416,10 @@ fn figures_export_as_svg_and_png() {
         "{view_box:?} vs {rect:?}"
     );
     assert!(svg.matches("<polyline").count() >= 3);
-    assert!(svg.matches("<circle").count() > h.state().doc.order);
+    assert!(svg.matches("<circle").count() > h.state().doc().order);
     let basis = h.state().figure_svg(Figure::Basis).unwrap();
     // One polyline per basis function, plus grid lines and the frame.
-    assert!(basis.matches("<polyline").count() > h.state().doc.order + 1);
+    assert!(basis.matches("<polyline").count() > h.state().doc().order + 1);
     assert!(
         h.state()
             .figure_svg(Figure::Error)
@@ -466,11 +466,11 @@ fn link_lengths() {
         let doc = Document::new(vap_app::gallery::demo(e.name).unwrap());
         let plain = share::fragment_of(&doc).unwrap();
         let mut app = VapApp::with_document(Some(doc));
-        let base = app.derived.as_ref().unwrap().points_rows();
+        let base = app.derived().as_ref().unwrap().points_rows();
         let mut to = base[3].clone();
         to[0] += 1.25;
-        app.apply(Command::MoveVap { base, index: 3, to }).unwrap();
-        let edited = share::fragment_of(&app.doc).unwrap();
+        app.apply(Command::DragPoint { index: 3, to }).unwrap();
+        let edited = share::fragment_of(app.doc()).unwrap();
         println!(
             "link length: example {:<10} {:>4} characters, with one VAP moved {:>4}",
             e.name,

@@ -179,7 +179,7 @@ pub fn delta_curve_log10(k: usize) -> Real {
 
 /// Brings the comparison up to date; true while work remains.
 pub fn update(app: &mut VapApp) -> bool {
-    let doc = &app.doc;
+    let doc = &app.editor.doc();
     let key = key_of(doc);
     let st = &mut app.analysis.compare;
     if st.fits.as_ref().is_none_or(|f| f.key != key) {
@@ -210,7 +210,7 @@ pub fn update(app: &mut VapApp) -> bool {
     if st.is_complete() {
         return false;
     }
-    let Some(derived) = app.derived.as_ref() else {
+    let Some(derived) = app.editor.derived().as_ref() else {
         return false;
     };
     let (t_norm, f) = (&derived.t_norm, derived.demo.positions());
@@ -292,10 +292,10 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     };
     ui.label(format!(
         "n = {} (DMP: K = {} weights per dim), δ = {}, {} endpoints",
-        app.doc.order,
+        app.editor.doc().order,
         fits.weights,
         short_num(fits.delta),
-        app.doc.endpoints.name()
+        app.editor.doc().endpoints.name()
     ));
     egui::Grid::new("compare_errors")
         .num_columns(4)
@@ -324,13 +324,13 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.weak(format!("fits computed in {:.1} ms", fits.compute_ms));
 
     // The three reconstructions over the samples, in the canvas dims.
-    let [dx, dy] = app.doc.view_dims;
+    let [dx, dy] = app.editor.doc().view_dims;
     Plot::new("compare_overlay")
         .height(220.0)
         .data_aspect(1.0)
         .legend(Legend::default())
         .show(ui, |plot| {
-            if let Some(d) = &app.derived {
+            if let Some(d) = &app.editor.derived() {
                 let f = d.demo.positions();
                 let pts: PlotPoints = decimated(f.ncols(), 2000)
                     .map(|j| [f[(dx, j)], f[(dy, j)]])
@@ -367,10 +367,10 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             curve.points.len()
         ));
     }
-    let current = app.doc.delta.log10();
+    let current = app.editor.doc().delta.log10();
     // The near fit's δ and its own error there (the curve is the free fit's error).
-    let near = (app.doc.fit == Fit::Near)
-        .then_some(app.derived.as_ref())
+    let near = (app.editor.doc().fit == Fit::Near)
+        .then_some(app.editor.derived().as_ref())
         .flatten()
         .and_then(|d| Some((d.basis.kind().delta()?, d.fitted_error.l2)))
         .filter(|(delta, l2)| delta.is_finite() && *delta > 0.0 && l2.is_finite());
@@ -431,7 +431,7 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     if let Some(a) = curve.auto.filter(|a| a.is_finite()) {
         ui.horizontal(|ui| {
             ui.weak(format!("automatic δ* = {}", short_num(a)));
-            if !app.doc.delta_auto && ui.small_button("use automatic δ").clicked() {
+            if !app.editor.doc().delta_auto && ui.small_button("use automatic δ").clicked() {
                 app.run(Command::SetDeltaAuto, false);
             }
         });
@@ -451,7 +451,7 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
     ui.separator();
     ui.label(format!(
         "Manipulability μ = s_max/s_min against n (log10; N-Bernstein at δ = {})",
-        short_num(app.doc.delta)
+        short_num(app.editor.doc().delta)
     ));
     let Some(m) = &app.analysis.compare.manip else {
         return;
@@ -478,6 +478,6 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
             plot.line(Line::new("N-Bernstein", series(|r| r.1)).color(COLOURS[0]));
             plot.line(Line::new("Bernstein", series(|r| r.2)).color(COLOURS[1]));
             plot.line(Line::new("DMP (K = n + 1)", series(|r| r.3)).color(COLOURS[2]));
-            plot.vline(VLine::new("n", app.doc.order as f64).color(Color32::GRAY));
+            plot.vline(VLine::new("n", app.editor.doc().order as f64).color(Color32::GRAY));
         });
 }

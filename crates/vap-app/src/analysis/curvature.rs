@@ -39,11 +39,11 @@ impl Default for CurvatureState {
 
 /// Brings κ up to date with the demo and the current points.
 pub fn update(app: &mut VapApp) {
-    let Some(d) = app.derived.as_ref() else {
+    let Some(d) = app.editor.derived().as_ref() else {
         return;
     };
     let st = &mut app.analysis.curvature;
-    let raw_key = demo_fingerprint(&app.doc.demo);
+    let raw_key = demo_fingerprint(&app.editor.doc().demo);
     if st.raw_key != Some(raw_key) {
         st.raw = finite_differences(d.demo.times_secs(), d.demo.positions())
             .and_then(|(d1, d2)| curvature(&d1, &d2))
@@ -57,7 +57,7 @@ pub fn update(app: &mut VapApp) {
     if st.enc_key != Some(enc_key) {
         st.encoded = Encoding::from_points(
             d.basis.clone(),
-            app.doc.endpoints,
+            app.editor.doc().endpoints,
             d.points.clone(),
             ErrorMeasures::default(),
         )
@@ -111,7 +111,7 @@ pub fn paint_kappa_curve(app: &VapApp, scene: &mut crate::figure::Scene, view: &
         return;
     }
     let (Some(d), Ok(kappa), Some((lo, hi))) = (
-        app.derived.as_ref(),
+        app.editor.derived().as_ref(),
         app.analysis.curvature.encoded.as_ref(),
         app.analysis.curvature.log_range,
     ) else {
@@ -121,7 +121,7 @@ pub fn paint_kappa_curve(app: &VapApp, scene: &mut crate::figure::Scene, view: &
     if kappa.len() != curve.ncols() {
         return;
     }
-    let [dx, dy] = app.doc.view_dims;
+    let [dx, dy] = app.editor.doc().view_dims;
     let at = |j: usize| -> Pos2 { view.screen_from_world([curve[(dx, j)], curve[(dy, j)]]) };
     for j in 1..curve.ncols() {
         let k = 0.5 * (kappa[j - 1] + kappa[j]);
@@ -153,7 +153,7 @@ pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
 fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.checkbox(&mut app.analysis.colour_by_kappa, "Colour curve by κ")
         .on_hover_text("Colour the encoded curve on the canvas by log κ (blue low, red high)");
-    let (Some(d), st) = (app.derived.as_ref(), &app.analysis.curvature) else {
+    let (Some(d), st) = (app.editor.derived().as_ref(), &app.analysis.curvature) else {
         return;
     };
     if let Err(e) = &st.encoded {

@@ -25,12 +25,12 @@ pub struct DimsState {
 }
 
 fn refresh(app: &mut VapApp) {
-    let key = demo_fingerprint(&app.doc.demo);
+    let key = demo_fingerprint(&app.editor.doc().demo);
     let st = &mut app.analysis.dims;
     if st.key == Some(key) {
         return;
     }
-    let Some(d) = app.derived.as_ref() else {
+    let Some(d) = app.editor.derived().as_ref() else {
         return;
     };
     let f = d.demo.positions();
@@ -81,16 +81,16 @@ pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
 }
 
 fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let d = app.doc.dim_count();
-    let [vx, vy] = app.doc.view_dims;
+    let d = app.editor.doc().dim_count();
+    let [vx, vy] = app.editor.doc().view_dims;
     ui.label(format!(
         "{d} dims × {} samples; canvas shows {} (x) and {} (y)",
-        app.doc.demo.t.len(),
-        app.doc.demo.dims[vx],
-        app.doc.demo.dims[vy]
+        app.editor.doc().demo.t.len(),
+        app.editor.doc().demo.dims[vx],
+        app.editor.doc().demo.dims[vy]
     ));
     let mut pick = None;
-    let names = app.doc.demo.dims.clone();
+    let names = app.editor.doc().demo.dims.clone();
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .show_rows(ui, ROW_HEIGHT, d, |ui, rows| {
@@ -144,7 +144,7 @@ fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
     };
     let pts: Vec<Pos2> = raw.iter().map(|p| to_screen(p[0], p[1])).collect();
     painter.add(Shape::line(pts, Stroke::new(1.0, Color32::GRAY)));
-    if let Some(d) = &app.derived {
+    if let Some(d) = &app.editor.derived() {
         let curve = &d.curve;
         let stride = (curve.ncols() / BUCKETS).max(1);
         let pts: Vec<Pos2> = (0..curve.ncols())

@@ -13,7 +13,8 @@ use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Vec2, pos2
 use glam::{DMat3, DVec3};
 
 use crate::app::VapApp;
-use crate::canvas::{HANDLE_RADIUS, HandleOnScreen, drag_command, palette, point_label};
+use crate::canvas::{HANDLE_RADIUS, HandleOnScreen, palette, point_label};
+use crate::document::Command;
 
 /// The view when the window opens: a three-quarter view from above.
 pub const DEFAULT_YAW: f64 = -0.6;
@@ -82,7 +83,6 @@ impl Camera {
 struct HandleDrag {
     index: usize,
     base: Vec<Vec<f64>>,
-    fitted: Vec<Vec<f64>>,
     camera: Camera,
     press: Pos2,
 }
@@ -148,7 +148,7 @@ pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
 }
 
 fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let d = app.doc.dim_count();
+    let d = app.editor.doc().dim_count();
     if d < 3 {
         ui.label(format!(
             "The 3-D view needs three dims; this demonstration has {d}. Open one with 3 or more \
@@ -157,7 +157,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         app.analysis.orbit.handles_on_screen.clear();
         return;
     }
-    let names = app.doc.demo.dims.clone();
+    let names = app.editor.doc().demo.dims.clone();
     let st = &mut app.analysis.orbit;
     if st.dims.iter().any(|&k| k >= d) {
         st.dims = [0, 1, 2];
@@ -188,7 +188,7 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     app.analysis.orbit.rect = rect;
     let pal = palette(ui);
     painter.rect_filled(rect, 0.0, pal.background);
-    let Some(derived) = app.derived.as_ref() else {
+    let Some(derived) = app.editor.derived().as_ref() else {
         return;
     };
     let dims = app.analysis.orbit.dims;
@@ -234,7 +234,7 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         painter.text(
             end,
             Align2::LEFT_BOTTOM,
-            &app.doc.demo.dims[dims[axis]],
+            &app.editor.doc().demo.dims[dims[axis]],
             FontId::proportional(12.0),
             pal.text,
         );
@@ -290,7 +290,6 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut order: Vec<usize> = (0..=n).collect();
     order.sort_by(|&a, &b| projected[a].1.total_cmp(&projected[b].1));
     let base = derived.points_rows();
-    let fitted = derived.fitted_rows();
     let mut on_screen = Vec::with_capacity(n + 1);
     let mut command = None;
     let mut drag_ended = false;
@@ -336,7 +335,6 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             st.drag = Some(HandleDrag {
                 index: i,
                 base: base.clone(),
-                fitted: fitted.clone(),
                 camera,
                 press,
             });
@@ -350,10 +348,7 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             for (axis, &k) in dims.iter().enumerate() {
                 to[k] += delta[axis];
             }
-            command = Some((
-                drag_command(i, &drag.base, &drag.fitted, to),
-                !r.drag_started(),
-            ));
+            command = Some((Command::DragPoint { index: i, to }, !r.drag_started()));
         }
         if r.drag_stopped() {
             drag_ended = true;

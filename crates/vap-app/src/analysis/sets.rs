@@ -431,10 +431,10 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         {
             let r = match from_file {
                 Some((file, demos)) => app.analysis.set.replace_with_demos(&file, &demos),
-                None => app.doc.demo.to_demo().and_then(|d| {
+                None => app.editor.doc().demo.to_demo().and_then(|d| {
                     app.analysis
                         .set
-                        .replace_with_demos(&app.doc.demo.name, &[d])
+                        .replace_with_demos(&app.editor.doc().demo.name, &[d])
                 }),
             };
             if let Err(e) = r {
@@ -614,8 +614,8 @@ fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 fn overlay_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let set = &app.analysis.set;
     let d = set.dim_count();
-    let [dx, dy] = if app.doc.dim_count() == d {
-        app.doc.view_dims
+    let [dx, dy] = if app.editor.doc().dim_count() == d {
+        app.editor.doc().view_dims
     } else {
         default_view_dims(d)
     };
@@ -790,7 +790,11 @@ fn results_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
 /// Replaces the document by the optimised trajectory (one undo step).
 pub fn open_in_editor(app: &mut VapApp) {
-    match app.analysis.set.optimized_document(app.doc.view_dims) {
+    match app
+        .analysis
+        .set
+        .optimized_document(app.editor.doc().view_dims)
+    {
         Ok(doc) => {
             app.run(Command::LoadDocument(Box::new(doc)), false);
             app.canvas.fit_requested = true;

@@ -43,5 +43,5 @@ pub fn drag(h: &mut Harness<'_, VapApp>, from: Pos2, to: Pos2) {
 
 /// The current points, one row per point.
 pub fn current_points(app: &VapApp) -> Vec<Vec<f64>> {
-    app.derived.as_ref().unwrap().points_rows()
+    app.derived().as_ref().unwrap().points_rows()
 }
