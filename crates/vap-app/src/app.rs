@@ -460,7 +460,7 @@ impl VapApp {
                 self.set_info(format!(
                     "Drew {samples} samples in {secs:.2} s, encoded with n = {}: rmse {}. Draw again to replace it, or Undo.",
                     self.editor.doc().order,
-                    crate::canvas::short_num(rmse)
+                    crate::format::short_num(rmse)
                 ));
             }
             Err(e) => self.set_error(format!("the stroke could not be encoded: {e}")),
@@ -567,7 +567,7 @@ impl VapApp {
                         if crate::app::has_delta(self.editor.doc().family) {
                             format!(
                                 ", δ = {}",
-                                crate::canvas::short_num(self.editor.doc().delta)
+                                crate::format::short_num(self.editor.doc().delta)
                             )
                         } else {
                             String::new()
@@ -591,7 +591,7 @@ impl VapApp {
                 Ok(figure::plot_svg(
                     &format!(
                         "Error |F - P·A| over time (rmse {})",
-                        crate::canvas::short_num(d.error.rmse)
+                        crate::format::short_num(d.error.rmse)
                     ),
                     "normalised time t",
                     "error",

@@ -15,6 +15,7 @@ use crate::app::VapApp;
 use crate::document::Command;
 use crate::draw::Stroke as DrawnStroke;
 use crate::figure::{Prim, Scene};
+pub use crate::format::{nice_step, short_num};
 
 /// Radius of a handle in points.
 pub const HANDLE_RADIUS: f32 = 7.0;
@@ -334,7 +335,15 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         color: pal.curve,
         dash: None,
     });
-    crate::analysis::curvature::paint_kappa_curve(app, &mut scene, &view);
+    if app.analysis.colour_by_kappa
+        && let (Ok(kappa), Some(range)) = (
+            app.analysis.curvature.encoded.as_ref(),
+            app.analysis.curvature.log_range,
+        )
+    {
+        crate::kappa::paint_curve(&mut scene, &view, curve, [dx, dy], kappa, range);
+        crate::kappa::paint_scale(&mut scene, range, pal.text, pal.background);
+    }
 
     // Attention polygon σ → VAPs → ζ.
     let points = derived.points.clone();
@@ -898,38 +907,6 @@ fn handle_tooltip(i: usize, n: usize, p: &[f64], dims: [usize; 2]) -> String {
     )
 }
 
-/// A compact number for labels.
-pub fn short_num(v: f64) -> String {
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.2e}")
-    } else {
-        let s = format!("{v:.3}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" { "0".into() } else { s.into() }
-    }
-}
-
-/// A "nice" tick step (1, 2 or 5 × 10^k) for about `target` ticks over `range`.
-pub fn nice_step(range: f64, target: f64) -> f64 {
-    if !(range.is_finite() && range > 0.0) {
-        return 1.0;
-    }
-    let raw = range / target.max(1.0);
-    let mag = 10f64.powf(raw.log10().floor());
-    let norm = raw / mag;
-    let nice = if norm < 1.5 {
-        1.0
-    } else if norm < 3.5 {
-        2.0
-    } else if norm < 7.5 {
-        5.0
-    } else {
-        10.0
-    };
-    nice * mag
-}
-
 fn grid_scene(
     scene: &mut Scene,
     view: &CanvasState,
@@ -1008,13 +985,6 @@ fn grid_scene(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn nice_steps() {
-        assert!((nice_step(10.0, 5.0) - 2.0).abs() < 1e-12);
-        assert!((nice_step(1.0, 10.0) - 0.1).abs() < 1e-12);
-        assert!((nice_step(0.0, 5.0) - 1.0).abs() < 1e-12);
-    }
 
     #[test]
     fn transforms_round_trip() {

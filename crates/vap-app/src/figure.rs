@@ -417,12 +417,12 @@ pub fn plot_svg(
     );
     let font = 12.0;
     for (axis, range, s) in [(0, x, sx), (1, y, sy)] {
-        let step = crate::canvas::nice_step(s, if axis == 0 { 8.0 } else { 5.0 });
+        let step = crate::format::nice_step(s, if axis == 0 { 8.0 } else { 5.0 });
         let first = (range[0] / step).ceil() as i64;
         let last = (range[1] / step).floor() as i64;
         for k in first..=last.min(first + 100) {
             let v = k as f64 * step;
-            let label = crate::canvas::short_num(v);
+            let label = crate::format::short_num(v);
             if axis == 0 {
                 let px = to_screen([v, y[0]]).x;
                 svg.polyline(

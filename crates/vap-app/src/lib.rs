@@ -10,7 +10,8 @@
 //! - `canvas`, `panels`: views that read the app and emit commands;
 //! - [`draw`]: draw mode, a stroke on the canvas as a demonstration;
 //! - [`figure`]: the canvas and the plots as SVG and PNG;
-//! - [`fonts`]: the bundled fonts (egui's defaults cut to what the UI shows).
+//! - [`fonts`]: the bundled fonts (egui's defaults cut to what the UI shows);
+//! - [`format`], [`kappa`]: leaves — number formatting, the κ-coloured curve and its scale.
 
 pub mod analysis;
 pub mod app;
@@ -18,6 +19,8 @@ pub mod canvas;
 pub mod draw;
 pub mod figure;
 pub mod fonts;
+pub mod format;
+pub mod kappa;
 mod panels;
 mod platform;
 pub mod probe;

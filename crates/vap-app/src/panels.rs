@@ -8,8 +8,8 @@ use vap_core::near::Fit;
 use vap_io::{Arm, Group, JigsawsSelection};
 
 use crate::app::{ERROR_COLOR, Figure, Prefs, Theme, VapApp, basis_color, has_delta};
-use crate::canvas::short_num;
 use crate::document::{Command, Family};
+use crate::format::short_num;
 use crate::gallery::GALLERY;
 
 /// The menu/tool bar. Every control says what it does when hovered.

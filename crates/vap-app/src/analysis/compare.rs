@@ -19,8 +19,8 @@ use vap_core::{Encoder, Endpoints, ErrorMeasures, Real};
 
 use super::{FRAME_BUDGET_MS, decimated, demo_fingerprint, run_budgeted};
 use crate::app::VapApp;
-use crate::canvas::short_num;
 use crate::document::{Command, Document};
+use crate::format::short_num;
 
 /// Points of the δ-error curve, uniform in log₁₀ δ over the search interval [1e-2, 1e5].
 pub const DELTA_CURVE_POINTS: usize = 57;

@@ -3,14 +3,13 @@
 //! on the display grid — plotted as log₁₀ κ against normalised time, and, on request, as the
 //! colour of the canvas curve.
 
-use egui::{Color32, Pos2};
+use egui::Color32;
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 use vap_core::geometry::{curvature, finite_differences};
 use vap_core::{Encoding, ErrorMeasures, Real};
 
 use super::{decimated, demo_fingerprint, matrix_fingerprint};
 use crate::app::VapApp;
-use crate::canvas::CanvasState;
 
 /// κ of the current demo and encoding.
 #[derive(Debug)]
@@ -84,62 +83,6 @@ fn log_percentiles(kappa: &[Real]) -> Option<(Real, Real)> {
     Some((lo, if hi > lo { hi } else { lo + 1.0 }))
 }
 
-/// Blue (low κ) → yellow → red (high κ), for u in [0, 1].
-pub fn ramp(u: f32) -> Color32 {
-    let u = u.clamp(0.0, 1.0);
-    let lerp = |a: f32, b: f32, t: f32| (a + (b - a) * t) as u8;
-    if u < 0.5 {
-        let t = u * 2.0;
-        Color32::from_rgb(
-            lerp(40.0, 240.0, t),
-            lerp(90.0, 200.0, t),
-            lerp(220.0, 40.0, t),
-        )
-    } else {
-        let t = (u - 0.5) * 2.0;
-        Color32::from_rgb(
-            lerp(240.0, 215.0, t),
-            lerp(200.0, 40.0, t),
-            lerp(40.0, 40.0, t),
-        )
-    }
-}
-
-/// Paints the canvas curve coloured by κ (called by the canvas when the toggle is on).
-pub fn paint_kappa_curve(app: &VapApp, scene: &mut crate::figure::Scene, view: &CanvasState) {
-    if !app.analysis.colour_by_kappa {
-        return;
-    }
-    let (Some(d), Ok(kappa), Some((lo, hi))) = (
-        app.editor.derived().as_ref(),
-        app.analysis.curvature.encoded.as_ref(),
-        app.analysis.curvature.log_range,
-    ) else {
-        return;
-    };
-    let curve = &d.curve;
-    if kappa.len() != curve.ncols() {
-        return;
-    }
-    let [dx, dy] = app.editor.doc().view_dims;
-    let at = |j: usize| -> Pos2 { view.screen_from_world([curve[(dx, j)], curve[(dy, j)]]) };
-    for j in 1..curve.ncols() {
-        let k = 0.5 * (kappa[j - 1] + kappa[j]);
-        let u = if k.is_finite() && k > 0.0 {
-            ((k.log10() - lo) / (hi - lo)) as f32
-        } else {
-            0.0
-        };
-        // Into the canvas scene, so the SVG figure shows the colouring too.
-        scene.push(crate::figure::Prim::Line {
-            points: vec![at(j - 1), at(j)],
-            width: 3.5,
-            color: ramp(u),
-            dash: None,
-        });
-    }
-}
-
 /// The Curvature window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.curvature;
@@ -169,8 +112,8 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     if let (Ok(raw), Ok(enc)) = (&st.raw, &st.encoded) {
         ui.label(format!(
             "max κ: raw {} · encoded {} (1/unit)",
-            crate::canvas::short_num(max(raw)),
-            crate::canvas::short_num(max(enc))
+            crate::format::short_num(max(raw)),
+            crate::format::short_num(max(enc))
         ));
     }
     let t_norm = &d.t_norm;

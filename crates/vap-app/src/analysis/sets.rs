@@ -18,8 +18,8 @@ use vap_io::Loaded;
 use super::worker::{Job, Outcome, Slicing};
 use super::{decimated, label_colour};
 use crate::app::VapApp;
-use crate::canvas::short_num;
 use crate::document::{Command, DemoData, Document, Family, default_view_dims, from_matrix};
+use crate::format::short_num;
 
 /// One demonstration of the set.
 #[derive(Debug, Clone)]
