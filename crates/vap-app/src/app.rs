@@ -229,8 +229,6 @@ pub struct VapApp {
     dirty: bool,
     /// Re-encode / re-decode timings of the last few frames (ms), for the browser log.
     pub timings: Vec<(f64, f64)>,
-    /// Show the labels overlay.
-    pub show_labels: bool,
     /// What the frame is drawn with: the wgpu backend ("BrowserWebGpu", "Vulkan" …), or "Gl" for
     /// WebGL2 (egui_glow in the browser, wgpu's GL backend natively).
     pub backend: Option<String>,
@@ -364,7 +362,6 @@ impl VapApp {
             ready: false,
             dirty: false,
             timings: Vec::new(),
-            show_labels: false,
             backend: None,
             ctx: None,
             draw_mode: false,
@@ -422,13 +419,20 @@ impl VapApp {
     }
 
     /// Theme and overlay; applies the theme to `ctx`.
+    /// The labels overlay on or off (a preference: it is kept across sessions).
+    pub fn set_labels(&mut self, on: bool) {
+        if self.prefs.labels != on {
+            self.prefs.labels = on;
+            self.prefs_dirty = true;
+        }
+    }
+
     pub fn set_prefs(&mut self, ctx: &egui::Context, prefs: Prefs) {
         if prefs.theme != self.prefs.theme
             || ctx.options(|o| o.theme_preference) != prefs.theme.preference()
         {
             ctx.set_theme(prefs.theme.preference());
         }
-        self.show_labels = prefs.labels;
         if prefs != self.prefs {
             self.prefs = prefs;
             self.prefs_dirty = true;
@@ -986,11 +990,6 @@ impl VapApp {
         crate::panels::gallery_ui(self, ui);
         crate::panels::link_ui(self, ui);
         self.flush_requests(&ctx);
-        let labels = self.show_labels;
-        if labels != self.prefs.labels {
-            self.prefs.labels = labels;
-            self.prefs_dirty = true;
-        }
         let frame_ms = (now_secs() - start) * 1000.0;
         if let Some(d) = &self.editor.derived() {
             self.timings.push((d.decode_ms, frame_ms));

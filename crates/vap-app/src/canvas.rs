@@ -453,7 +453,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     stroke: Stroke::new(1.5, colour),
                 });
             }
-            if app.show_labels {
+            if app.prefs.labels {
                 // Source and sink below their handle, VAPs above: VAP 1 and VAP n−1 are often
                 // next to them.
                 let (offset, anchor) = if i == 0 || i == n {

@@ -98,8 +98,10 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 app.stroke = None;
             }
             crate::analysis::menu_ui(app, ui);
-            ui.checkbox(&mut app.show_labels, "Labels")
+            let mut labels = app.prefs.labels;
+            ui.checkbox(&mut labels, "Labels")
                 .on_hover_text("Write source, sink and VAP 1, 2, … next to the points on the canvas");
+            app.set_labels(labels);
             theme_ui(app, ui);
         });
     });

@@ -329,7 +329,7 @@ impl WebHandle {
     /// The labels overlay on or off.
     #[wasm_bindgen(js_name = setLabels)]
     pub fn set_labels(&self, on: bool) {
-        self.with_app(|a| a.show_labels = on);
+        self.with_app(|a| a.set_labels(on));
         self.repaint();
     }
 
@@ -530,7 +530,7 @@ impl WebHandle {
     /// `{"nbernstein": {l2, rmse, max} | {"error"}, "bernstein": …, "dmp": …, "weights"}`.
     #[wasm_bindgen]
     pub fn compare(&self) -> String {
-        self.with_app(|a| match crate::analysis::compare::compute_fits(&a.doc()) {
+        self.with_app(|a| match crate::analysis::compare::compute_fits(a.doc()) {
             Ok(f) => {
                 let e = |k: usize| match &f.fits[k].error {
                     Ok(e) => serde_json::json!({ "l2": e.l2, "rmse": e.rmse, "max": e.max }),

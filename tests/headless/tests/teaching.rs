@@ -195,7 +195,7 @@ fn the_labels_overlay_names_source_sink_and_vaps() {
     h.get_by_label("Labels").click();
     h.run();
     let app = h.state();
-    assert!(app.show_labels && app.prefs.labels);
+    assert!(app.prefs.labels);
     let t = texts(app);
     assert!(
         t.iter().any(|t| t == "source") && t.iter().any(|t| t == "sink"),
