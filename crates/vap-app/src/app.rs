@@ -19,6 +19,27 @@ pub use vap_editor::autosave::{
 };
 use vap_editor::autosave::{Store, StoreRead};
 
+/// Screens narrower than this (points) start with the controls folded.
+pub const NARROW_SCREEN: f32 = 900.0;
+
+/// `window` placed in the free area `free` (right of the controls, below the toolbar, above
+/// the status bar): at most `size`, never larger than the area, and never out of it.
+pub fn in_free_area(
+    window: egui::Window<'_>,
+    free: egui::Rect,
+    size: egui::Vec2,
+) -> egui::Window<'_> {
+    if !free.is_positive() {
+        return window.default_size(size);
+    }
+    let room = (free.size() - egui::vec2(16.0, 16.0)).max(egui::vec2(160.0, 120.0));
+    // No default position: egui cascades new windows, and the constraint keeps them in the area.
+    window
+        .constrain_to(free)
+        .default_size(size.min(room))
+        .max_size(room)
+}
+
 /// The longest file name the editor keeps, in characters.
 pub const MAX_NAME_CHARS: usize = 120;
 /// The longest status message, in characters.
@@ -276,7 +297,13 @@ pub struct VapApp {
     clipboard_pending: Option<String>,
     shot_tx: mpsc::Sender<Arc<egui::ColorImage>>,
     shot_rx: mpsc::Receiver<Arc<egui::ColorImage>>,
-    /// Analysis windows and their caches (issue 6; outside the undo document).
+    /// The area right of the controls, below the toolbar and above the status bar, last frame:
+    /// where windows open and what they fit in.
+    pub free_rect: egui::Rect,
+    /// Whether the controls panel is shown (`None` until the first frame decides it by the
+    /// screen's width: narrow screens start with it folded).
+    pub controls_open: Option<bool>,
+    /// Analysis windows and their caches (outside the undo document).
     pub analysis: crate::analysis::Analysis,
     /// Whether [`crate::fonts`] is installed in the context.
     fonts_installed: bool,
@@ -387,6 +414,8 @@ impl VapApp {
             shot_tx,
             shot_rx,
             analysis: Default::default(),
+            free_rect: egui::Rect::NOTHING,
+            controls_open: None,
             fonts_installed: false,
         };
         if let Some(e) = fit_error {
@@ -982,6 +1011,7 @@ impl VapApp {
         crate::panels::top_bar_ui(self, ui);
         crate::panels::status_bar_ui(self, ui);
         crate::panels::controls_ui(self, ui);
+        self.free_rect = ui.available_rect_before_wrap();
         crate::panels::basis_panel_ui(self, ui);
         crate::analysis::frame_ui(self, ui);
         egui::CentralPanel::no_frame().show(ui, |ui| {

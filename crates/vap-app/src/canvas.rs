@@ -53,6 +53,9 @@ pub struct CanvasState {
     pub scale: f64,
     /// Fit the view to the data on the next frame.
     pub fit_requested: bool,
+    /// The user panned or zoomed since the last fit: a resize then keeps their view (else it
+    /// refits, so the movement stays in view when the window or the panels change size).
+    pub user_moved: bool,
     /// The next fit includes every point, however far (else the movement and the points near
     /// it: see [`view_box`]).
     pub fit_all: bool,
@@ -63,6 +66,8 @@ pub struct CanvasState {
     drag: Option<Drag>,
     /// The canvas rectangle last frame.
     pub rect: Rect,
+    /// Where the legend was drawn last frame.
+    pub legend_rect: Rect,
 }
 
 impl Default for CanvasState {
@@ -72,10 +77,12 @@ impl Default for CanvasState {
             scale: 0.0,
             fit_requested: true,
             fit_all: false,
+            user_moved: false,
             hovered: None,
             selected: None,
             drag: None,
             rect: Rect::NOTHING,
+            legend_rect: Rect::NOTHING,
         }
     }
 }
@@ -223,6 +230,10 @@ pub fn point_label(i: usize, n: usize) -> String {
 pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
     let rect = response.rect;
+    let old = app.canvas.rect;
+    if old.is_positive() && (old.size() - rect.size()).length() > 0.5 && !app.canvas.user_moved {
+        app.canvas.fit_requested = true;
+    }
     app.canvas.rect = rect;
     let pal = palette(ui);
     let mut scene = Scene::new(rect);
@@ -266,6 +277,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         app.canvas.fit(flo, fhi);
         app.canvas.fit_requested = false;
         app.canvas.fit_all = false;
+        app.canvas.user_moved = false;
     }
 
     // Zoom around the pointer (wheel or pinch); pan by dragging the background (not while
@@ -279,12 +291,14 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             let after = app.canvas.world_from_screen(hover);
             app.canvas.center[0] += before[0] - after[0];
             app.canvas.center[1] += before[1] - after[1];
+            app.canvas.user_moved = true;
         }
     }
     if !app.draw_mode && response.dragged() && app.canvas.drag.is_none() {
         let d = response.drag_delta();
         app.canvas.center[0] -= f64::from(d.x) / app.canvas.scale;
         app.canvas.center[1] += f64::from(d.y) / app.canvas.scale;
+        app.canvas.user_moved = true;
     }
     if !app.draw_mode && response.double_clicked() {
         app.canvas.fit_requested = true;
@@ -317,6 +331,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             });
         }
     }
+    let mut data_pts = sample_pts.clone();
     scene.push(Prim::Line {
         points: sample_pts,
         width: 1.5,
@@ -329,6 +344,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let curve_pts: Vec<Pos2> = (0..curve.ncols())
         .map(|j| view.screen_from_world([curve[(dx, j)], curve[(dy, j)]]))
         .collect();
+    data_pts.extend(curve_pts.iter().step_by(4));
     scene.push(Prim::Line {
         points: curve_pts,
         width: 2.5,
@@ -372,7 +388,9 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         dash: Some((6.0, 4.0)),
     });
 
-    let legend = legend_ui(ui, &mut scene, &pal, app.draw_mode);
+    data_pts.extend(pts_screen.iter().copied());
+    let legend = legend_ui(ui, &mut scene, &pal, app.draw_mode, &data_pts);
+    app.canvas.legend_rect = legend;
 
     // Handles (later interactions win hit-testing over the background). In draw mode they are
     // shown but not grabbed: every press on the canvas starts a stroke.
@@ -600,21 +618,41 @@ fn draw_stroke(
 /// The legend (top right), each entry with a tooltip in plain words; drawn into the scene so
 /// figures carry it too.
 /// Returns the rectangle it covers.
-fn legend_ui(ui: &egui::Ui, scene: &mut Scene, pal: &Palette, draw_mode: bool) -> Rect {
+///
+/// It goes in the corner of the canvas that covers the fewest of `data` (screen points of the
+/// samples, the curve and the handles): top right unless that hides the data.
+fn legend_ui(
+    ui: &egui::Ui,
+    scene: &mut Scene,
+    pal: &Palette,
+    draw_mode: bool,
+    data: &[Pos2],
+) -> Rect {
     let rect = scene.rect;
     let row = 18.0;
     let width = 150.0;
-    let top_right = pos2(
-        rect.right() - 10.0,
-        rect.top() + if draw_mode { 30.0 } else { 10.0 },
-    );
-    let veil = Rect::from_min_max(
-        pos2(top_right.x - width - 6.0, top_right.y - 2.0),
-        pos2(
-            top_right.x + 4.0,
-            top_right.y + row * LEGEND.len() as f32 + 2.0,
-        ),
-    );
+    let size = vec2(width + 10.0, row * LEGEND.len() as f32 + 4.0);
+    let top = rect.top() + if draw_mode { 28.0 } else { 8.0 };
+    let corners = [
+        pos2(rect.right() - 6.0 - size.x, top),
+        pos2(rect.left() + 48.0, top),
+        pos2(rect.right() - 6.0 - size.x, rect.bottom() - 28.0 - size.y),
+        pos2(rect.left() + 48.0, rect.bottom() - 28.0 - size.y),
+    ];
+    let covered = |min: Pos2| {
+        let r = Rect::from_min_size(min, size).expand(6.0);
+        data.iter().filter(|p| r.contains(**p)).count()
+    };
+    let mut best = corners[0];
+    let mut best_count = covered(best);
+    for c in &corners[1..] {
+        let n = covered(*c);
+        if n < best_count {
+            (best, best_count) = (*c, n);
+        }
+    }
+    let veil = Rect::from_min_size(best, size);
+    let top_right = pos2(veil.right() - 4.0, veil.top() + 2.0);
     // A veil under the legend keeps it readable over the curves.
     scene.push(Prim::Rect {
         rect: veil,
@@ -718,17 +756,34 @@ fn perimeter_position(r: Rect, p: Pos2) -> f32 {
     }
 }
 
-/// Moves a marker on the border of `inner` out from under the legend: down the right edge, or
-/// left along the top.
+/// Moves a marker on the border of `inner` out from under the legend: along its edge to the
+/// nearer side of the legend that is on the canvas.
 fn clear_of_legend(inner: Rect, legend: Rect, at: Pos2) -> Pos2 {
-    let keep_out = legend.expand(HANDLE_RADIUS + 4.0);
-    if !keep_out.contains(at) {
+    let k = legend.expand(HANDLE_RADIUS + 4.0);
+    if !k.contains(at) {
         return at;
     }
-    if (at.x - inner.right()).abs() < 0.5 {
-        pos2(at.x, keep_out.bottom().min(inner.bottom()))
+    let nearer = |v: f32, lo: f32, hi: f32, min: f32, max: f32| {
+        let lo_ok = lo >= min;
+        let hi_ok = hi <= max;
+        let go_lo = match (lo_ok, hi_ok) {
+            (true, false) => true,
+            (false, true) => false,
+            _ => (v - lo).abs() <= (hi - v).abs(),
+        };
+        (if go_lo { lo } else { hi }).clamp(min, max)
+    };
+    let on_vertical_edge = (at.x - inner.right()).abs() < 0.5 || (at.x - inner.left()).abs() < 0.5;
+    if on_vertical_edge {
+        pos2(
+            at.x,
+            nearer(at.y, k.top(), k.bottom(), inner.top(), inner.bottom()),
+        )
     } else {
-        pos2(keep_out.left().max(inner.left()), at.y)
+        pos2(
+            nearer(at.x, k.left(), k.right(), inner.left(), inner.right()),
+            at.y,
+        )
     }
 }
 
@@ -814,7 +869,13 @@ impl EdgeGroup {
             centre.y.clamp(room.top(), room.bottom().max(room.top())),
         );
         if Rect::from_center_size(c, 2.0 * half).intersects(legend) {
-            c.y = legend.bottom() + half.y + 4.0;
+            // Below the legend when there is room, else above it.
+            let below = legend.bottom() + half.y + 4.0;
+            c.y = if below <= room.bottom() {
+                below
+            } else {
+                legend.top() - half.y - 4.0
+            };
         }
         Prim::Text {
             pos: c,

@@ -18,6 +18,14 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ui.horizontal_wrapped(|ui| {
             ui.strong("VAP Studio");
             ui.separator();
+            let mut controls = app.controls_open.unwrap_or(true);
+            if ui
+                .toggle_value(&mut controls, "Controls")
+                .on_hover_text("Show or fold the panel of settings and readouts on the left (folded at first on narrow screens)")
+                .changed()
+            {
+                app.controls_open = Some(controls);
+            }
             if ui
                 .button("Open…")
                 .on_hover_text("Open a movement: a CSV/TSV table, a LASA .mat, a JIGSAWS .txt or a VAP document (.json). You can also drop a file on the window.")
@@ -175,42 +183,38 @@ fn theme_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 pub fn gallery_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut open = app.gallery_open;
     let mut pick = None;
-    egui::Window::new("Gallery")
-        .open(&mut open)
-        .default_width(380.0)
-        .default_pos(ui.ctx().content_rect().left_top() + egui::vec2(270.0, 70.0))
-        .collapsible(false)
-        .show(ui.ctx(), |ui| {
-            let max_height = (ui.ctx().content_rect().height() - 160.0).max(200.0);
-            egui::ScrollArea::vertical()
-                .max_height(max_height)
-                .show(ui, |ui| {
-                    for example in &GALLERY {
-                        ui.horizontal(|ui| {
-                            ui.strong(example.title);
-                            ui.with_layout(
-                                egui::Layout::right_to_left(egui::Align::Center),
-                                |ui| {
-                                    let current = app.editor.doc().demo.name == example.name;
-                                    if ui
-                                        .add(egui::Button::new("Open").selected(current))
-                                        .on_hover_text(format!(
-                                            "Load {} ({})",
-                                            example.title, example.file
-                                        ))
-                                        .clicked()
-                                    {
-                                        pick = Some(example.name);
-                                    }
-                                },
-                            );
+    crate::app::in_free_area(
+        egui::Window::new("Gallery"),
+        app.free_rect,
+        egui::vec2(380.0, 560.0),
+    )
+    .open(&mut open)
+    .collapsible(false)
+    .show(ui.ctx(), |ui| {
+        let max_height = (ui.ctx().content_rect().height() - 160.0).max(200.0);
+        egui::ScrollArea::vertical()
+            .max_height(max_height)
+            .show(ui, |ui| {
+                for example in &GALLERY {
+                    ui.horizontal(|ui| {
+                        ui.strong(example.title);
+                        ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                            let current = app.editor.doc().demo.name == example.name;
+                            if ui
+                                .add(egui::Button::new("Open").selected(current))
+                                .on_hover_text(format!("Load {} ({})", example.title, example.file))
+                                .clicked()
+                            {
+                                pick = Some(example.name);
+                            }
                         });
-                        ui.label(example.text);
-                        ui.add_space(4.0);
-                        ui.separator();
-                    }
-                });
-        });
+                    });
+                    ui.label(example.text);
+                    ui.add_space(4.0);
+                    ui.separator();
+                }
+            });
+    });
     app.gallery_open = open;
     if let Some(name) = pick {
         let _ = app.open_example(name);
@@ -223,9 +227,8 @@ pub fn link_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut open = app.link_open;
     let mut to_open = None;
     let mut copy = false;
-    egui::Window::new("Link")
+    crate::app::in_free_area(egui::Window::new("Link"), app.free_rect, egui::vec2(420.0, 240.0))
         .open(&mut open)
-        .default_width(420.0)
         .collapsible(false)
         .show(ui.ctx(), |ui| {
             ui.strong("A link to this view");
@@ -318,10 +321,18 @@ pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
 /// The controls: data, basis, order, δ, endpoints, readouts.
 pub fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+    let width = ui.ctx().content_rect().width();
+    let mut open = *app
+        .controls_open
+        .get_or_insert(width >= crate::app::NARROW_SCREEN);
     egui::Panel::left("controls")
         .resizable(true)
-        .default_size(250.0)
-        .show(ui, |ui| {
+        .default_size(if width < crate::app::NARROW_SCREEN {
+            210.0
+        } else {
+            250.0
+        })
+        .show_collapsible(ui, &mut open, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 data_section_ui(app, ui);
                 ui.separator();
@@ -330,6 +341,8 @@ pub fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 readouts_ui(app, ui);
             });
         });
+    // Dragged closed (or open) by its edge.
+    app.controls_open = Some(open);
 }
 
 fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
@@ -477,10 +490,12 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
         ui.horizontal(|ui| {
             let auto = app.editor.doc().delta_auto;
+            // A toggle shown selected while δ follows the search; moving the slider turns it off.
             if ui
-                .add_enabled(!auto, egui::Button::new("auto δ"))
-                .on_hover_text("Let the editor choose δ: it tries many values and keeps the one whose curve comes closest to the movement")
+                .add(egui::Button::selectable(auto, "auto δ"))
+                .on_hover_text("Let the editor choose δ: it tries many values and keeps the one whose curve comes closest to the movement (the near fit's δ with the near fit). Move the δ slider to set it by hand.")
                 .clicked()
+                && !auto
             {
                 app.run(Command::SetDeltaAuto, false);
             }

@@ -279,6 +279,8 @@ fn main_view_snapshot() {
     let size = Vec2::new(720.0, 460.0);
     let mut app = VapApp::with_document(None);
     app.apply(Command::SetDelta(150.0)).unwrap();
+    // The small window would fold the controls; the snapshot shows them.
+    app.controls_open = Some(true);
     let mut h = Harness::builder()
         .with_size(size)
         .wgpu()

@@ -144,10 +144,10 @@ fn a_lasa_demo_keeps_its_handles_in_view_and_free_markers_stay_readable() {
         spots.len()
     );
     let rect = app.canvas.rect;
-    // The legend's veil: the top-right 160 × 60 points of the canvas.
-    let legend = Rect::from_min_max(
-        pos2(rect.right() - 166.0, rect.top() + 8.0),
-        pos2(rect.right() - 6.0, rect.top() + 66.0),
+    let legend = app.canvas.legend_rect;
+    assert!(
+        rect.contains_rect(legend),
+        "the legend {legend:?} is on the canvas {rect:?}"
     );
     for (pos, text) in &labels {
         // Labels are centred at `pos`, 11-point text: a generous box for the check.

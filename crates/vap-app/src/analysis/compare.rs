@@ -277,11 +277,15 @@ const COLOURS: [Color32; 3] = [
 /// The Compare window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.compare;
-    egui::Window::new("Compare bases")
-        .open(&mut open)
-        .default_size([460.0, 620.0])
-        .vscroll(true)
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("Compare bases"),
+        free,
+        egui::Vec2::from([460.0, 620.0]),
+    )
+    .open(&mut open)
+    .vscroll(true)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.compare = open;
 }
 

@@ -86,10 +86,14 @@ fn log_percentiles(kappa: &[Real]) -> Option<(Real, Real)> {
 /// The Curvature window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.curvature;
-    egui::Window::new("Curvature")
-        .open(&mut open)
-        .default_size([460.0, 300.0])
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("Curvature"),
+        free,
+        egui::Vec2::from([460.0, 300.0]),
+    )
+    .open(&mut open)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.curvature = open;
 }
 

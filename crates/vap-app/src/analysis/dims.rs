@@ -73,10 +73,14 @@ fn refresh(app: &mut VapApp) {
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     refresh(app);
     let mut open = app.analysis.open.dims;
-    egui::Window::new("All dims")
-        .open(&mut open)
-        .default_size([420.0, 520.0])
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("All dims"),
+        free,
+        egui::Vec2::from([420.0, 520.0]),
+    )
+    .open(&mut open)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.dims = open;
 }
 

@@ -140,10 +140,14 @@ impl OrbitState {
 /// The window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.orbit;
-    egui::Window::new("3-D view")
-        .open(&mut open)
-        .default_size([460.0, 460.0])
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("3-D view"),
+        free,
+        egui::Vec2::from([460.0, 460.0]),
+    )
+    .open(&mut open)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.orbit = open;
 }
 

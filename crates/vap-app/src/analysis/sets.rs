@@ -396,11 +396,15 @@ fn demo_csv(demo: &Demonstration) -> String {
 /// The set window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.set;
-    egui::Window::new("Demonstration set")
-        .open(&mut open)
-        .default_size([480.0, 760.0])
-        .vscroll(true)
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("Demonstration set"),
+        free,
+        egui::Vec2::from([480.0, 760.0]),
+    )
+    .open(&mut open)
+    .vscroll(true)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.set = open;
 }
 

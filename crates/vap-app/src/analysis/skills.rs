@@ -143,10 +143,14 @@ pub fn update(app: &mut VapApp) -> bool {
 /// The skill embedding window.
 pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
     let mut open = app.analysis.open.skills;
-    egui::Window::new("Skill embedding")
-        .open(&mut open)
-        .default_size([420.0, 420.0])
-        .show(ctx, |ui| contents_ui(app, ui));
+    let free = app.free_rect;
+    crate::app::in_free_area(
+        egui::Window::new("Skill embedding"),
+        free,
+        egui::Vec2::from([420.0, 420.0]),
+    )
+    .open(&mut open)
+    .show(ctx, |ui| contents_ui(app, ui));
     app.analysis.open.skills = open;
 }
 
