@@ -30,6 +30,20 @@
 //! whose m × K design matrix Φ_jk = x_j·ψ_k(x_j)/Σψ(x_j) is the same for every dimension: one
 //! Householder QR ([`crate::linalg`]) solves all d at once, never the normal equations.
 //!
+//! That is [`DmpFit::Acceleration`], the classical fit. [`DmpFit::Trajectory`] keeps the same
+//! DMP (K, gains, centres, widths, start, goal, start velocity, rollout) and fits the weights
+//! to what matters for a comparison of encodings: the rolled-out *positions* against the
+//! samples. For a fixed start, goal and start velocity the system is linear in (y − y₀, y′)
+//! with the forcing term as input, and so is each RK4 step, so the rollout is affine in the
+//! weights: y_c(t_j) = y⁰_c(t_j) + s_c Σ_k R_k(t_j) w_ck, with y⁰ the rollout with zero weights,
+//! s_c = g_c − y₀_c (1 for a closed dim) and R_k the rollout of the forcing term φ_k alone from
+//! rest at 0 with g = y₀ — the same for every dim, and taken with the very steps of the real
+//! rollout, so the relation holds to rounding. The m × K response matrix [R_k(t_j)] is then
+//! solved against the samples less y⁰ by the same Householder QR (one factorisation, d
+//! right-hand sides). It minimises the rollout error over all weights, so it is never worse
+//! than the acceleration fit on the demonstration it was fitted to; it reproduces a
+//! trajectory that a DMP of the same settings and start velocity generated.
+//!
 //! # Closed shapes
 //!
 //! Where |g − y₀| ≤ `closed_tolerance` × (max − min of that dimension over the demonstration)
@@ -311,9 +325,32 @@ pub struct RolloutOptions {
     pub substeps: usize,
 }
 
+/// How a DMP's weights are fitted (module docs, "Fit").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DmpFit {
+    /// Least squares on the target forcing term from the samples' finite-difference velocity
+    /// and acceleration (the classical fit).
+    #[default]
+    Acceleration,
+    /// Least squares on the rolled-out positions against the samples.
+    Trajectory,
+}
+
+impl DmpFit {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Acceleration => "acceleration",
+            Self::Trajectory => "trajectory",
+        }
+    }
+}
+
 /// A DMP fitted to one demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dmp {
+    fit: DmpFit,
     params: DmpParams,
     basis: ForcingBasis,
     /// d × K: row c holds dimension c's weights.
@@ -348,6 +385,124 @@ impl Dmp {
     /// # Ok::<(), vap_core::CoreError>(())
     /// ```
     pub fn fit(demo: &Demonstration, params: &DmpParams) -> Result<Self> {
+        Self::fit_with(demo, params, DmpFit::Acceleration)
+    }
+
+    /// Fits the weights by the given method ([`DmpFit`]); the same checks as [`Dmp::fit`].
+    ///
+    /// ```
+    /// # use vap_core::{Demonstration, dmp::{Dmp, DmpFit, DmpParams}};
+    /// # use nalgebra::DMatrix;
+    /// // An S-curve: the trajectory fit's rollout is never further from it than the classical's.
+    /// let f = DMatrix::from_fn(2, 400, |c, j| {
+    ///     let u = j as f64 / 399.0;
+    ///     if c == 0 { 50.0 * u } else { 20.0 * (6.0 * u).sin() }
+    /// });
+    /// let demo = Demonstration::uniform("s", vec!["x".into(), "y".into()], 200.0, f)?;
+    /// let t = demo.t_norm();
+    /// let acc = Dmp::fit(&demo, &DmpParams::new(9))?.error_against(&t, demo.positions())?;
+    /// let traj = Dmp::fit_with(&demo, &DmpParams::new(9), DmpFit::Trajectory)?
+    ///     .error_against(&t, demo.positions())?;
+    /// assert!(traj.rmse < acc.rmse, "{} vs {}", traj.rmse, acc.rmse);
+    /// # Ok::<(), vap_core::CoreError>(())
+    /// ```
+    pub fn fit_with(demo: &Demonstration, params: &DmpParams, fit: DmpFit) -> Result<Self> {
+        let dmp = Self::fit_acceleration(demo, params)?;
+        match fit {
+            DmpFit::Acceleration => Ok(dmp),
+            DmpFit::Trajectory => dmp.refit_positions(&demo.t_norm(), demo.positions()),
+        }
+    }
+
+    /// This DMP with its weights refitted by least squares so that its default rollout comes
+    /// closest to the samples `f` (d × m) at the normalised times `t_norm` (strictly
+    /// increasing, in [0, 1]); start, goal, start velocity, duration and closed dims are kept
+    /// (module docs, "Fit"). [`DmpFit::Trajectory`] is this on the demonstration itself.
+    ///
+    /// Errors: `f` of other dims than the DMP or other samples than `t_norm`, fewer samples
+    /// than weights, a bad grid, or a rollout that overflows.
+    pub fn refit_positions(&self, t_norm: &[Real], f: &DMatrix<Real>) -> Result<Self> {
+        let (d, m) = f.shape();
+        let k = self.params.weights;
+        if d != self.dim_count() {
+            return Err(CoreError::SizeMismatch {
+                what: "dims of samples vs DMP",
+                expected: self.dim_count(),
+                got: d,
+            });
+        }
+        if m != t_norm.len() {
+            return Err(CoreError::SizeMismatch {
+                what: "samples vs timestamps",
+                expected: t_norm.len(),
+                got: m,
+            });
+        }
+        if m < k {
+            return Err(CoreError::DmpTooFewSamples {
+                weights: k,
+                samples: m,
+            });
+        }
+        if let Some((index, &value)) = f.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "samples",
+                index,
+                value,
+            });
+        }
+        let defaults = RolloutOptions::default();
+        let mut out = self.clone();
+        out.weights = DMatrix::zeros(d, k);
+        let free = out.rollout(t_norm, &defaults)?.positions;
+        // R_k: K "dims" with weights I, each at rest at 0 with its goal there and its forcing
+        // term unscaled, so dim k integrates φ_k alone with the real rollout's steps.
+        let unit = Self {
+            fit: DmpFit::Trajectory,
+            params: self.params,
+            basis: self.basis.clone(),
+            weights: DMatrix::identity(k, k),
+            start: vec![0.0; k],
+            goal: vec![0.0; k],
+            start_velocity_phase: vec![0.0; k],
+            duration_secs: self.duration_secs,
+            unscaled_dims: (0..k).collect(),
+        };
+        let response = unit.rollout(t_norm, &defaults)?.positions;
+        let mut combined = DMatrix::zeros(m, k + d);
+        for j in 0..m {
+            for i in 0..k {
+                combined[(j, i)] = response[(i, j)];
+            }
+            for c in 0..d {
+                combined[(j, k + c)] = f[(c, j)] - free[(c, j)];
+            }
+        }
+        let sol = solve_least_squares_combined(&mut combined, k, &mut LsWorkspace::default());
+        for c in 0..d {
+            // The scale of the forcing term, as in the rollout: g − y₀, or 1 for a closed dim
+            // (whose |g − y₀| is at most the closed tolerance of its extent; a scaled dim's is
+            // above it, so never 0).
+            let scale = if self.unscaled_dims.contains(&c) {
+                1.0
+            } else {
+                self.goal[c] - self.start[c]
+            };
+            for i in 0..k {
+                out.weights[(c, i)] = sol.x[(i, c)] / scale;
+            }
+        }
+        if !out.weights.iter().all(|w| w.is_finite()) {
+            return Err(CoreError::Numerical(
+                "the trajectory fit of the DMP weights overflowed f64",
+            ));
+        }
+        out.fit = DmpFit::Trajectory;
+        Ok(out)
+    }
+
+    /// [`DmpFit::Acceleration`].
+    fn fit_acceleration(demo: &Demonstration, params: &DmpParams) -> Result<Self> {
         params.validate()?;
         let f = demo.positions();
         let (d, m) = f.shape();
@@ -410,6 +565,7 @@ impl Dmp {
             ));
         }
         Ok(Self {
+            fit: DmpFit::Acceleration,
             params: *params,
             basis,
             weights,
@@ -419,6 +575,11 @@ impl Dmp {
             duration_secs: duration,
             unscaled_dims,
         })
+    }
+
+    /// How its weights were fitted.
+    pub fn fit_method(&self) -> DmpFit {
+        self.fit
     }
 
     /// The settings it was fitted with.

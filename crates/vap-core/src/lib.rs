@@ -28,7 +28,7 @@ pub mod synth;
 
 pub use basis::{Basis, BasisKind};
 pub use demo::Demonstration;
-pub use dmp::{Dmp, DmpParams};
+pub use dmp::{Dmp, DmpFit, DmpParams};
 pub use encode::{Encoder, Encoding, Endpoints, ErrorMeasures};
 pub use error::{CoreError, Result};
 pub use features::{FeatureOptions, FeatureVector};

@@ -6,7 +6,7 @@
 
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-use vap_core::dmp::{Dmp, DmpParams, ForcingBasis, MAX_WEIGHTS, RolloutOptions};
+use vap_core::dmp::{Dmp, DmpFit, DmpParams, ForcingBasis, MAX_WEIGHTS, RolloutOptions};
 use vap_core::manipulability::dmp_manipulability;
 use vap_core::synth::{Submovement, SynthSpec, synthesize};
 use vap_core::{CoreError, Demonstration, Real};
@@ -735,4 +735,132 @@ proptest! {
             ),
         }
     }
+}
+
+/// Demonstrations of several kinds: a reach, three curved strokes, a closed loop (a closed
+/// dim), and a 3-D zig-zag.
+fn trajectory_fit_cases() -> Vec<(&'static str, Demonstration)> {
+    let loop_f = DMatrix::from_fn(2, 600, |c, j| {
+        let a = std::f64::consts::TAU * j as Real / 599.0;
+        if c == 0 {
+            30.0 * (1.0 - a.cos())
+        } else {
+            20.0 * a.sin() + 5.0 * (3.0 * a).sin()
+        }
+    });
+    let zig = DMatrix::from_fn(3, 500, |c, j| {
+        let u = j as Real / 499.0;
+        match c {
+            0 => 40.0 * u,
+            1 => 8.0 * (9.0 * u).sin(),
+            _ => 15.0 * u * u - 3.0 * (4.0 * u).cos(),
+        }
+    });
+    vec![
+        ("reach", reach(&[10.0, -5.0], &[80.0, 30.0])),
+        (
+            "curved",
+            strokes(
+                &[0.0, 0.0],
+                &[
+                    (0.05, 0.6, &[60.0, 10.0]),
+                    (0.45, 0.6, &[-10.0, 50.0]),
+                    (0.9, 0.6, &[40.0, -20.0]),
+                ],
+                1.6,
+                400.0,
+            ),
+        ),
+        ("loop", demo_from(loop_f, 2.0)),
+        ("zig-zag", demo_from(zig, 1.5)),
+    ]
+}
+
+#[test]
+fn the_trajectory_fit_is_never_worse_than_the_acceleration_fit() {
+    let mut gains = Vec::new();
+    for (name, demo) in trajectory_fit_cases() {
+        for k in [1, 3, 9, 19, 29, 50] {
+            let params = DmpParams::new(k);
+            let acc = Dmp::fit(&demo, &params).unwrap();
+            let traj = Dmp::fit_with(&demo, &params, DmpFit::Trajectory).unwrap();
+            assert_eq!(traj.fit_method(), DmpFit::Trajectory);
+            assert_eq!(acc.fit_method(), DmpFit::Acceleration);
+            // Same DMP apart from the weights.
+            assert_eq!(traj.start(), acc.start());
+            assert_eq!(traj.goal(), acc.goal());
+            assert_eq!(traj.unscaled_dims(), acc.unscaled_dims());
+            assert_eq!(traj.start_velocity(), acc.start_velocity());
+            let (ea, et) = (rmse(&acc, &demo), rmse(&traj, &demo));
+            assert!(
+                et <= ea * (1.0 + 1e-9) + 1e-12 * extent(demo.positions()),
+                "{name}, K = {k}: trajectory fit {et} > acceleration fit {ea}"
+            );
+            gains.push((name, k, 1.0 - et / ea));
+        }
+    }
+    eprintln!("trajectory fit's gain over the acceleration fit: {gains:?}");
+    // It is not just as good: on the curved strokes at K = 9 it is clearly better.
+    let curved = gains
+        .iter()
+        .find(|(n, k, _)| *n == "curved" && *k == 9)
+        .unwrap()
+        .2;
+    assert!(curved > 0.05, "curved K = 9: gain {curved}");
+}
+
+#[test]
+fn the_trajectory_fit_reproduces_a_trajectory_its_dmp_generated() {
+    for (name, demo) in trajectory_fit_cases() {
+        for k in [5, 12] {
+            let t = demo.t_norm();
+            let generator = Dmp::fit(&demo, &DmpParams::new(k)).unwrap();
+            let generated = generator
+                .rollout(&t, &RolloutOptions::default())
+                .unwrap()
+                .positions;
+            let refit = generator.refit_positions(&t, &generated).unwrap();
+            let err = refit.error_against(&t, &generated).unwrap();
+            let ext = extent(&generated);
+            assert!(
+                err.max <= 1e-9 * ext,
+                "{name}, K = {k}: max error {} of extent {ext}",
+                err.max
+            );
+            let scale = generator.weights().amax();
+            let dw = (refit.weights() - generator.weights()).amax();
+            assert!(
+                dw <= 1e-6 * scale,
+                "{name}, K = {k}: weights differ by {dw} (largest {scale})"
+            );
+        }
+    }
+}
+
+#[test]
+fn refitting_checks_its_input() {
+    let demo = reach(&[0.0, 0.0], &[10.0, 5.0]);
+    let dmp = Dmp::fit(&demo, &DmpParams::new(8)).unwrap();
+    let t = demo.t_norm();
+    let f = demo.positions();
+    let wrong_dims = DMatrix::zeros(3, f.ncols());
+    assert!(matches!(
+        dmp.refit_positions(&t, &wrong_dims),
+        Err(CoreError::SizeMismatch { .. })
+    ));
+    assert!(matches!(
+        dmp.refit_positions(&t[1..], f),
+        Err(CoreError::SizeMismatch { .. })
+    ));
+    let mut bad = f.clone();
+    bad[(1, 7)] = Real::NAN;
+    assert!(matches!(
+        dmp.refit_positions(&t, &bad),
+        Err(CoreError::NonFinite { index: 15, .. })
+    ));
+    let few = f.columns(0, 5).into_owned();
+    assert!(matches!(
+        dmp.refit_positions(&[0.0, 0.25, 0.5, 0.75, 1.0], &few),
+        Err(CoreError::DmpTooFewSamples { .. })
+    ));
 }
