@@ -24,6 +24,7 @@ pub mod linalg;
 pub mod manipulability;
 pub mod near;
 pub mod optimize;
+pub mod promp;
 pub mod synth;
 
 pub use basis::{Basis, BasisKind};
