@@ -473,10 +473,15 @@ impl From<CurvatureFromName> for vap_core::features::CurvatureSource {
     }
 }
 
-/// How the members of a set are cloned to the common sink (SPEC §7).
+/// How the members of a set are cloned to the common sink (docs/method.md, "Cloning: moving
+/// the sink").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CloneMethodArg {
-    /// Keep each incidence row's direction (eq. 9); ramp where no positive scale exists.
+    /// Keep each member's shape: the rotation and uniform scale about the source that take its
+    /// sink to the common one (an open movement), the ramp (a closed one), blended between.
+    Shape,
+    /// The paper's per-axis scaling: keep each incidence row's direction (eq. 9); ramp where
+    /// no positive scale exists. A dim the member barely moves in is stretched without bound.
     Cosine,
     /// p̄_k = p_k + (k/n)(ζ̄ − ζ).
     Ramp,
@@ -485,6 +490,7 @@ pub enum CloneMethodArg {
 impl From<CloneMethodArg> for vap_core::clone::CloneMethod {
     fn from(m: CloneMethodArg) -> Self {
         match m {
+            CloneMethodArg::Shape => Self::Shape,
             CloneMethodArg::Cosine => Self::Cosine,
             CloneMethodArg::Ramp => Self::Ramp,
         }
@@ -535,8 +541,17 @@ pub struct OptimizeArgs {
     #[arg(long, conflicts_with_all = ["alpha", "beta"])]
     pub ablation: bool,
     /// How the demonstrations are cloned to the common sink.
-    #[arg(long, value_enum, default_value_t = CloneMethodArg::Cosine)]
+    #[arg(long, value_enum, default_value_t = CloneMethodArg::Shape)]
     pub method: CloneMethodArg,
+    /// How the members (and the start, the encoding of their mean) are fitted: `free`
+    /// minimises the error alone; `near` keeps every VAP within --reach of its path. The
+    /// optimiser then moves the VAPs freely; the result reports how far they went.
+    #[arg(long, value_enum, default_value_t = FitName::Free)]
+    pub fit: FitName,
+    /// With --fit near: the farthest a VAP may lie from the path (the polyline of the samples),
+    /// as a fraction of the path's extent (its bounding-box diagonal).
+    #[arg(long, value_name = "R", default_value_t = vap_core::near::DEFAULT_REACH, allow_negative_numbers = true, value_parser = args::parse_reach)]
+    pub reach: f64,
     /// Samples m of the common grid of normalised time [default: the longest demonstration's].
     #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = args::parse_samples)]
     pub samples: Option<usize>,

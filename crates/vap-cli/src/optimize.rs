@@ -18,13 +18,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use vap_core::near::Fit;
 use vap_core::optimize::{
     ABLATION, Comparison, OptimizeOptions, Optimized, SetBasis, SetProblem, Terms,
 };
 use vap_core::{Demonstration, Real};
 
 use crate::args::{DeltaArg, check_basis_size};
-use crate::cli::{OptimizeArgs, SetBasisName};
+use crate::cli::{FitName, OptimizeArgs, SetBasisName};
 use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
 use crate::output::{fmt_num, to_json};
@@ -85,6 +86,14 @@ struct OptimizeJson {
     delta: Option<Real>,
     delta_auto: bool,
     clone_method: &'static str,
+    /// `free` or `near`: how the members and the start were fitted.
+    fit: &'static str,
+    /// The optimum's farthest VAP from the path of the mean of the cloned demonstrations, over
+    /// that path's extent.
+    reach: Real,
+    /// The reach asked of a near fit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reach_limit: Option<Real>,
     files: Vec<String>,
     demos: usize,
     dims: Vec<String>,
@@ -190,6 +199,8 @@ fn run_one(
         alpha,
         beta,
         clone_method: args.method.into(),
+        fit: args.fit.into(),
+        reach: args.reach,
         samples: args.samples,
         max_iterations: args.max_iterations,
         min_speed: args.min_speed,
@@ -332,6 +343,9 @@ fn to_object(
         delta: enc.basis().kind().delta(),
         delta_auto: r.problem.delta_searched(),
         clone_method: vap_core::clone::CloneMethod::from(args.method).name(),
+        fit: Fit::from(args.fit).name(),
+        reach: r.out.reach,
+        reach_limit: (args.fit == FitName::Near).then_some(args.reach),
         files: files.to_vec(),
         demos,
         dims: dims.to_vec(),
@@ -385,6 +399,14 @@ fn header(
         join_nums(r.problem.source()),
         join_nums(r.problem.sink()),
     );
+    let _ = match args.fit {
+        FitName::Near => writeln!(
+            out,
+            "fit: near (members and start with every VAP within {} × their path's extent)",
+            fmt_num(args.reach)
+        ),
+        FitName::Free => writeln!(out, "fit: free"),
+    };
 }
 
 /// One run: the comparison with the demonstrations and the points.
@@ -429,6 +451,11 @@ fn summary(out: &mut String, r: &Run, dims: &[String]) {
         fmt_num(o.start.recons),
         fmt_num(o.terms.objective),
         fmt_num(o.start.objective),
+    );
+    let _ = writeln!(
+        out,
+        "reach: the farthest VAP at {} × the mean path's extent from it",
+        fmt_num(o.reach)
     );
     let n = o.encoding.basis().order();
     let _ = write!(out, "{:>5}  {:<6}", "k", "role");

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use common::{assert_fails, num, stderr, stdout, tmp, vap, vap_json, write};
+use common::{assert_fails, assert_usage_error, num, stderr, stdout, tmp, vap, vap_json, write};
 
 /// A CSV `t,x,y[,z]` of one demonstration of a turn: demo `k` is shifted, scaled and wobbled.
 fn demo_csv(k: usize, dims: usize, m: usize) -> String {
@@ -279,4 +279,55 @@ fn bad_options_are_usage_errors() {
         assert!(out.stdout.is_empty(), "{extra:?}");
         assert!(err.contains(what), "{extra:?}: expected {what:?} in {err}");
     }
+}
+
+#[test]
+fn the_shape_clone_is_the_default_and_fit_near_reaches_the_core() {
+    let dir = tmp("shape-near");
+    let files = set(&dir);
+    let v = vap_json(&args(&files, &["--order", "10", "--json"]));
+    check_object(&v, 10, 2);
+    assert_eq!(v["clone_method"], "shape", "{v}");
+    assert_eq!(v["fit"], "free", "{v}");
+    assert!(v.get("reach_limit").is_none(), "{v}");
+    assert!(num(&v["reach"]).is_finite(), "{v}");
+    let cosine = vap_json(&args(
+        &files,
+        &["--order", "10", "--method", "cosine", "--json"],
+    ));
+    assert_eq!(cosine["clone_method"], "cosine");
+    assert_ne!(cosine["points"], v["points"], "the method reaches the core");
+    // Bernstein at a high order: the near fit changes the members and the start.
+    let free = vap_json(&args(
+        &files,
+        &["--order", "24", "--basis", "bernstein", "--json"],
+    ));
+    let near = vap_json(&args(
+        &files,
+        &[
+            "--order",
+            "24",
+            "--basis",
+            "bernstein",
+            "--fit",
+            "near",
+            "--reach",
+            "0.05",
+            "--json",
+        ],
+    ));
+    check_object(&near, 24, 2);
+    assert_eq!(near["fit"], "near");
+    assert_eq!(num(&near["reach_limit"]), 0.05);
+    assert_ne!(near["start"], free["start"], "{near}");
+    let text = stdout(&vap(&args(&files, &["--order", "10", "--fit", "near"])));
+    assert!(
+        text.contains("fit: near (members and start with every VAP within 0.1"),
+        "{text}"
+    );
+    assert!(text.contains("cloned (shape)"), "{text}");
+    assert_usage_error(
+        &args(&files, &["--fit", "near", "--reach", "-1"]),
+        "reach must be finite and at least 0",
+    );
 }

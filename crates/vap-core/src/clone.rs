@@ -426,6 +426,42 @@ pub fn clone_set(
     sink: &[Real],
     method: CloneMethod,
 ) -> Result<Vec<Cloned>> {
+    clone_set_in(sets, source, sink, method, None)
+}
+
+/// As [`clone_set`], with each member's movement extent (its bounding-box diagonal, one per
+/// set), which [`CloneMethod::Shape`] weighs its similarity and ramp by ([`clone_to_sink_in`];
+/// `None`: each member's points' own extent).
+///
+/// ```
+/// # use vap_core::clone::{clone_set_in, CloneMethod};
+/// # use nalgebra::DMatrix;
+/// let a = DMatrix::from_row_slice(2, 3, &[0.0, 1.0, 2.0,   0.0, 2.0, 1.0]);
+/// let b = DMatrix::from_row_slice(2, 3, &[1.0, 2.0, 5.0,   1.0, 4.0, 3.0]);
+/// let sink = [3.0, 2.0];
+/// let clones = clone_set_in(&[a, b], &[0.5, 0.5], &sink, CloneMethod::Shape, Some(&[2.5, 4.5]))?;
+/// for c in clones {
+///     assert_eq!(c.points.column(0).as_slice(), &[0.5, 0.5]);
+///     assert_eq!(c.points.column(2).as_slice(), &sink);
+/// }
+/// # Ok::<(), vap_core::CoreError>(())
+/// ```
+pub fn clone_set_in(
+    sets: &[DMatrix<Real>],
+    source: &[Real],
+    sink: &[Real],
+    method: CloneMethod,
+    extents: Option<&[Real]>,
+) -> Result<Vec<Cloned>> {
+    if let Some(e) = extents
+        && e.len() != sets.len()
+    {
+        return Err(CoreError::SizeMismatch {
+            what: "extents vs point sets",
+            expected: sets.len(),
+            got: e.len(),
+        });
+    }
     let d = source.len();
     if sink.len() != d {
         return Err(CoreError::SizeMismatch {
@@ -442,9 +478,11 @@ pub fn clone_set(
         });
     }
     sets.iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(i, p)| {
             check_member(p, d)?;
-            clone_to_sink(&shift_source(p, source)?, sink, method)
+            let extent = extents.map(|e| e[i]);
+            clone_to_sink_in(&shift_source(p, source)?, sink, method, extent)
         })
         .collect()
 }

@@ -19,12 +19,18 @@
 //!    for the *mean of the resampled raw demonstrations* (one search for the set: every member
 //!    must be encoded with the same basis for the mean, the clones and the optimum to be
 //!    comparable, and the mean is the curve the optimum stays close to).
-//! 3. **Encode** each demonstration on its own timestamps, endpoints pinned.
-//! 4. **Clone the set** to a common source and sink ([`crate::clone::clone_set`]; default: the
-//!    mean of the sources and of the sinks, [`crate::clone::mean_endpoints`]). Beware: the
-//!    cosine clone scales a dim by λ = (ζ̄ − σ̄)/(ζ − σ), which is large where a member barely
-//!    moves in that dim (LASA Sharpc, x: λ ≈ 4.6), and that stretch shows in L_Recons and in the
-//!    demonstrations' energy; [`CloneMethod::Ramp`] has no such factor.
+//! 3. **Encode** each demonstration on its own timestamps, endpoints pinned: the free fit, or
+//!    with [`OptimizeOptions::fit`] = [`Fit::Near`] the near fit at the common basis (every
+//!    VAP within [`OptimizeOptions::reach`] × extent of its path; docs/method.md, "The near
+//!    fit").
+//! 4. **Clone the set** to a common source and sink ([`crate::clone::clone_set_in`], each
+//!    member weighed by its own path's extent; default: the mean of the sources and of the
+//!    sinks, [`crate::clone::mean_endpoints`]). The default method is [`CloneMethod::Shape`]
+//!    (docs/method.md, "Cloning: moving the sink"): a similarity, so every member keeps its
+//!    shape and its curvature scales by one factor. The paper's [`CloneMethod::Cosine`] scales
+//!    a dim by λ = (ζ̄ − σ̄)/(ζ − σ), which is large where a member barely moves in that dim
+//!    (LASA Sharpc, x: λ ≈ 4.6), and that stretch shows in L_Recons and in the
+//!    demonstrations' energy.
 //! 5. **Targets τᵢ.** The raw demonstrations warped the way their encodings were cloned: the
 //!    clone moves the points by P̄ᵢ − Pᵢ, which moves the curve by (P̄ᵢ − Pᵢ)·A(t), and that
 //!    displacement is added to the resampled raw samples. So τᵢ keeps the demonstration's detail
@@ -32,7 +38,9 @@
 //!    the distance to the demonstrations themselves, not to their encodings.
 //! 6. **Start** at the pinned least-squares encoding of τ̄ = (1/N)Σ τᵢ, the mean of the cloned
 //!    demonstrations. Since (1/N)Σ‖τ* − τᵢ‖² = ‖τ* − τ̄‖² + (1/N)Σ‖τᵢ − τ̄‖², this start is the
-//!    exact minimiser of L_Recons: with α = β = 0 nothing moves.
+//!    exact minimiser of L_Recons: with α = β = 0 nothing moves. With [`Fit::Near`] the start
+//!    is the near fit of τ̄ instead (the constrained minimiser). The optimiser itself moves the
+//!    VAPs freely either way; [`Optimized::reach`] says how far from τ̄ they ended.
 //!
 //! # Scale
 //!
@@ -99,11 +107,12 @@ use std::ops::ControlFlow;
 use nalgebra::DMatrix;
 
 use crate::basis::Basis;
-use crate::clone::{CloneMethod, Cloned, clone_set, mean_endpoints};
+use crate::clone::{CloneMethod, Cloned, clone_set_in, mean_endpoints};
 use crate::delta::{DeltaSearch, search_delta};
 use crate::demo::uniform_grid;
 use crate::encode::{Encoder, Encoding, Endpoints, ErrorMeasures};
 use crate::lbfgs::{Lbfgs, LbfgsSettings, Stop};
+use crate::near::{DEFAULT_REACH, Fit, NearOptions, encode_near};
 use crate::{CoreError, Demonstration, Real, Result};
 
 /// The paper's α (weight of the maximum curvature).
@@ -140,8 +149,12 @@ pub struct OptimizeOptions {
     pub alpha: Real,
     /// Weight β of L_Energy (≥ 0).
     pub beta: Real,
-    /// How the members are cloned to the common sink.
+    /// How the members are cloned to the common sink (default [`CloneMethod::Shape`]).
     pub clone_method: CloneMethod,
+    /// How the members and the start are encoded (default [`Fit::Free`]).
+    pub fit: Fit,
+    /// With [`Fit::Near`]: the farthest a VAP may lie from its path, over the path's extent.
+    pub reach: Real,
     /// The common source; `None`: the mean of the sources.
     pub source: Option<Vec<Real>>,
     /// The common sink; `None`: the mean of the sinks.
@@ -165,7 +178,9 @@ impl Default for OptimizeOptions {
             basis: SetBasis::NBernstein { delta: None },
             alpha: PAPER_ALPHA,
             beta: PAPER_BETA,
-            clone_method: CloneMethod::Cosine,
+            clone_method: CloneMethod::Shape,
+            fit: Fit::Free,
+            reach: DEFAULT_REACH,
             source: None,
             sink: None,
             samples: None,
@@ -269,6 +284,9 @@ pub struct Optimized {
     pub energy: Comparison,
     /// L_Recons of the optimum.
     pub recons: Real,
+    /// The optimum's farthest VAP from τ̄'s path over that path's extent
+    /// ([`crate::near::reach`]).
+    pub reach: Real,
     /// The terms at the start (the encoding of τ̄).
     pub start: Terms,
     /// The terms at the optimum.
@@ -404,14 +422,19 @@ impl SetProblem {
                 (Basis::nbernstein(n, found.delta)?, true)
             }
         };
+        let near = NearOptions::with_reach(opts.reach);
         let encodings: Vec<DMatrix<Real>> = demos
             .iter()
-            .map(|x| {
-                encoder
+            .map(|x| match opts.fit {
+                Fit::Free => encoder
                     .encode(&basis, Endpoints::Pinned, &x.t_norm(), x.positions())
-                    .map(|e| e.points().clone())
+                    .map(|e| e.points().clone()),
+                Fit::Near => {
+                    encode_near(x, &basis, Endpoints::Pinned, &near).map(|e| e.points().clone())
+                }
             })
             .collect::<Result<_>>()?;
+        let extents: Vec<Real> = resampled.iter().map(crate::near::extent).collect();
         let (mean_source, mean_sink) = mean_endpoints(&encodings)?;
         let source = opts.source.clone().unwrap_or(mean_source);
         let sink = opts.sink.clone().unwrap_or(mean_sink);
@@ -433,7 +456,13 @@ impl SetProblem {
                 value,
             });
         }
-        let clones = clone_set(&encodings, &source, &sink, opts.clone_method)?;
+        let clones = clone_set_in(
+            &encodings,
+            &source,
+            &sink,
+            opts.clone_method,
+            Some(&extents),
+        )?;
 
         let vals = basis.eval_with_derivatives(&grid)?;
         let v = vals.values;
@@ -481,10 +510,20 @@ impl SetProblem {
             ));
         }
         let extent = target.amax().max(Real::MIN_POSITIVE);
-        let mut start = encoder
-            .encode(&basis, Endpoints::Pinned, &grid, &target)?
-            .points()
-            .clone();
+        let mut start = match opts.fit {
+            Fit::Free => encoder
+                .encode(&basis, Endpoints::Pinned, &grid, &target)?
+                .points()
+                .clone(),
+            Fit::Near => {
+                // The near fit is translation invariant: fitting τ̄ − σ is fitting τ̄, shifted.
+                let dims = (0..d).map(|c| format!("d{c}")).collect();
+                let mean = Demonstration::new("mean", dims, grid.clone(), target.clone())?;
+                encode_near(&mean, &basis, Endpoints::Pinned, &near)?
+                    .points()
+                    .clone()
+            }
+        };
         for c in 0..d {
             start[(c, 0)] = 0.0;
             start[(c, n)] = sink_shifted[c];
@@ -949,6 +988,7 @@ impl OptimizeRun {
         }
         let decoded = &best * &problem.vt;
         let error = ErrorMeasures::of(&(decoded - &problem.target));
+        let reach = crate::near::reach(&best, &problem.target);
         let encoding =
             Encoding::from_points(problem.basis.clone(), Endpoints::Pinned, points, error)?;
         let mean = |v: &[Real]| v.iter().sum::<Real>() / v.len().max(1) as Real;
@@ -961,6 +1001,7 @@ impl OptimizeRun {
             max_curvature,
             energy: Comparison::new(mean(&problem.demo_energy), terms.energy),
             recons: terms.recons,
+            reach,
             start: self.start,
             terms,
             iterations: self.lbfgs.iterations(),

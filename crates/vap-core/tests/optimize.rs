@@ -509,3 +509,79 @@ fn a_run_in_pieces_is_the_one_shot_run() {
     let run = problem.start_run(&problem.start()).unwrap();
     assert!(run.result(&other).is_err());
 }
+
+#[test]
+fn the_default_shape_clones_start_and_end_exactly_at_the_common_ends() {
+    assert_eq!(
+        OptimizeOptions::default().clone_method,
+        CloneMethod::Shape,
+        "the shape clone is the default"
+    );
+    let demos = turn_set(4);
+    // A sink moved off the mean, so every member really is warped.
+    for sink in [None, Some(vec![55.0, 12.0]), Some(vec![-20.0, 30.0])] {
+        let o = OptimizeOptions {
+            sink: sink.clone(),
+            ..opts(12, 5e-4, 50.0)
+        };
+        let problem = SetProblem::new(&demos, &o).unwrap();
+        let (source, sink) = (problem.source().to_vec(), problem.sink().to_vec());
+        let ext = vap_core::near::extent(&problem.target());
+        for (i, c) in problem.clones().iter().enumerate() {
+            let n = c.points.ncols() - 1;
+            let enc = vap_core::Encoding::from_points(
+                problem.basis().clone(),
+                vap_core::Endpoints::Pinned,
+                c.points.clone(),
+                vap_core::ErrorMeasures::of(&DMatrix::zeros(2, 1)),
+            )
+            .unwrap();
+            let curve = enc.decode(&[0.0, 1.0]).unwrap();
+            for k in 0..2 {
+                assert_eq!(c.points[(k, 0)], source[k], "member {i}: source");
+                assert_eq!(c.points[(k, n)], sink[k], "member {i}: sink");
+                assert!(
+                    (curve[(k, 0)] - source[k]).abs() <= 1e-9 * ext,
+                    "member {i}, sink {sink:?}: the curve starts {} from the source",
+                    curve[(k, 0)] - source[k]
+                );
+                assert!(
+                    (curve[(k, 1)] - sink[k]).abs() <= 1e-9 * ext,
+                    "member {i}, sink {sink:?}: the curve ends {} from the sink",
+                    curve[(k, 1)] - sink[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_near_fit_keeps_the_start_near_its_path() {
+    use vap_core::near::{Fit, reach};
+    let demos = turn_set(3);
+    // Bernstein at a high order throws VAPs off a sharp turn.
+    let o = |fit| OptimizeOptions {
+        order: 25,
+        basis: SetBasis::Bernstein,
+        fit,
+        reach: 0.1,
+        samples: Some(300),
+        ..OptimizeOptions::default()
+    };
+    let free = SetProblem::new(&demos, &o(Fit::Free)).unwrap();
+    let near = SetProblem::new(&demos, &o(Fit::Near)).unwrap();
+    let r_free = reach(&free.start(), &free.target());
+    let r_near = reach(&near.start(), &near.target());
+    assert!(r_free > 0.1, "the free start's reach {r_free}");
+    assert!(r_near <= 0.1 + 1e-9, "the near start's reach {r_near}");
+    let out = near.optimize(|_| ControlFlow::Continue(())).unwrap();
+    assert!(out.reach.is_finite() && out.terms.objective <= out.start.objective);
+    let bad = OptimizeOptions {
+        reach: -1.0,
+        ..o(Fit::Near)
+    };
+    assert!(matches!(
+        SetProblem::new(&demos, &bad),
+        Err(CoreError::InvalidParameter { what: "reach", .. })
+    ));
+}
