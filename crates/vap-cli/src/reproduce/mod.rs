@@ -10,7 +10,19 @@
 //!   that n), and the DMP forcing basis with K = n;
 //! - **Fig. 2's analogue**: one sharp-turn demonstration (Sharpc demo 1) at n = 20 with the inner
 //!   points of both bases and how far they lie from the trajectory;
-//! - **the δ-error curve** of a few shapes.
+//! - **the δ-error curve** of a few shapes;
+//! - **the strongest fair baselines** (docs/reproduction.md, "Baselines"): the DMP with its
+//!   weights fitted to the rolled-out positions ([`DmpFit::Trajectory`]) beside the classical
+//!   acceleration fit, and a ProMP-style basis of normalised Gaussians in time with its width
+//!   searched per demonstration ([`vap_core::promp`]), at equal stored coefficients and at
+//!   equal free parameters;
+//! - **VAP excursions**: how far the free and the near fit put their VAPs, and what the near
+//!   fit costs in error;
+//! - **the optimisation, read honestly** ([`evidence::optimisation`]): its gain over the
+//!   demonstrations' average, its own gain from its start, and both with the samples at rest
+//!   left out;
+//! - **cloning**: 248 sink moves of 5 % of the extent, shape-keeping vs the paper's cosine
+//!   clone ([`evidence::clone_moves`]).
 //!
 //! Improvements are 100·(1 − e_NB/e_other) per demonstration; the report gives their median
 //! over the demonstrations, the ratio of the median errors, and on how many shapes the median
@@ -18,6 +30,7 @@
 //! [`vap_io::lasa::cache`] (it may not be redistributed) unless `--data` names a folder of
 //! `.mat` files.
 
+mod evidence;
 mod plot;
 
 use std::fmt::Write as _;
@@ -28,14 +41,16 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
 use vap_core::delta::encode_auto;
-use vap_core::dmp::{Dmp, DmpParams};
+use vap_core::dmp::{Dmp, DmpFit, DmpParams};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
+use vap_core::near::{NearOptions, encode_near_auto, reach};
+use vap_core::promp::{RbfEnds, WidthSearch, fit_rbf_auto};
 use vap_core::{Basis, BasisKind, Demonstration, Encoding, Endpoints, Real};
 
 use crate::cli::ReproduceArgs;
 use crate::error::{CliError, Result};
-use plot::{DATA_GREY, Mark, PALETTE, Panel, Scale, Series};
+use plot::{DATA_GREY, Legend, Mark, PALETTE, Panel, Scale, Series};
 
 /// The orders of the error comparison.
 pub const ORDERS: [usize; 3] = [10, 20, 30];
@@ -63,7 +78,21 @@ struct Errors {
     bernstein: Real,
     nbernstein: Real,
     delta: Real,
+    /// The acceleration-fitted DMP, K = n − 1.
     dmp_equal: Real,
+    /// The trajectory-fitted DMP, K = n − 1.
+    dmp_traj_equal: Real,
+    /// RBF, K = n + 1 functions, free ends: as many stored coefficients as points.
+    rbf_coeffs: Real,
+    rbf_coeffs_width: Real,
+    /// RBF, K = n + 1 functions pinned to the end samples: n − 1 free, as the VAPs.
+    rbf_pinned: Real,
+    rbf_pinned_width: Real,
+    /// The farthest VAP's distance from the path over its extent: free fit, near fit.
+    reach_free: Real,
+    reach_near: Real,
+    /// l2 of the near fit over the free fit's.
+    near_l2_ratio: Real,
 }
 
 /// Everything measured on one demonstration.
@@ -74,6 +103,7 @@ struct DemoResult {
     /// One entry per order of [`ORDERS`].
     by_order: Vec<Errors>,
     dmp_default: Real,
+    dmp_traj_default: Real,
 }
 
 /// Medians of one shape (or of all demonstrations) at one order.
@@ -84,6 +114,15 @@ struct Medians {
     delta: Real,
     dmp_equal: Real,
     dmp_default: Real,
+    dmp_traj_equal: Real,
+    dmp_traj_default: Real,
+    rbf_coeffs: Real,
+    rbf_pinned: Real,
+    rbf_width: Real,
+    /// Largest over the demonstrations (not a median): the farthest VAP / extent.
+    reach_free_max: Real,
+    reach_near_max: Real,
+    near_l2_ratio: Real,
 }
 
 /// The headline comparison at one order.
@@ -100,9 +139,28 @@ struct Headline {
     wins_vs_bernstein: usize,
     wins_vs_dmp_equal: usize,
     wins_vs_dmp_default: usize,
+    /// Against the trajectory-fitted DMP (K = n − 1 and the default K) and the RBF baselines.
+    vs_dmp_traj_equal_pct: Real,
+    vs_dmp_traj_default_pct: Real,
+    vs_rbf_coeffs_pct: Real,
+    vs_rbf_pinned_pct: Real,
+    wins_vs_dmp_traj_equal: usize,
+    wins_vs_dmp_traj_default: usize,
+    wins_vs_rbf_coeffs: usize,
+    wins_vs_rbf_pinned: usize,
+    /// Median over demonstrations of 100·(1 − e_traj/e_acc) at K = n − 1: what the trajectory
+    /// fit gains over the acceleration fit.
+    dmp_traj_gain_pct: Real,
+    /// Demonstrations whose every VAP is within [`REACH`] × extent: free fit, near fit.
+    within_reach_free: usize,
+    within_reach_near: usize,
+    demos: usize,
     shapes: usize,
     medians: Medians,
 }
+
+/// The near fit's reach r of the excursion table.
+pub const REACH: Real = 0.1;
 
 /// μ of every basis at one order.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -153,6 +211,8 @@ struct Results {
     manipulability: Vec<ManipRow>,
     sharp_turn: Option<SharpTurn>,
     delta_curves: Vec<DeltaCurve>,
+    optimisation: evidence::Optimisation,
+    clones: evidence::CloneMoves,
     demos: Vec<DemoResult>,
     seconds: Real,
 }
@@ -198,6 +258,15 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
     progress("Fig. 2 analogue and δ-error curves");
     let sharp = sharp_turn(&demos)?;
     let curves = delta_curves(&demos)?;
+    progress("the optimisation of every shape's set (shape and cosine clones)");
+    let optimisation = evidence::optimisation(&sets(&demos))?;
+    progress("sink moves: shape-keeping vs cosine clones");
+    let firsts: Vec<(String, Demonstration)> = demos
+        .iter()
+        .filter(|d| d.index == 1)
+        .map(|d| (d.shape.clone(), d.demo.clone()))
+        .collect();
+    let clones = evidence::clone_moves(&firsts)?;
 
     let results = Results {
         orders: ORDERS.to_vec(),
@@ -207,6 +276,8 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         manipulability: manip,
         sharp_turn: sharp,
         delta_curves: curves,
+        optimisation,
+        clones,
         demos: demo_results,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -289,30 +360,77 @@ fn shape_names(demos: &[Demo]) -> Vec<String> {
     names
 }
 
-fn dmp_rmse(demo: &Demonstration, weights: usize) -> vap_core::Result<Real> {
-    let dmp = Dmp::fit(demo, &DmpParams::new(weights))?;
-    Ok(dmp.error_against(&demo.t_norm(), demo.positions())?.rmse)
+/// Each shape's demonstrations, as one set.
+fn sets(demos: &[Demo]) -> Vec<(String, Vec<Demonstration>)> {
+    shape_names(demos)
+        .into_iter()
+        .map(|s| {
+            let members = demos
+                .iter()
+                .filter(|d| d.shape == s)
+                .map(|d| d.demo.clone())
+                .collect();
+            (s, members)
+        })
+        .collect()
+}
+
+/// The rmse of the acceleration- and the trajectory-fitted DMP with K weights.
+fn dmp_rmse(demo: &Demonstration, weights: usize) -> vap_core::Result<(Real, Real)> {
+    let t = demo.t_norm();
+    let params = DmpParams::new(weights);
+    let acc = Dmp::fit(demo, &params)?;
+    // The trajectory fit keeps everything of the acceleration fit but the weights.
+    let traj = acc.refit_positions(&t, demo.positions())?;
+    debug_assert_eq!(traj.fit_method(), DmpFit::Trajectory);
+    Ok((
+        acc.error_against(&t, demo.positions())?.rmse,
+        traj.error_against(&t, demo.positions())?.rmse,
+    ))
 }
 
 fn measure_demo(d: &Demo) -> vap_core::Result<DemoResult> {
+    let t = d.demo.t_norm();
+    let f = d.demo.positions();
+    let search = WidthSearch::default();
+    let near = NearOptions::with_reach(REACH);
     let by_order = ORDERS
         .iter()
         .map(|&n| {
             let b = encode(&d.demo, &Basis::bernstein(n)?, Endpoints::Pinned)?;
             let (nb, found) = encode_auto(&d.demo, n, Endpoints::Pinned)?;
+            let (near_enc, _) = encode_near_auto(&d.demo, n, Endpoints::Pinned, &near)?;
+            let (dmp_acc, dmp_traj) = dmp_rmse(&d.demo, n - 1)?;
+            let coeffs = fit_rbf_auto(&t, f, n + 1, RbfEnds::Free, &search)?;
+            let pinned = fit_rbf_auto(&t, f, n + 1, RbfEnds::Pinned, &search)?;
+            let free_l2 = nb.error().l2;
             Ok(Errors {
                 bernstein: b.error().rmse,
                 nbernstein: nb.error().rmse,
                 delta: found.delta,
-                dmp_equal: dmp_rmse(&d.demo, n - 1)?,
+                dmp_equal: dmp_acc,
+                dmp_traj_equal: dmp_traj,
+                rbf_coeffs: coeffs.error().rmse,
+                rbf_coeffs_width: coeffs.basis().width(),
+                rbf_pinned: pinned.error().rmse,
+                rbf_pinned_width: pinned.basis().width(),
+                reach_free: reach(nb.points(), f),
+                reach_near: reach(near_enc.points(), f),
+                near_l2_ratio: if free_l2 > 0.0 {
+                    near_enc.error().l2 / free_l2
+                } else {
+                    1.0
+                },
             })
         })
         .collect::<vap_core::Result<Vec<_>>>()?;
+    let (dmp_default, dmp_traj_default) = dmp_rmse(&d.demo, DMP_DEFAULT_WEIGHTS)?;
     Ok(DemoResult {
         shape: d.shape.clone(),
         demo: d.index,
         by_order,
-        dmp_default: dmp_rmse(&d.demo, DMP_DEFAULT_WEIGHTS)?,
+        dmp_default,
+        dmp_traj_default,
     })
 }
 
@@ -333,12 +451,22 @@ fn median(mut v: Vec<Real>) -> Real {
 
 fn medians(rows: &[&DemoResult], o: usize) -> Medians {
     let col = |f: &dyn Fn(&DemoResult) -> Real| median(rows.iter().map(|r| f(r)).collect());
+    let max =
+        |f: &dyn Fn(&DemoResult) -> Real| rows.iter().map(|r| f(r)).fold(Real::NAN, Real::max);
     Medians {
         bernstein: col(&|r| r.by_order[o].bernstein),
         nbernstein: col(&|r| r.by_order[o].nbernstein),
         delta: col(&|r| r.by_order[o].delta),
         dmp_equal: col(&|r| r.by_order[o].dmp_equal),
         dmp_default: col(&|r| r.dmp_default),
+        dmp_traj_equal: col(&|r| r.by_order[o].dmp_traj_equal),
+        dmp_traj_default: col(&|r| r.dmp_traj_default),
+        rbf_coeffs: col(&|r| r.by_order[o].rbf_coeffs),
+        rbf_pinned: col(&|r| r.by_order[o].rbf_pinned),
+        rbf_width: col(&|r| r.by_order[o].rbf_pinned_width),
+        reach_free_max: max(&|r| r.by_order[o].reach_free),
+        reach_near_max: max(&|r| r.by_order[o].reach_near),
+        near_l2_ratio: col(&|r| r.by_order[o].near_l2_ratio),
     }
 }
 
@@ -374,6 +502,12 @@ fn headline(
             .count()
     };
     let all: Vec<&DemoResult> = demos.iter().collect();
+    let within = |f: &dyn Fn(&Errors) -> Real| {
+        demos
+            .iter()
+            .filter(|r| f(&r.by_order[o]) <= REACH * (1.0 + 1e-9))
+            .count()
+    };
     Headline {
         order,
         vs_bernstein_pct: pct(&|r| r.by_order[o].bernstein),
@@ -382,6 +516,23 @@ fn headline(
         wins_vs_bernstein: wins(&|m| m.bernstein),
         wins_vs_dmp_equal: wins(&|m| m.dmp_equal),
         wins_vs_dmp_default: wins(&|m| m.dmp_default),
+        vs_dmp_traj_equal_pct: pct(&|r| r.by_order[o].dmp_traj_equal),
+        vs_dmp_traj_default_pct: pct(&|r| r.dmp_traj_default),
+        vs_rbf_coeffs_pct: pct(&|r| r.by_order[o].rbf_coeffs),
+        vs_rbf_pinned_pct: pct(&|r| r.by_order[o].rbf_pinned),
+        wins_vs_dmp_traj_equal: wins(&|m| m.dmp_traj_equal),
+        wins_vs_dmp_traj_default: wins(&|m| m.dmp_traj_default),
+        wins_vs_rbf_coeffs: wins(&|m| m.rbf_coeffs),
+        wins_vs_rbf_pinned: wins(&|m| m.rbf_pinned),
+        dmp_traj_gain_pct: median(
+            demos
+                .iter()
+                .map(|r| improvement(r.by_order[o].dmp_traj_equal, r.by_order[o].dmp_equal))
+                .collect(),
+        ),
+        within_reach_free: within(&|e| e.reach_free),
+        within_reach_near: within(&|e| e.reach_near),
+        demos: demos.len(),
         shapes: shapes.len(),
         medians: medians(&all, o),
     }
@@ -563,15 +714,19 @@ fn fig_errors(r: &Results) -> Result<String> {
                 series: vec![
                     Series::new("N-Bernstein (δ*)", PALETTE[0], Mark::LinePoints, col(&|m| m.nbernstein)),
                     Series::new("Bernstein", PALETTE[1], Mark::LinePoints, col(&|m| m.bernstein)),
-                    Series::new(format!("DMP K = {}", n - 1), PALETTE[2], Mark::LinePoints, col(&|m| m.dmp_equal)),
-                    Series::new(format!("DMP K = {DMP_DEFAULT_WEIGHTS}"), PALETTE[3], Mark::LinePoints, col(&|m| m.dmp_default)),
+                    Series::new(format!("DMP acc K = {}", n - 1), PALETTE[2], Mark::LinePoints, col(&|m| m.dmp_equal)),
+                    Series::new(format!("DMP traj K = {}", n - 1), PALETTE[5], Mark::LinePoints, col(&|m| m.dmp_traj_equal)),
+                    Series::new("RBF pinned (n − 1 free)", PALETTE[4], Mark::LinePoints, col(&|m| m.rbf_pinned)),
+                    Series::new(format!("DMP acc K = {DMP_DEFAULT_WEIGHTS}"), PALETTE[3], Mark::LinePoints, col(&|m| m.dmp_default)),
                 ],
                 x_names: Some(names.clone()),
                 equal_aspect: false,
+                view: None,
+                legend: Legend::Right,
             }
         })
         .collect();
-    draw(&panels, 1, (1100, 420))
+    draw(&panels, 1, (1300, 440))
 }
 
 fn fig_manipulability(r: &Results) -> Result<String> {
@@ -616,6 +771,8 @@ fn fig_manipulability(r: &Results) -> Result<String> {
         ],
         x_names: None,
         equal_aspect: false,
+        view: None,
+        legend: Legend::Inside,
     };
     draw(&[panel], 1, (900, 560))
 }
@@ -644,6 +801,8 @@ fn fig_delta(r: &Results) -> Result<String> {
             ],
             x_names: None,
             equal_aspect: false,
+            view: None,
+            legend: Legend::Inside,
         })
         .collect();
     draw(&panels, 2, (560, 400))
@@ -682,6 +841,8 @@ fn fig_sharp(s: &SharpTurn) -> Result<String> {
             ],
             x_names: None,
             equal_aspect: true,
+            view: None,
+            legend: Legend::Inside,
         })
     };
     let core = |e| CliError::core("figure", e);
@@ -713,7 +874,36 @@ fn fig_sharp(s: &SharpTurn) -> Result<String> {
         ],
         x_names: None,
         equal_aspect: true,
+        view: None,
+        legend: Legend::Inside,
     };
+    // The Bernstein points lie up to 10⁴ × the extent away, so the whole-view panel shows the
+    // trajectory as a dot: the zoomed panel keeps the demonstration's box (padded by a quarter
+    // of its diagonal) and says how many points fall outside.
+    let f = demo.positions();
+    let pad = 0.25 * vap_core::near::extent(f);
+    let (x0, x1) = (f.row(0).min() - pad, f.row(0).max() + pad);
+    let (y0, y1) = if f.nrows() > 1 {
+        (f.row(1).min() - pad, f.row(1).max() + pad)
+    } else {
+        (-pad, pad)
+    };
+    let outside = xy(b.points())
+        .iter()
+        .filter(|(x, y)| !(x0..=x1).contains(x) || !(y0..=y1).contains(y))
+        .count();
+    let mut bernstein_zoom = panel(
+        &format!("Bernstein n = {}, zoomed", s.order),
+        b,
+        s.rmse_bernstein,
+        PALETTE[1],
+    )?;
+    bernstein_zoom.caption = format!(
+        "Bernstein n = {}, zoomed: {outside} of {} points outside",
+        s.order,
+        b.points().ncols()
+    );
+    bernstein_zoom.view = Some((x0, x1, y0, y1));
     let panels = [
         panel(
             &format!("{} — Bernstein n = {}", s.shape, s.order),
@@ -721,6 +911,7 @@ fn fig_sharp(s: &SharpTurn) -> Result<String> {
             s.rmse_bernstein,
             PALETTE[1],
         )?,
+        bernstein_zoom,
         panel(
             &format!("N-Bernstein n = {}, δ* = {:.1}", s.order, s.delta),
             nb,
@@ -729,7 +920,7 @@ fn fig_sharp(s: &SharpTurn) -> Result<String> {
         )?,
         zoom,
     ];
-    draw(&panels, 3, (560, 520))
+    draw(&panels, 2, (620, 560))
 }
 
 fn pct(v: Real) -> String {
@@ -794,8 +985,11 @@ fn report(r: &Results) -> String {
             num(m.delta)
         );
     }
+    baselines_table(&mut s, r);
     let _ = writeln!(s, "\n## The paper's claims, on LASA\n");
     verdicts(&mut s, r);
+    baseline_verdicts(&mut s, r);
+    evidence::verdicts(&mut s, &r.optimisation, &r.clones);
     let _ = writeln!(s, "\nIn detail:\n");
     for h in &r.headline {
         let _ = writeln!(
@@ -917,6 +1111,9 @@ fn report(r: &Results) -> String {
         );
         let _ = writeln!(s, "{line}");
     }
+    excursion_table(&mut s, r);
+    evidence::report_optimisation(&mut s, &r.optimisation);
+    evidence::report_clones(&mut s, &r.clones);
     let _ = writeln!(s, "\n## Manipulability (μ, m = 1000)\n");
     let _ = writeln!(
         s,
@@ -947,6 +1144,207 @@ fn report(r: &Results) -> String {
          -- reproduce`)."
     );
     s
+}
+
+/// The comparison with the strongest fair baselines (docs/reproduction.md, "Baselines").
+fn baselines_table(s: &mut String, r: &Results) {
+    let _ = writeln!(s, "\n## Against the strongest fair baselines\n");
+    let _ = writeln!(
+        s,
+        "Median rmse (mm) over the demonstrations, and N-Bernstein's median improvement over each \
+         (shapes where its median error is lower). *DMP acc*: weights fitted to the \
+         finite-difference acceleration (the classical fit); *DMP traj*: the same DMP with its \
+         weights fitted to the rolled-out positions. *RBF n+1*: n + 1 normalised Gaussians in \
+         time, ends free — as many stored coefficients as points, two more free than the pinned \
+         VAPs; *RBF pinned*: the same n + 1 functions constrained to the end samples — n − 1 free \
+         per dim, exactly the VAPs' count, and the same endpoint guarantee. Each RBF's width is \
+         searched per demonstration (ω = width in centre spacings; its median given).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| n | NB | DMP acc K=n−1 | DMP traj K=n−1 | traj vs acc | RBF n+1 | RBF pinned | ω | NB vs DMP traj | NB vs RBF n+1 | NB vs RBF pinned |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for h in &r.headline {
+        let m = h.medians;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} ({}/{}) | {} ({}/{}) | {} ({}/{}) |",
+            h.order,
+            num(m.nbernstein),
+            num(m.dmp_equal),
+            num(m.dmp_traj_equal),
+            pct(h.dmp_traj_gain_pct),
+            num(m.rbf_coeffs),
+            num(m.rbf_pinned),
+            num(m.rbf_width),
+            pct(h.vs_dmp_traj_equal_pct),
+            h.wins_vs_dmp_traj_equal,
+            h.shapes,
+            pct(h.vs_rbf_coeffs_pct),
+            h.wins_vs_rbf_coeffs,
+            h.shapes,
+            pct(h.vs_rbf_pinned_pct),
+            h.wins_vs_rbf_pinned,
+            h.shapes,
+        );
+    }
+    if let Some(h) = r.headline.first() {
+        let m = h.medians;
+        let gain = median(
+            r.demos
+                .iter()
+                .map(|d| improvement(d.dmp_traj_default, d.dmp_default))
+                .collect(),
+        );
+        let _ = writeln!(
+            s,
+            "\nWith K = {DMP_DEFAULT_WEIGHTS} weights: DMP acc {} mm, DMP traj {} mm (traj vs acc \
+             {}).",
+            num(m.dmp_default),
+            num(m.dmp_traj_default),
+            pct(gain)
+        );
+        for h in &r.headline {
+            let _ = writeln!(
+                s,
+                "- n = {}: N-Bernstein vs DMP traj K = {DMP_DEFAULT_WEIGHTS}: {} ({}/{} shapes).",
+                h.order,
+                pct(h.vs_dmp_traj_default_pct),
+                h.wins_vs_dmp_traj_default,
+                h.shapes
+            );
+        }
+    }
+}
+
+/// How far the free and the near fit put their VAPs (docs/method.md, "The near fit").
+fn excursion_table(s: &mut String, r: &Results) {
+    let _ = writeln!(
+        s,
+        "\n## VAP excursions: the free and the near fit (N-Bernstein, δ*, pinned, r = {REACH})\n"
+    );
+    let _ = writeln!(
+        s,
+        "Per shape, the farthest VAP over its demonstrations, as a multiple of the path's extent \
+         (its bounding-box diagonal), for the free fit and the near fit \
+         (`vap_core::near::encode_near_auto`), and the near fit's error cost: the median over the \
+         demonstrations of l2(near)/l2(free).\n"
+    );
+    let mut header = String::from("| shape |");
+    let mut rule = String::from("|---|");
+    for &n in &ORDERS {
+        let _ = write!(header, " free n={n} | near n={n} | near/free n={n} |");
+        rule.push_str("---|---|---|");
+    }
+    let _ = writeln!(s, "{header}\n{rule}");
+    for (shape, m) in &r.shapes {
+        let mut line = format!("| {shape} |");
+        for mo in m {
+            let _ = write!(
+                line,
+                " {} | {} | {:.3} |",
+                num(mo.reach_free_max),
+                num(mo.reach_near_max),
+                mo.near_l2_ratio
+            );
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    let mut line = String::from("| **all** |");
+    for h in &r.headline {
+        let _ = write!(
+            line,
+            " {} | {} | {:.3} |",
+            num(h.medians.reach_free_max),
+            num(h.medians.reach_near_max),
+            h.medians.near_l2_ratio
+        );
+    }
+    let _ = writeln!(s, "{line}");
+    let counts: Vec<String> = r
+        .headline
+        .iter()
+        .map(|h| {
+            format!(
+                "n = {}: {}/{} free, {}/{} near",
+                h.order, h.within_reach_free, h.demos, h.within_reach_near, h.demos
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nDemonstrations with every VAP within {REACH} × extent: {}.",
+        counts.join("; ")
+    );
+}
+
+/// Plain words on the baselines and the near fit.
+fn baseline_verdicts(s: &mut String, r: &Results) {
+    let range = |f: &dyn Fn(&Headline) -> Real| {
+        let v: Vec<Real> = r.headline.iter().map(f).collect();
+        let lo = v.iter().copied().fold(Real::INFINITY, Real::min);
+        let hi = v.iter().copied().fold(Real::NEG_INFINITY, Real::max);
+        format!("{lo:.1}% to {hi:.1}%")
+    };
+    let wins = |f: &dyn Fn(&Headline) -> usize| {
+        r.headline
+            .iter()
+            .map(|h| format!("{}/{}", f(h), h.shapes))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        s,
+        "- **Against the trajectory-fitted DMP** (K = n − 1, the strongest DMP at equal \
+         parameters): fitting the weights to the rollout lowers the DMP's median error by {}; \
+         N-Bernstein's median margin is then {} (wins on {} shapes).",
+        range(&|h| h.dmp_traj_gain_pct),
+        range(&|h| h.vs_dmp_traj_equal_pct),
+        wins(&|h| h.wins_vs_dmp_traj_equal)
+    );
+    let _ = writeln!(
+        s,
+        "- **Against a ProMP-style RBF basis with a tuned width**: at equal free parameters and \
+         the same pinned ends (n − 1 per dim) N-Bernstein's median margin is {} (wins on {} \
+         shapes); at equal stored coefficients with the RBF's ends free (n + 1) it is {} (wins on \
+         {} shapes).",
+        range(&|h| h.vs_rbf_pinned_pct),
+        wins(&|h| h.wins_vs_rbf_pinned),
+        range(&|h| h.vs_rbf_coeffs_pct),
+        wins(&|h| h.wins_vs_rbf_coeffs)
+    );
+    let near: Vec<String> = r
+        .headline
+        .iter()
+        .map(|h| {
+            format!(
+                "n = {}: {}/{} → {}/{}, ×{:.2}",
+                h.order,
+                h.within_reach_free,
+                h.demos,
+                h.within_reach_near,
+                h.demos,
+                h.medians.near_l2_ratio
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "- **VAPs on the path**: the free fit's VAPs lie up to {} × the extent away (n = {}); \
+         the near fit keeps every VAP within {REACH} × the extent (demonstrations within reach, \
+         free → near, and the median l2 near/free: {}).",
+        r.headline
+            .iter()
+            .map(|h| num(h.medians.reach_free_max))
+            .collect::<Vec<_>>()
+            .join(" / "),
+        r.headline
+            .iter()
+            .map(|h| h.order.to_string())
+            .collect::<Vec<_>>()
+            .join("/"),
+        near.join("; ")
+    );
 }
 
 /// The plain-words summary: which claims hold on this data and which do not.

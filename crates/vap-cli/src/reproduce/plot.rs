@@ -77,7 +77,24 @@ pub struct Panel {
     pub x_names: Option<Vec<String>>,
     /// Same units on both axes (trajectory plots).
     pub equal_aspect: bool,
+    /// A fixed view (x from, x to, y from, y to) instead of the data's range; what lies outside
+    /// is not drawn (lines are cut where they leave it). Linear axes only.
+    pub view: Option<(f64, f64, f64, f64)>,
+    /// Where the legend goes.
+    pub legend: Legend,
 }
+
+/// Where a panel's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Legend {
+    /// Inside the plot, upper right.
+    Inside,
+    /// In a strip of its own right of the plot, so it never hides data.
+    Right,
+}
+
+/// Width in pixels of the [`Legend::Right`] strip.
+const LEGEND_STRIP: u32 = 200;
 
 type DrawResult<T> = Result<T, String>;
 
@@ -138,6 +155,47 @@ fn draw_panel(
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     panel: &Panel,
 ) -> DrawResult<()> {
+    if panel.legend == Legend::Right {
+        let width = area.dim_in_pixel().0;
+        let (plot, strip) = area.split_horizontally(width.saturating_sub(LEGEND_STRIP));
+        draw_legend_strip(&strip, panel)?;
+        return draw_plot(&plot, panel);
+    }
+    draw_plot(area, panel)
+}
+
+/// The legend of [`Legend::Right`]: one line sample and name per named series, top down.
+fn draw_legend_strip(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    panel: &Panel,
+) -> DrawResult<()> {
+    let style = ("sans-serif", 12)
+        .into_font()
+        .into_text_style(area)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let mut y = 48;
+    for s in panel.series.iter().filter(|s| !s.name.is_empty()) {
+        let color = s.color;
+        area.draw(&PathElement::new(
+            vec![(6, y), (28, y)],
+            color.stroke_width(3),
+        ))
+        .map_err(err)?;
+        if matches!(s.mark, Mark::Points | Mark::LinePoints) {
+            area.draw(&Circle::new((17, y), 3, color.filled()))
+                .map_err(err)?;
+        }
+        area.draw(&Text::new(s.name.clone(), (34, y), style.clone()))
+            .map_err(err)?;
+        y += 20;
+    }
+    Ok(())
+}
+
+fn draw_plot(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    panel: &Panel,
+) -> DrawResult<()> {
     let mut xr = range(
         panel
             .series
@@ -152,6 +210,10 @@ fn draw_panel(
             .flat_map(|s| s.points.iter().map(|p| p.1)),
         panel.y_scale,
     );
+    if let Some((x0, x1, y0, y1)) = panel.view {
+        xr = (x0, x1);
+        yr = (y0, y1);
+    }
     if panel.equal_aspect {
         // Widen the shorter side so one unit is as long on both axes.
         let (w, h) = area.dim_in_pixel();
@@ -178,6 +240,13 @@ fn draw_panel(
             Scale::Log => chart(area, panel, x, (yr.0..yr.1).log_scale()),
         };
     }
+    let clipped;
+    let panel = if panel.view.is_some() {
+        clipped = clip(panel, xr, yr);
+        &clipped
+    } else {
+        panel
+    };
     match (panel.x_scale, panel.y_scale) {
         (Scale::Linear, Scale::Linear) => chart(area, panel, xr.0..xr.1, yr.0..yr.1),
         (Scale::Linear, Scale::Log) => chart(area, panel, xr.0..xr.1, (yr.0..yr.1).log_scale()),
@@ -188,6 +257,42 @@ fn draw_panel(
             (xr.0..xr.1).log_scale(),
             (yr.0..yr.1).log_scale(),
         ),
+    }
+}
+
+/// The panel with only what lies inside the ranges: points outside dropped, lines cut into
+/// the runs that stay inside (each run its own series, the first keeping the name).
+fn clip(panel: &Panel, xr: (f64, f64), yr: (f64, f64)) -> Panel {
+    let inside = |p: &(f64, f64)| p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1;
+    let mut series = Vec::new();
+    for s in &panel.series {
+        if s.mark == Mark::Points {
+            series.push(Series {
+                points: s.points.iter().copied().filter(inside).collect(),
+                ..s.clone()
+            });
+            continue;
+        }
+        let mut first = true;
+        for run in s.points.split(|p| !inside(p)).filter(|r| !r.is_empty()) {
+            series.push(Series {
+                name: if first { s.name.clone() } else { String::new() },
+                points: run.to_vec(),
+                ..s.clone()
+            });
+            first = false;
+        }
+        if first {
+            // Nothing inside: keep the legend entry.
+            series.push(Series {
+                points: Vec::new(),
+                ..s.clone()
+            });
+        }
+    }
+    Panel {
+        series,
+        ..panel.clone()
     }
 }
 
@@ -310,7 +415,7 @@ where
             });
         }
     }
-    if panel.series.iter().any(|s| !s.name.is_empty()) {
+    if panel.legend == Legend::Inside && panel.series.iter().any(|s| !s.name.is_empty()) {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -369,6 +474,8 @@ mod tests {
                         )],
                         x_names: None,
                         equal_aspect: false,
+                        view: None,
+                        legend: Legend::Inside,
                     })
             })
             .collect();
@@ -398,8 +505,58 @@ mod tests {
             )],
             x_names: Some(vec!["a".into()]),
             equal_aspect: true,
+            view: None,
+            legend: Legend::Right,
         };
         assert!(svg(&[p], 1, (300, 200)).unwrap().contains("empty"));
+    }
+
+    #[test]
+    fn a_view_cuts_lines_and_drops_points_outside_it() {
+        let line: Vec<(f64, f64)> = (0..10).map(|i| (f64::from(i), 0.0)).collect();
+        let mut far = line.clone();
+        far[4] = (4.0, 1e4); // one point far off cuts the line in two
+        let p = Panel {
+            caption: "zoom".into(),
+            x_desc: String::new(),
+            y_desc: String::new(),
+            x_scale: Scale::Linear,
+            y_scale: Scale::Linear,
+            series: vec![
+                Series::new("curve", PALETTE[0], Mark::Line, far),
+                Series::new(
+                    "points",
+                    PALETTE[1],
+                    Mark::Points,
+                    vec![(1.0, 0.0), (2.0, -5e3)],
+                ),
+            ],
+            x_names: None,
+            equal_aspect: false,
+            view: Some((-1.0, 10.0, -1.0, 1.0)),
+            legend: Legend::Right,
+        };
+        let c = clip(&p, (-1.0, 10.0), (-1.0, 1.0));
+        let lines: Vec<usize> = c
+            .series
+            .iter()
+            .filter(|s| s.mark == Mark::Line)
+            .map(|s| s.points.len())
+            .collect();
+        assert_eq!(lines, [4, 5], "two runs, the far point left out");
+        assert_eq!(c.series.iter().filter(|s| s.name == "curve").count(), 1);
+        let pts = c.series.iter().find(|s| s.mark == Mark::Points).unwrap();
+        assert_eq!(pts.points, [(1.0, 0.0)]);
+        let svg = svg(&[p], 1, (600, 300)).unwrap();
+        assert_eq!(
+            svg.matches("<circle").count(),
+            1 + 0,
+            "the far point is not drawn"
+        );
+        assert!(
+            svg.contains(">curve<") && svg.contains(">points<"),
+            "the legend strip"
+        );
     }
 
     #[test]
