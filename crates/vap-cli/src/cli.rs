@@ -288,6 +288,24 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
+/// How `vap dmp` fits the weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DmpFitName {
+    /// Least squares on the forcing term from the finite-difference acceleration.
+    Acceleration,
+    /// Least squares on the rolled-out positions.
+    Trajectory,
+}
+
+impl From<DmpFitName> for vap_core::dmp::DmpFit {
+    fn from(f: DmpFitName) -> Self {
+        match f {
+            DmpFitName::Acceleration => Self::Acceleration,
+            DmpFitName::Trajectory => Self::Trajectory,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Args)]
 pub struct DmpArgs {
     /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json).
@@ -297,6 +315,11 @@ pub struct DmpArgs {
     /// `K`, a list `5,10,20`, or a range `A..B` (B excluded) / `A..=B`.
     #[arg(long, value_name = "K|LIST|RANGE", required = true, allow_negative_numbers = true, value_parser = args::parse_weights)]
     pub weights: OrderSpec,
+    /// How the weights are fitted: `acceleration` (least squares on the target forcing term
+    /// from the samples' finite-difference acceleration, the classical fit) or `trajectory`
+    /// (least squares on the rolled-out positions: the same DMP, never a larger error).
+    #[arg(long, value_enum, default_value_t = DmpFitName::Acceleration)]
+    pub fit: DmpFitName,
     /// Which demonstration of a file holding several (LASA .mat has 7), 1-based [default: 1].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = args::parse_demo, conflicts_with = "all_demos")]
     pub demo: Option<usize>,

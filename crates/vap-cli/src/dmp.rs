@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use vap_core::dmp::{Dmp, DmpParams};
+use vap_core::dmp::{Dmp, DmpFit, DmpParams};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability};
 use vap_core::{ErrorMeasures, Real};
 
@@ -41,6 +41,8 @@ struct DmpJson {
     #[serde(skip_serializing_if = "Option::is_none")]
     demo: Option<usize>,
     weights: usize,
+    /// `acceleration` or `trajectory`.
+    fit: &'static str,
     error: ErrorJson,
     dims: Vec<String>,
     samples: usize,
@@ -59,12 +61,12 @@ fn manip_samples(weights: usize) -> usize {
 }
 
 /// Fits K weights to one demonstration of `file` and measures the rollout.
-fn fit_demo(job: &Job, weights: usize) -> Result<Outcome> {
+fn fit_demo(job: &Job, weights: usize, method: DmpFit) -> Result<Outcome> {
     let file = &job.file;
     let demo = &job.demo;
     check_dmp_size(demo.sample_count(), weights).map_err(|e| CliError::other(file, e))?;
     let fit = || -> vap_core::Result<Outcome> {
-        let dmp = Dmp::fit(demo, &DmpParams::new(weights))?;
+        let dmp = Dmp::fit_with(demo, &DmpParams::new(weights), method)?;
         let error = dmp.error_against(&demo.t_norm(), demo.positions())?;
         Ok(Outcome { dmp, error })
     };
@@ -91,7 +93,7 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
         .collect();
     let results: Vec<Result<Outcome>> = cases
         .par_iter()
-        .map(|&(j, k)| fit_demo(&jobs[j], k))
+        .map(|&(j, k)| fit_demo(&jobs[j], k, args.fit.into()))
         .collect();
     let outcomes = collect_all(results)?;
     let mu = |k: usize| mus.get(&k).copied().unwrap_or(Real::NAN);
@@ -108,6 +110,7 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
                     file: with_file.then(|| job.file.clone()),
                     demo: with_file.then_some(job.demo_index),
                     weights: k,
+                    fit: out.dmp.fit_method().name(),
                     error: out.error.into(),
                     dims: job.demo.dims().to_vec(),
                     samples: job.demo.sample_count(),
@@ -175,11 +178,15 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
     };
     let _ = writeln!(
         out,
-        "DMP: α_y = {}, β_y = {}, α_x = {}, overlap {}; closed dims (forcing not scaled by g − y₀): {closed}",
+        "DMP: α_y = {}, β_y = {}, α_x = {}, overlap {}; weights fitted to the {}; closed dims (forcing not scaled by g − y₀): {closed}",
         fmt_num(p.alpha_y),
         fmt_num(p.beta_y),
         fmt_num(p.alpha_x),
         fmt_num(p.overlap),
+        match first.dmp.fit_method() {
+            DmpFit::Acceleration => "finite-difference acceleration",
+            DmpFit::Trajectory => "rolled-out positions",
+        },
     );
     let _ = writeln!(
         out,

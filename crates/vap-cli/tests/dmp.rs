@@ -12,7 +12,7 @@ mod common;
 
 use serde_json::Value;
 
-use common::{assert_fails, assert_usage_error, num, stderr, tmp, vap, vap_json, write};
+use common::{assert_fails, assert_usage_error, num, stderr, stdout, tmp, vap, vap_json, write};
 
 /// A CSV `t,x,y` of m rows over 2 s: a minimum-jerk reach from (1, 2) by (40, -15), at rest at
 /// both ends.
@@ -51,6 +51,7 @@ fn check_object(v: &Value, weights: usize, samples: usize, extra: &[&str]) {
     keys.sort_unstable();
     let mut want = vec![
         "weights",
+        "fit",
         "error",
         "dims",
         "samples",
@@ -66,6 +67,10 @@ fn check_object(v: &Value, weights: usize, samples: usize, extra: &[&str]) {
     want.sort_unstable();
     assert_eq!(keys, want, "{v}");
     assert_eq!(v["weights"].as_u64(), Some(weights as u64), "{v}");
+    assert!(
+        v["fit"] == "acceleration" || v["fit"] == "trajectory",
+        "{v}"
+    );
     assert_eq!(v["samples"].as_u64(), Some(samples as u64), "{v}");
     let e = v["error"].as_object().unwrap();
     let mut ek: Vec<&str> = e.keys().map(String::as_str).collect();
@@ -291,4 +296,41 @@ fn manipulability_of_the_dmp_forcing_basis() {
     );
     // dmp is not a basis of the encoder.
     assert_usage_error(&["encode", "x.csv", "--basis", "dmp"], "dmp");
+}
+
+#[test]
+fn the_trajectory_fit_is_the_same_dmp_with_a_smaller_error() {
+    let dir = tmp("dmp-trajectory");
+    let path = write(&dir, "reach.csv", reach_csv(300));
+    let acc = vap_json(&["dmp", &path, "--weights", "9", "--json"]);
+    let traj = vap_json(&[
+        "dmp",
+        &path,
+        "--weights",
+        "9",
+        "--fit",
+        "trajectory",
+        "--json",
+    ]);
+    assert_eq!(acc["fit"], "acceleration");
+    assert_eq!(traj["fit"], "trajectory");
+    for key in ["unscaled_dims", "alpha_y", "manipulability", "samples"] {
+        assert_eq!(acc[key], traj[key], "{key}");
+    }
+    assert!(
+        num(&traj["error"]["rmse"]) < num(&acc["error"]["rmse"]),
+        "{acc} vs {traj}"
+    );
+    let text = stdout(&vap(&[
+        "dmp",
+        &path,
+        "--weights",
+        "9",
+        "--fit",
+        "trajectory",
+    ]));
+    assert!(
+        text.contains("weights fitted to the rolled-out positions"),
+        "{text}"
+    );
 }

@@ -55,6 +55,12 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         "| Sharpc |",
         "| Angle |",
         "fig_manipulability.svg",
+        "## Against the strongest fair baselines",
+        "## VAP excursions",
+        "## The optimisation, read honestly",
+        "## Cloning: 24 sink moves",
+        "| passage (example) |",
+        "**Against a ProMP-style RBF basis",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
@@ -98,6 +104,51 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
     assert_eq!(m20["bernstein"].as_f64().unwrap(), rmse_of(&b));
     let dmp = vap_json_any_stderr(&["dmp", path, "--all-demos", "--weights", "19", "--json"]);
     assert_eq!(m20["dmp_equal"].as_f64().unwrap(), rmse_of(&dmp));
+    let traj = vap_json_any_stderr(&[
+        "dmp",
+        path,
+        "--all-demos",
+        "--weights",
+        "19",
+        "--fit",
+        "trajectory",
+        "--json",
+    ]);
+    assert_eq!(m20["dmp_traj_equal"].as_f64().unwrap(), rmse_of(&traj));
+    assert!(
+        rmse_of(&traj) < rmse_of(&dmp),
+        "the trajectory fit is the better DMP"
+    );
+
+    // The near fit keeps every VAP within 0.1 × extent; the free fit's may lie far off.
+    for d in r["demos"].as_array().unwrap() {
+        for e in d["by_order"].as_array().unwrap() {
+            assert!(e["reach_near"].as_f64().unwrap() <= 0.1 + 1e-9, "{e}");
+            assert!(e["near_l2_ratio"].as_f64().unwrap() >= 1.0 - 1e-9, "{e}");
+        }
+    }
+    // The clones: 8 moves each of the two shapes and of the passage example; the shape clone
+    // keeps every curve point within 0.25 × extent and both ends exact.
+    let rows = r["clones"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for row in rows {
+        assert_eq!(row["shape_exact"], 8, "{row}");
+        for m in row["shape_moved"].as_array().unwrap() {
+            let m = m.as_f64().unwrap();
+            assert!((0.05 - 1e-9..=0.25).contains(&m), "{row}");
+        }
+    }
+    // The optimisation: one row per shape, the optimiser never ends above its start (the
+    // objective falls; max κ of all samples with it on these sets).
+    let opt = r["optimisation"]["rows"].as_array().unwrap();
+    assert_eq!(opt.len(), 2);
+    for o in opt {
+        let k = &o["all"];
+        assert!(
+            k["optimum"].as_f64().unwrap() <= k["start"].as_f64().unwrap(),
+            "{o}"
+        );
+    }
 
     // μ at n = 20 as `vap manipulability` reports it.
     let row = r["manipulability"]

@@ -79,6 +79,9 @@ fn reduction(a: Real, b: Real) -> Real {
     }
 }
 
+/// Picks one of a row's [`Kappas`].
+type KappasOf = fn(&OptRow) -> Kappas;
+
 /// One shape's set.
 #[derive(Debug, Clone, Serialize)]
 pub struct OptRow {
@@ -365,14 +368,14 @@ pub fn report_optimisation(s: &mut String, o: &Optimisation) {
     );
     let _ = writeln!(
         s,
-        "| median over {} shapes | κ demos | κ start | κ optimum | vs demos | of which averaging | own |\n|---|---|---|---|---|---|---|",
+        "| median over {} shapes | κ demos | κ start | κ optimum | vs demos | start vs demos (averaging alone) | own (start → optimum) |\n|---|---|---|---|---|---|---|",
         rows.len()
     );
-    let lines: [(&str, &dyn Fn(&OptRow) -> Kappas); 4] = [
-        ("shape clone, all samples", &|r| r.all),
-        ("shape clone, moving samples", &|r| r.moving),
-        ("cosine clone, all samples", &|r| r.cosine_all),
-        ("cosine clone, moving samples", &|r| r.cosine_moving),
+    let lines: [(&str, KappasOf); 4] = [
+        ("shape clone, all samples", |r| r.all),
+        ("shape clone, moving samples", |r| r.moving),
+        ("cosine clone, all samples", |r| r.cosine_all),
+        ("cosine clone, moving samples", |r| r.cosine_moving),
     ];
     for (name, k) in lines {
         let _ = writeln!(
@@ -489,17 +492,24 @@ pub fn verdicts(s: &mut String, o: &Optimisation, c: &CloneMoves) {
         let _ = writeln!(
             s,
             "- **The optimisation lowers max κ** (Table I): against the demonstrations' average \
-             the median reduction is {} (cosine clone: {}), but {} of it is the averaging of the \
-             cloned demonstrations before the optimiser starts; the optimiser's own gain is {}. \
-             With the samples at rest left out (speed < {} × median), the reduction is {} and the \
-             optimiser's own gain {} — the large figures are mostly the hooks at rest.",
+             the median reduction over the sets is {} (mean {}; cosine clone: {}), but averaging \
+             the cloned demonstrations alone, before the optimiser moves, already gives {}; the \
+             optimiser's own gain is {}. With the samples at rest left out (speed < {} × median), \
+             the reduction is {} and the optimiser's own gain {}, and on {} of {} sets the \
+             optimum's max κ over the moving samples is higher than its start's — the large \
+             figures are mostly the hooks at rest.",
             pct(med(&|r| r.all.vs_demos_pct())),
+            pct(rows.iter().map(|r| r.all.vs_demos_pct()).sum::<Real>() / rows.len() as Real),
             pct(med(&|r| r.cosine_all.vs_demos_pct())),
             pct(med(&|r| r.all.averaging_pct())),
             pct(med(&|r| r.all.own_gain_pct())),
             o.rest_speed,
             pct(med(&|r| r.moving.vs_demos_pct())),
             pct(med(&|r| r.moving.own_gain_pct())),
+            rows.iter()
+                .filter(|r| r.moving.optimum > r.moving.start)
+                .count(),
+            rows.len(),
         );
     }
     let (shape, cosine) = c.all();

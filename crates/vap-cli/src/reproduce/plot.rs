@@ -550,7 +550,7 @@ mod tests {
         let svg = svg(&[p], 1, (600, 300)).unwrap();
         assert_eq!(
             svg.matches("<circle").count(),
-            1 + 0,
+            1,
             "the far point is not drawn"
         );
         assert!(
