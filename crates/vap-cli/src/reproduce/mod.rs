@@ -1299,7 +1299,7 @@ fn baseline_verdicts(s: &mut String, r: &Results) {
     let wins = |f: &dyn Fn(&Headline) -> usize| {
         r.headline
             .iter()
-            .map(|h| format!("{}/{}", f(h), h.shapes))
+            .map(|h| format!("{}/{} at n = {}", f(h), h.shapes, h.order))
             .collect::<Vec<_>>()
             .join(", ")
     };
