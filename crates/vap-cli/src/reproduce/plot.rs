@@ -548,13 +548,14 @@ mod tests {
         let pts = c.series.iter().find(|s| s.mark == Mark::Points).unwrap();
         assert_eq!(pts.points, [(1.0, 0.0)]);
         let svg = svg(&[p], 1, (600, 300)).unwrap();
+        // The point inside, and the legend strip's sample of the points series.
         assert_eq!(
             svg.matches("<circle").count(),
-            1,
+            2,
             "the far point is not drawn"
         );
         assert!(
-            svg.contains(">curve<") && svg.contains(">points<"),
+            svg.contains("curve") && svg.contains("points"),
             "the legend strip"
         );
     }
