@@ -205,6 +205,27 @@ try {
   check(exported.format === "vap-document" && exported.version === 1, "export is a VAP document");
   check(JSON.stringify(exported.points) === JSON.stringify(doc.points), "exported points equal the edited points");
 
+  // Open… through the browser's own file chooser (Ctrl+O): the file loads in one step, with no
+  // second confirmation box and without moving the mouse.
+  {
+    await page.mouse.click(1270, 400);
+    const [chooser] = await Promise.all([
+      page.waitForEvent("filechooser", { timeout: 15_000 }),
+      page.keyboard.press("Control+o"),
+    ]);
+    await chooser.setFiles(path.join(root, "assets/examples/reach.csv"));
+    const opened = await page
+      .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
+      .then(() => true, () => false);
+    check(opened, "a file chosen in the browser's file chooser opens at once");
+    // Undo (Ctrl+Z) brings back the edited document for the autosave checks below.
+    await page.keyboard.press("Control+z");
+    const back = await page
+      .waitForFunction((name) => window.vapStudio.document().name === name, doc.name, { timeout: 15_000 })
+      .then(() => true, () => false);
+    check(back, "Undo after opening a file brings back the edited document");
+  }
+
   // Autosave: a reload restores the edited document exactly.
   await page.reload();
   await page.waitForFunction(() => window.vapStudio && window.vapStudio.ready, null, { timeout: 90_000 });
@@ -542,14 +563,15 @@ try {
     );
     const res = run.status.result;
     check(res !== null && !run.status.running, "the optimisation finished");
-    check(res && res.slices >= 3, `it ran over several frames (${res?.slices} slices)`);
-    // Headless chromium draws through SwiftShader (WebGL2 on the CPU), whose frame rate on a
-    // shared machine says little about the app; the app's own work per frame (the frame
-    // function, optimisation slice included) must stay within a 20 frames/s budget, and every
-    // slice must have been presented (the browser kept drawing frames while it ran).
-    const sorted = [...run.ui_frame_ms].sort((a, b) => a - b);
-    const median = sorted[Math.floor(sorted.length / 2)] ?? Infinity;
-    check(median <= 50, `the frame function stays within 50 ms while optimising (median ${median.toFixed(1)} ms)`);
+    // The run uses the time: its wall time is at most twice its compute (slices grow with the
+    // frame's other work; the first runs at once), while the frame function, slice included,
+    // never blocks the page for more than the longest slice (150 ms) plus drawing.
+    check(
+      res && res.wall_ms <= 2 * res.busy_ms + 20,
+      `the optimisation's wall time is within 2× its compute (wall ${res?.wall_ms?.toFixed(0)} ms, compute ${res?.busy_ms?.toFixed(0)} ms, ${res?.slices} slices)`,
+    );
+    const longest = Math.max(...run.ui_frame_ms);
+    check(longest <= 230, `the frame function stays within 230 ms while optimising (longest ${longest.toFixed(1)} ms)`);
     // The first slice may run before the first sampled frame.
     check(run.frames >= (res?.slices ?? Infinity) - 1, `frames kept coming while it ran (${run.frames} frames for ${res?.slices} slices, ${fps.toFixed(1)} frames/s)`);
     check(

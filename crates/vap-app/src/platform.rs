@@ -27,30 +27,82 @@ impl FileSink {
     }
 }
 
-/// Asks the user for a file; its name and bytes arrive at `sink` (maybe later, on the web).
+/// The file types the editor opens (extensions, for the pickers).
+const OPEN_TYPES: [&str; 5] = ["csv", "tsv", "txt", "mat", "json"];
+/// The file types a demonstration set takes.
+const SET_TYPES: [&str; 4] = ["csv", "tsv", "txt", "mat"];
+
+/// Asks the user for a file; its name and bytes arrive at `sink` (later: the dialog does not
+/// block).
 pub fn pick_file(sink: FileSink) {
+    pick(false, &OPEN_TYPES, "Demonstrations and VAP documents", sink);
+}
+
+/// Asks the user for demonstration files; each arrives at `sink`, in the order picked.
+pub fn pick_files(sink: FileSink) {
+    pick(true, &SET_TYPES, "Demonstrations", sink);
+}
+
+/// Natively: the system dialog (rfd), on its own thread.
+#[cfg(not(target_arch = "wasm32"))]
+fn pick(multiple: bool, types: &[&str], label: &str, sink: FileSink) {
     let dialog = rfd::AsyncFileDialog::new()
-        .add_filter(
-            "Demonstrations and VAP documents",
-            &["csv", "tsv", "txt", "mat", "json"],
-        )
+        .add_filter(label, types)
         .add_filter("All files", &["*"]);
-    let task = async move {
-        if let Some(file) = dialog.pick_file().await {
+    spawn(async move {
+        let files = if multiple {
+            dialog.pick_files().await.unwrap_or_default()
+        } else {
+            dialog.pick_file().await.into_iter().collect()
+        };
+        for file in files {
             let bytes = file.read().await;
             sink.send(file.file_name(), bytes);
         }
-    };
-    spawn(task);
+    });
 }
 
+/// In the browser: a file input clicked from the user's own click, so the browser's file
+/// chooser opens directly (no intermediate "Choose File / Ok" box); the chosen files are read
+/// in order and handed over as they arrive.
 #[cfg(target_arch = "wasm32")]
-pub(crate) fn spawn(task: impl std::future::Future<Output = ()> + 'static) {
-    wasm_bindgen_futures::spawn_local(task);
+fn pick(multiple: bool, types: &[&str], _label: &str, sink: FileSink) {
+    use wasm_bindgen::JsCast;
+    use wasm_bindgen::closure::Closure;
+    let input = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.create_element("input").ok())
+        .and_then(|e| e.dyn_into::<web_sys::HtmlInputElement>().ok());
+    let Some(input) = input else {
+        log::error!("could not open the file chooser");
+        return;
+    };
+    input.set_type("file");
+    input.set_multiple(multiple);
+    let accept: Vec<String> = types.iter().map(|t| format!(".{t}")).collect();
+    input.set_accept(&accept.join(","));
+    let chosen = input.clone();
+    let on_change = Closure::once_into_js(move || {
+        let Some(list) = chosen.files() else {
+            return;
+        };
+        let files: Vec<web_sys::File> = (0..list.length()).filter_map(|i| list.get(i)).collect();
+        wasm_bindgen_futures::spawn_local(async move {
+            for file in files {
+                let name = file.name();
+                match wasm_bindgen_futures::JsFuture::from(file.array_buffer()).await {
+                    Ok(buffer) => sink.send(name, js_sys::Uint8Array::new(&buffer).to_vec()),
+                    Err(e) => log::error!("{name}: could not be read ({e:?})"),
+                }
+            }
+        });
+    });
+    input.set_onchange(Some(on_change.unchecked_ref()));
+    input.click();
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-pub(crate) fn spawn(task: impl std::future::Future<Output = ()> + Send + 'static) {
+fn spawn(task: impl std::future::Future<Output = ()> + Send + 'static) {
     // A native dialog blocks its own thread only.
     std::thread::spawn(move || pollster_block_on(task));
 }

@@ -250,12 +250,19 @@ impl SetState {
             .ok_or_else(|| "the set could not be prepared".to_string())
     }
 
-    /// Clones to the common sink and starts the optimisation (it advances one slice a frame).
+    /// Clones to the common sink and starts the optimisation: its first slice at once (a short
+    /// run ends here), then one slice a frame.
     pub fn start_optimize(&mut self) -> Result<(), String> {
         self.outcome = None;
         self.job = None;
         let slicing = self.slicing;
-        self.job = Some(Job::new(&self.prepare()?.problem, slicing)?);
+        let problem = &self.prepare()?.problem;
+        let mut job = Job::new(problem, slicing)?;
+        if job.run_slice(problem)? {
+            self.outcome = job.outcome(false);
+        } else {
+            self.job = Some(job);
+        }
         Ok(())
     }
 
@@ -415,7 +422,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("Add demonstration files to the set (CSV, TSV, LASA .mat, JIGSAWS)")
             .clicked()
         {
-            pick_files(crate::platform::FileSink::new(
+            crate::platform::pick_files(crate::platform::FileSink::new(
                 app.analysis.set.file_tx.clone(),
                 app.egui_ctx(),
             ));
@@ -807,20 +814,4 @@ pub fn open_in_editor(app: &mut VapApp) {
         }
         Err(e) => app.analysis.set.error = Some(e),
     }
-}
-
-/// Asks for several files; they arrive at `sink`.
-fn pick_files(sink: crate::platform::FileSink) {
-    let dialog = rfd::AsyncFileDialog::new()
-        .add_filter("Demonstrations", &["csv", "tsv", "txt", "mat"])
-        .add_filter("All files", &["*"]);
-    let task = async move {
-        if let Some(files) = dialog.pick_files().await {
-            for file in files {
-                let bytes = file.read().await;
-                sink.send(file.file_name(), bytes);
-            }
-        }
-    };
-    crate::platform::spawn(task);
 }

@@ -1,6 +1,13 @@
-//! The multi-demo optimisation, time-sliced: each frame runs L-BFGS for at most
-//! [`SLICE_MS`] ([`OptimizeRun::advance`] with a progress callback that breaks when the slice
-//! is used up), and the next frame goes on where it stopped.
+//! The multi-demo optimisation, time-sliced: each frame runs L-BFGS for one slice
+//! ([`OptimizeRun::advance`] with a progress callback that breaks when the slice is used up),
+//! and the next frame goes on where it stopped.
+//!
+//! A slice takes as long as the rest of the last frame took (drawing, presenting, the
+//! browser's own work) times [`SLICE_SHARE`], between [`SLICE_MS`] and [`MAX_SLICE_MS`]: on a
+//! fast display the run takes about half of each frame, on a slow one (a software renderer at
+//! 6 frames a second) the slices grow so that the run still gets about half the wall time,
+//! and the UI answers within [`MAX_SLICE_MS`]. The first slice, run when the run starts, takes
+//! up to [`MAX_SLICE_MS`]: a run that short is over before the next frame.
 //!
 //! Why slices and not a thread: wasm32 has no threads without cross-origin isolation and a
 //! second wasm instance, and a slice of the frame function runs the same code natively, in the
@@ -16,13 +23,17 @@ use vap_core::optimize::{OptimizeRun, Optimized, SetProblem, Terms};
 use crate::app::VapApp;
 use crate::derived::now_secs;
 
-/// Time budget of one slice, ms (leaves room in a 60 Hz frame for drawing).
+/// The shortest slice, ms (leaves room in a 60 Hz frame for drawing).
 pub const SLICE_MS: f64 = 8.0;
+/// The longest slice, ms.
+pub const MAX_SLICE_MS: f64 = 150.0;
+/// A slice lasts this many times the rest of the last frame.
+pub const SLICE_SHARE: f64 = 1.25;
 
 /// How a run is sliced.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slicing {
-    /// Milliseconds per slice (∞: the whole run in one frame).
+    /// The shortest slice in milliseconds (∞: the whole run in one frame).
     pub slice_ms: f64,
     /// At most this many iterations per slice (for deterministic tests), if set.
     pub iterations_per_slice: Option<usize>,
@@ -57,6 +68,8 @@ pub struct Job {
     run: OptimizeRun,
     /// The result at the end of the last slice.
     last: Option<Optimized>,
+    /// When the last slice ended (s, [`now_secs`]).
+    last_end_secs: Option<f64>,
 }
 
 /// A finished run.
@@ -95,6 +108,7 @@ impl Job {
             slicing,
             run,
             last: None,
+            last_end_secs: None,
         })
     }
 
@@ -109,6 +123,14 @@ impl Job {
         let t0 = now_secs();
         let begun = self.run.iterations();
         let (slicing, budget) = (self.slicing, self.budget);
+        let slice_ms = match self.last_end_secs {
+            Some(end) => ((t0 - end) * 1000.0 * SLICE_SHARE)
+                .min(MAX_SLICE_MS)
+                .max(slicing.slice_ms),
+            // The first slice runs on the click (or the API call) that started the run: a short
+            // run ends there.
+            None => MAX_SLICE_MS.max(slicing.slice_ms),
+        };
         let finished = self.run.advance(problem, |p| {
             let in_slice = p.iteration.saturating_sub(begun);
             // The last iteration ends the run in this slice rather than in an empty next one.
@@ -117,14 +139,16 @@ impl Job {
             }
             let elapsed_ms = (now_secs() - t0) * 1000.0;
             let slice_full = slicing.iterations_per_slice.is_some_and(|k| in_slice >= k);
-            if elapsed_ms >= slicing.slice_ms || slice_full {
+            if elapsed_ms >= slice_ms || slice_full {
                 ControlFlow::Break(())
             } else {
                 ControlFlow::Continue(())
             }
         });
         let out = self.run.result(problem).map_err(|e| e.to_string())?;
-        self.busy_ms += (now_secs() - t0) * 1000.0;
+        let end = now_secs();
+        self.busy_ms += (end - t0) * 1000.0;
+        self.last_end_secs = Some(end);
         self.slices += 1;
         self.best = out.encoding.points().clone();
         self.objective = out.terms.objective;
