@@ -426,18 +426,16 @@ impl VapApp {
 
     /// The bundled example `index` as a fresh document.
     pub fn example_document(index: usize) -> Document {
-        let (name, text) = EXAMPLES[index.min(EXAMPLES.len() - 1)];
-        let demo = vap_io::read_table(name, text.as_bytes(), &Default::default())
-            .map(|d| DemoData::from_demo(&d))
-            .unwrap_or_else(|_| fallback_demo());
-        Document::new(demo)
+        let example = &GALLERY[index.min(GALLERY.len() - 1)];
+        crate::gallery::document(example.name).unwrap_or_else(|| Document::new(fallback_demo()))
     }
 
     /// Opens the bundled example `name` (see [`crate::gallery`]), as one undo step.
     pub fn open_example(&mut self, name: &str) -> Result<(), String> {
-        let demo = crate::gallery::demo(name)
+        let doc = crate::gallery::document(name)
             .ok_or_else(|| format!("there is no example called {name:?}"))?;
-        self.apply(Command::LoadDemo(Box::new(demo)))
+        // The example's own settings, not the previous document's: its text describes them.
+        self.apply(Command::LoadDocument(Box::new(doc)))
             .inspect_err(|e| self.set_error(e.clone()))?;
         self.canvas.fit_requested = true;
         self.choice = None;
@@ -447,7 +445,6 @@ impl VapApp {
         Ok(())
     }
 
-    /// Theme and overlay; applies the theme to `ctx`.
     /// The labels overlay on or off (a preference: it is kept across sessions).
     pub fn set_labels(&mut self, on: bool) {
         if self.prefs.labels != on {
@@ -456,6 +453,7 @@ impl VapApp {
         }
     }
 
+    /// Theme and overlay; applies the theme to `ctx`.
     pub fn set_prefs(&mut self, ctx: &egui::Context, prefs: Prefs) {
         if prefs.theme != self.prefs.theme
             || ctx.options(|o| o.theme_preference) != prefs.theme.preference()

@@ -21,6 +21,8 @@ pub struct Example {
     pub text: &'static str,
     /// The CSV text.
     pub csv: &'static str,
+    /// The order n it opens at (with the automatic δ and the near fit).
+    pub order: usize,
 }
 
 /// The gallery, in the order it is shown (the first is loaded on a first start).
@@ -36,16 +38,18 @@ pub const GALLERY: [Example; 5] = [
                move the δ slider by hand: a small δ rounds the corner off, a large one keeps \
                it sharp.",
         csv: include_str!("../../../assets/examples/sharp-turn.csv"),
+        order: 12,
     },
     Example {
         name: "reach",
         file: "reach.csv",
         title: "A reach",
         text: "One smooth reach to a target, ending in a small correction, the way a hand homes \
-               in. Try: set n to 3 and raise it one step at a time: a handful of VAPs already \
+               in. It opens at n = 6. Try: set n to 3 and raise it one step at a time: a handful of VAPs already \
                follows the reach, and the extra ones gather where the correction happens. Drag \
                a middle VAP and see that only the nearby part of the curve bends.",
         csv: include_str!("../../../assets/examples/reach.csv"),
+        order: 6,
     },
     Example {
         name: "passage",
@@ -56,6 +60,7 @@ pub const GALLERY: [Example; 5] = [
                the peak this leaves in the error plot. Then drag the sink to a new exit: the \
                movement is cloned and keeps its shape, turns included.",
         csv: include_str!("../../../assets/examples/passage.csv"),
+        order: 12,
     },
     Example {
         name: "loop-3d",
@@ -65,18 +70,29 @@ pub const GALLERY: [Example; 5] = [
                Demonstration to look at the loop from the side; the same VAPs encode all three \
                dimensions. Turn on Labels to see which VAP steers which part of the loop.",
         csv: include_str!("../../../assets/examples/loop-3d.csv"),
+        order: 12,
     },
     Example {
         name: "tremor",
         file: "tremor.csv",
         title: "A stroke with tremor",
         text: "A slow two-stroke movement with a strong tremor, as from a tired or novice hand. \
-               Try: raise n. At a high order the curve starts to follow the shaking and the \
+               It opens at n = 10, the VAPs near the stroke. Try: raise n. At a high order the \
+               curve starts to follow the shaking and the \
                VAPs scatter; at a moderate order the encoding keeps the intended movement and \
                leaves the tremor out. Compare it with a stroke you draw yourself.",
         csv: include_str!("../../../assets/examples/tremor.csv"),
+        order: 10,
     },
 ];
+
+/// The document an example opens as: its samples at its own order, automatic δ, the near fit.
+pub fn document(name: &str) -> Option<crate::document::Document> {
+    let order = example(name)?.order;
+    let mut doc = crate::document::Document::new(demo(name)?);
+    doc.order = order.min(doc.max_order());
+    Some(doc)
+}
 
 /// The example called `name`.
 pub fn example(name: &str) -> Option<&'static Example> {

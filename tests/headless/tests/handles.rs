@@ -180,3 +180,27 @@ fn a_lasa_demo_keeps_its_handles_in_view_and_free_markers_stay_readable() {
         off_view(h.state())
     );
 }
+
+#[test]
+fn every_example_opens_with_its_own_settings() {
+    let mut h = common::harness_sized(VapApp::with_document(None), SIZES[0]);
+    for example in GALLERY {
+        // Whatever the previous document was set to …
+        h.state_mut().apply(Command::SetOrder(20)).unwrap();
+        h.state_mut().apply(Command::SetDelta(3.5)).unwrap();
+        h.state_mut().apply(Command::SetFit(Fit::Free)).unwrap();
+        h.state_mut().open_example(example.name).unwrap();
+        h.run();
+        // … the example opens at its own n, with the automatic δ and the near fit.
+        let doc = h.state().doc();
+        assert_eq!(doc.order, example.order, "{}", example.name);
+        assert!(doc.delta_auto, "{}: δ follows the search", example.name);
+        assert_eq!(doc.fit, Fit::Near, "{}", example.name);
+        let d = h.state().derived().as_ref().unwrap();
+        assert!(
+            d.fitted_reach <= doc.reach,
+            "{}: the VAPs are near the stroke",
+            example.name
+        );
+    }
+}
