@@ -208,17 +208,27 @@ try {
   // Open… through the browser's own file chooser (Ctrl+O): the file loads in one step, with no
   // second confirmation box and without moving the mouse.
   {
-    await page.mouse.click(1270, 400);
-    const [chooser] = await Promise.all([
-      page.waitForEvent("filechooser", { timeout: 15_000 }),
-      page.keyboard.press("Control+o"),
-    ]);
-    await chooser.setFiles(path.join(root, "assets/examples/reach.csv"));
-    const opened = await page
-      .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
-      .then(() => true, () => false);
-    check(opened, "a file chosen in the browser's file chooser opens at once");
+    // The "Open…" button: third in the toolbar, after "VAP Studio" and "Controls" (Chromium
+    // keeps Ctrl+O for itself).
+    let chooser = null;
+    try {
+      [chooser] = await Promise.all([
+        page.waitForEvent("filechooser", { timeout: 15_000 }),
+        page.mouse.click(200, 14),
+      ]);
+    } catch (e) {
+      check(false, `the Open… button opens the browser's file chooser (${e.message.split("\n")[0]})`);
+    }
+    if (chooser) {
+      await chooser.setFiles(path.join(root, "assets/examples/reach.csv"));
+      await page.mouse.move(700, 400);
+      const opened = await page
+        .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
+        .then(() => true, () => false);
+      check(opened, "a file chosen in the browser's file chooser opens at once, with no second box");
+    }
     // Undo (Ctrl+Z) brings back the edited document for the autosave checks below.
+    await page.mouse.click(1270, 400);
     await page.keyboard.press("Control+z");
     const back = await page
       .waitForFunction((name) => window.vapStudio.document().name === name, doc.name, { timeout: 15_000 })

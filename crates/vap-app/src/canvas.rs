@@ -68,6 +68,8 @@ pub struct CanvasState {
     pub rect: Rect,
     /// Where the legend was drawn last frame.
     pub legend_rect: Rect,
+    /// Where the point labels were drawn last frame (when Labels is on).
+    pub label_rects: Vec<Rect>,
 }
 
 impl Default for CanvasState {
@@ -83,6 +85,7 @@ impl Default for CanvasState {
             drag: None,
             rect: Rect::NOTHING,
             legend_rect: Rect::NOTHING,
+            label_rects: Vec::new(),
         }
     }
 }
@@ -412,6 +415,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut command: Option<(Command, bool)> = None;
     let mut drag_ended = false;
     let mut labels = Vec::new();
+    let mut point_labels: Vec<(usize, Pos2)> = Vec::new();
     // Draw VAPs first, then source and sink on top.
     let order: Vec<usize> = (1..n).chain([0, n]).collect();
     for &i in &order {
@@ -472,21 +476,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 });
             }
             if app.prefs.labels {
-                // Source and sink below their handle, VAPs above: VAP 1 and VAP n−1 are often
-                // next to them.
-                let (offset, anchor) = if i == 0 || i == n {
-                    (vec2(9.0, 7.0), Align2::LEFT_TOP)
-                } else {
-                    (vec2(9.0, -9.0), Align2::LEFT_BOTTOM)
-                };
-                labels.push(Prim::Text {
-                    pos: at + offset,
-                    anchor,
-                    text: point_label(i, n),
-                    size: 13.0,
-                    color: pal.text,
-                    monospace: false,
-                });
+                point_labels.push((i, at));
             }
         }
         let Some(r) = r else {
@@ -532,6 +522,24 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             drag_ended = true;
         }
     }
+    let handle_spots: Vec<Pos2> = (0..=n)
+        .filter(|&i| visible[i])
+        .map(|i| pts_screen[i])
+        .collect();
+    // Source and sink first: their labels take the best spots.
+    point_labels.sort_by_key(|&(i, _)| (i != 0 && i != n, i));
+    let placed = place_labels(&point_labels, n, &handle_spots, legend, rect);
+    for (r, text) in &placed {
+        labels.push(Prim::Text {
+            pos: r.min,
+            anchor: Align2::LEFT_TOP,
+            text: text.clone(),
+            size: LABEL_SIZE,
+            color: pal.text,
+            monospace: false,
+        });
+    }
+    app.canvas.label_rects = placed.into_iter().map(|(r, _)| r).collect();
     scene.prims.extend(labels);
 
     if app.draw_mode {
@@ -685,6 +693,62 @@ fn legend_ui(
             .on_hover_text(*help);
     }
     veil
+}
+
+/// The point labels' text size.
+const LABEL_SIZE: f32 = 13.0;
+
+/// Places the labels of `points` (index, handle centre) beside their handles: each at the first
+/// of a ring of spots around its handle (right, left, above, below; then farther out) that
+/// stays in `canvas` and overlaps no label placed before, no handle in `handles` and not the
+/// legend. A label with no free spot takes its first spot on the canvas.
+fn place_labels(
+    points: &[(usize, Pos2)],
+    n: usize,
+    handles: &[Pos2],
+    legend: Rect,
+    canvas: Rect,
+) -> Vec<(Rect, String)> {
+    let mut placed: Vec<(Rect, String)> = Vec::with_capacity(points.len());
+    let handle_box = |c: Pos2| Rect::from_center_size(c, Vec2::splat(2.0 * HANDLE_RADIUS));
+    for &(i, at) in points {
+        let text = point_label(i, n);
+        // Width of proportional 13-point text, a little generous.
+        let size = vec2(7.4 * text.chars().count() as f32 + 2.0, LABEL_SIZE + 3.0);
+        let gap = HANDLE_RADIUS + 3.0;
+        let mut spots = Vec::new();
+        for ring in [0.0, 12.0, 26.0] {
+            let g = gap + ring;
+            spots.extend([
+                at + vec2(g, -size.y - 2.0),
+                at + vec2(g, 2.0),
+                at + vec2(-g - size.x, -size.y - 2.0),
+                at + vec2(-g - size.x, 2.0),
+                at + vec2(-0.5 * size.x, -g - size.y),
+                at + vec2(-0.5 * size.x, g),
+                at + vec2(g, -0.5 * size.y),
+                at + vec2(-g - size.x, -0.5 * size.y),
+            ]);
+        }
+        let rects: Vec<Rect> = spots
+            .into_iter()
+            .map(|min| Rect::from_min_size(min, size))
+            .filter(|r| canvas.contains_rect(*r))
+            .collect();
+        let free = |r: &Rect| {
+            !r.intersects(legend)
+                && placed.iter().all(|(p, _)| !p.intersects(*r))
+                && handles.iter().all(|h| !handle_box(*h).intersects(*r))
+        };
+        let chosen = rects
+            .iter()
+            .find(|r| free(r))
+            .or_else(|| rects.first())
+            .copied()
+            .unwrap_or_else(|| Rect::from_min_size(at + vec2(gap, 2.0), size));
+        placed.push((chosen, text));
+    }
+    placed
 }
 
 /// Where a ray from the centre of `rect` to `p` leaves `rect`.

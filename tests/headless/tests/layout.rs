@@ -154,3 +154,45 @@ fn a_narrow_screen_starts_with_the_controls_folded() {
     let wide = common::harness_sized(VapApp::with_document(None), SIZES[0]);
     assert_eq!(wide.state().controls_open, Some(true));
 }
+
+#[test]
+fn point_labels_do_not_collide() {
+    for example in GALLERY {
+        let mut h = common::harness_sized(VapApp::with_document(None), SIZES[0]);
+        h.state_mut().open_example(example.name).unwrap();
+        h.state_mut().set_labels(true);
+        h.run();
+        h.run();
+        let app = h.state();
+        let labels = &app.canvas.label_rects;
+        assert_eq!(labels.len(), app.doc().order + 1, "{}", example.name);
+        let legend = app.canvas.legend_rect;
+        let handles: Vec<Rect> = app
+            .handles_on_screen
+            .iter()
+            .filter(|s| s.visible)
+            .map(|s| Rect::from_center_size(pos2(s.x, s.y), Vec2::splat(14.0)))
+            .collect();
+        for (k, a) in labels.iter().enumerate() {
+            assert!(
+                app.canvas.rect.contains_rect(*a),
+                "{}: label {k} off the canvas",
+                example.name
+            );
+            assert!(
+                !a.intersects(legend),
+                "{}: label {k} covers the legend",
+                example.name
+            );
+            for (j, b) in labels.iter().enumerate().skip(k + 1) {
+                assert!(
+                    !a.intersects(*b),
+                    "{}: labels {k} and {j} overlap: {a:?} {b:?}",
+                    example.name
+                );
+            }
+            let covered = handles.iter().filter(|hr| hr.intersects(*a)).count();
+            assert_eq!(covered, 0, "{}: label {k} covers a handle", example.name);
+        }
+    }
+}
