@@ -211,12 +211,15 @@ try {
     // The "Open…" button: third in the toolbar, after "VAP Studio" and "Controls" (Chromium
     // keeps Ctrl+O for itself).
     let chooser = null;
+    await page.mouse.move(200, 14);
+    await page.waitForTimeout(200);
     try {
       [chooser] = await Promise.all([
         page.waitForEvent("filechooser", { timeout: 15_000 }),
         page.mouse.click(200, 14),
       ]);
     } catch (e) {
+      await page.screenshot({ path: path.join(outDir, "open-button.png") });
       check(false, `the Open… button opens the browser's file chooser (${e.message.split("\n")[0]})`);
     }
     if (chooser) {
@@ -226,14 +229,14 @@ try {
         .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
         .then(() => true, () => false);
       check(opened, "a file chosen in the browser's file chooser opens at once, with no second box");
+      // Undo (Ctrl+Z) brings back the edited document for the autosave checks below.
+      await page.mouse.click(1270, 400);
+      await page.keyboard.press("Control+z");
+      const back = await page
+        .waitForFunction((name) => window.vapStudio.document().name === name, doc.name, { timeout: 15_000 })
+        .then(() => true, () => false);
+      check(back, "Undo after opening a file brings back the edited document");
     }
-    // Undo (Ctrl+Z) brings back the edited document for the autosave checks below.
-    await page.mouse.click(1270, 400);
-    await page.keyboard.press("Control+z");
-    const back = await page
-      .waitForFunction((name) => window.vapStudio.document().name === name, doc.name, { timeout: 15_000 })
-      .then(() => true, () => false);
-    check(back, "Undo after opening a file brings back the edited document");
   }
 
   // Autosave: a reload restores the edited document exactly.
@@ -575,15 +578,18 @@ try {
     check(res !== null && !run.status.running, "the optimisation finished");
     // The run uses the time: its wall time is at most twice its compute (slices grow with the
     // frame's other work; the first runs at once), while the frame function, slice included,
-    // never blocks the page for more than the longest slice (150 ms) plus drawing.
+    // never blocks the page for more than the longest slice (150 ms) plus drawing (the first
+    // slice, up to 250 ms, runs on the call that starts the run).
     check(
       res && res.wall_ms <= 2 * res.busy_ms + 20,
       `the optimisation's wall time is within 2× its compute (wall ${res?.wall_ms?.toFixed(0)} ms, compute ${res?.busy_ms?.toFixed(0)} ms, ${res?.slices} slices)`,
     );
     const longest = Math.max(...run.ui_frame_ms);
     check(longest <= 230, `the frame function stays within 230 ms while optimising (longest ${longest.toFixed(1)} ms)`);
-    // The first slice may run before the first sampled frame.
-    check(run.frames >= (res?.slices ?? Infinity) - 1, `frames kept coming while it ran (${run.frames} frames for ${res?.slices} slices, ${fps.toFixed(1)} frames/s)`);
+    // The first slice runs on the call that started the run; each later one in a frame.
+    if ((res?.slices ?? 0) > 1) {
+      check(run.frames >= res.slices - 1, `frames kept coming while it ran (${run.frames} frames for ${res.slices} slices, ${fps.toFixed(1)} frames/s)`);
+    }
     check(
       res && [...res.max_kappa, ...res.energy, ...res.recons].every(Number.isFinite),
       `finite max κ, energy and L_Recons (${JSON.stringify(res)})`,

@@ -749,6 +749,11 @@ impl VapApp {
             .map_err(|e| e.to_string())?;
         if self.editor.history_len() != before || *self.editor.doc() != doc_before {
             self.dirty = true;
+            // An edit makes a message about an earlier action stale ("Opened …"); errors stay
+            // until the next one.
+            if self.status.as_ref().is_some_and(|s| !s.is_error) {
+                self.status = None;
+            }
         }
         Ok(())
     }

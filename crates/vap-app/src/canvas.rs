@@ -589,8 +589,29 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         app.run(cmd, continuing);
     }
     if drag_ended {
-        app.canvas.drag = None;
+        let dragged = app.canvas.drag.take().map(|d| d.index);
         app.end_gesture();
+        if let Some(message) = dragged.and_then(|i| drag_message(app, i)) {
+            app.set_info(message);
+        }
+    }
+}
+
+/// What the status bar says after point `i` was dragged (source or sink: the whole movement
+/// changed, so say what happened and how to go back).
+fn drag_message(app: &VapApp, i: usize) -> Option<String> {
+    let doc = app.editor.doc();
+    let n = doc.order;
+    if i == n {
+        let loss = doc.clone.as_ref().map_or(0.0, |c| c.loss);
+        Some(format!(
+            "Cloned the movement to a new sink; its shape is kept (cosine loss {}). Undo brings the old sink back.",
+            short_num(loss)
+        ))
+    } else if i == 0 {
+        Some("Moved the source: the whole movement moved with it. Undo moves it back.".into())
+    } else {
+        None
     }
 }
 

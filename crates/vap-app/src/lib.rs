@@ -23,6 +23,7 @@ pub mod format;
 pub mod kappa;
 mod panels;
 mod platform;
+pub mod plots;
 pub mod probe;
 pub use vap_editor::{derived, document, export, gallery, share};
 #[cfg(target_arch = "wasm32")]

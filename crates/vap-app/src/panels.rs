@@ -650,7 +650,7 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 );
                 let k = d.cols_grid.ncols();
                 let stride = (d.grid.len() / 300).max(1);
-                Plot::new("basis_plot")
+                crate::plots::readable(Plot::new("basis_plot"))
                     .allow_drag(false)
                     .allow_zoom(false)
                     .include_y(0.0)
@@ -678,7 +678,7 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     .step_by(stride)
                     .map(|j| [d.t_norm[j], d.error_per_sample[j]])
                     .collect();
-                Plot::new("error_plot")
+                crate::plots::readable(Plot::new("error_plot"))
                     .allow_drag(false)
                     .allow_zoom(false)
                     .include_y(0.0)

@@ -329,7 +329,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
     // The three reconstructions over the samples, in the canvas dims.
     let [dx, dy] = app.editor.doc().view_dims;
-    Plot::new("compare_overlay")
+    crate::plots::readable(Plot::new("compare_overlay"))
         .height(220.0)
         .data_aspect(1.0)
         .legend(Legend::default())
@@ -378,7 +378,7 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         .flatten()
         .and_then(|d| Some((d.basis.kind().delta()?, d.fitted_error.l2)))
         .filter(|(delta, l2)| delta.is_finite() && *delta > 0.0 && l2.is_finite());
-    let response = Plot::new("delta_curve")
+    let response = crate::plots::readable(Plot::new("delta_curve"))
         .height(160.0)
         .allow_drag(false)
         .allow_zoom(false)
@@ -473,7 +473,7 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
             .map(|r| [r.0 as f64, pick(r).log10()])
             .collect()
     };
-    Plot::new("manip_plot")
+    crate::plots::readable(Plot::new("manip_plot"))
         .height(160.0)
         .legend(Legend::default())
         .x_axis_label("n")

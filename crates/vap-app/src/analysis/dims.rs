@@ -3,11 +3,12 @@
 //! visible rows are drawn, and the raw samples are decimated for drawing (min and max per
 //! pixel-wide bucket, so spikes stay visible) — never for fitting.
 
-use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, pos2, vec2};
+use egui::{Align2, Color32, Pos2, Rect, Sense, Shape, Stroke, pos2, vec2};
 
 use super::demo_fingerprint;
 use crate::app::VapApp;
 use crate::document::Command;
+use crate::format::short_num;
 
 /// Buckets of the decimated raw series (two points each: min and max).
 const BUCKETS: usize = 300;
@@ -140,10 +141,50 @@ fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
         return;
     };
     let span = if hi > lo { hi - lo } else { 1.0 };
+    // Axes: the value range at the left, the time in seconds below.
+    let plot = Rect::from_min_max(rect.min + vec2(46.0, 3.0), rect.max - vec2(6.0, 13.0));
+    let weak = ui.visuals().weak_text_color();
+    let font = egui::FontId::proportional(10.0);
+    let axis = Stroke::new(1.0, weak.gamma_multiply(0.6));
+    painter.line_segment([plot.left_top(), plot.left_bottom()], axis);
+    painter.line_segment([plot.left_bottom(), plot.right_bottom()], axis);
+    for (v, y, anchor) in [
+        (hi, plot.top(), Align2::RIGHT_TOP),
+        (lo, plot.bottom(), Align2::RIGHT_BOTTOM),
+    ] {
+        painter.text(
+            pos2(plot.left() - 3.0, y),
+            anchor,
+            short_num(v),
+            font.clone(),
+            weak,
+        );
+    }
+    let t = &app.editor.doc().demo.t;
+    let duration = match (t.first(), t.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    for (u, anchor) in [
+        (0.0f32, Align2::LEFT_TOP),
+        (0.5, Align2::CENTER_TOP),
+        (1.0, Align2::RIGHT_TOP),
+    ] {
+        let x = plot.left() + u * plot.width();
+        painter.line_segment([pos2(x, plot.bottom()), pos2(x, plot.bottom() + 3.0)], axis);
+        let label = format!("{} s", short_num(f64::from(u) * duration));
+        painter.text(
+            pos2(x, plot.bottom() + 1.0),
+            anchor,
+            label,
+            font.clone(),
+            weak,
+        );
+    }
     let to_screen = |t: f64, v: f64| -> Pos2 {
         pos2(
-            rect.left() + (t as f32) * rect.width(),
-            rect.bottom() - 3.0 - (((v - lo) / span) as f32) * (rect.height() - 6.0),
+            plot.left() + (t as f32) * plot.width(),
+            plot.bottom() - (((v - lo) / span) as f32) * plot.height(),
         )
     };
     let pts: Vec<Pos2> = raw.iter().map(|p| to_screen(p[0], p[1])).collect();

@@ -15,6 +15,7 @@ use glam::{DMat3, DVec3};
 use crate::app::VapApp;
 use crate::canvas::{HANDLE_RADIUS, HandleOnScreen, palette, point_label};
 use crate::document::Command;
+use crate::format::short_num;
 
 /// The view when the window opens: a three-quarter view from above.
 pub const DEFAULT_YAW: f64 = -0.6;
@@ -227,7 +228,28 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     st.camera = Some(camera);
     let painter = painter.with_clip_rect(rect);
 
-    // Axes from the low corner of the box, one per dim, labelled.
+    // A grid on the floor of the box (the lowest z), four cells a side.
+    let floor = Stroke::new(0.6, pal.grid);
+    for k in 0..=4 {
+        let u = f64::from(k) / 4.0;
+        let x = lo.x + u * (hi.x - lo.x);
+        let y = lo.y + u * (hi.y - lo.y);
+        painter.line_segment(
+            [
+                camera.project(DVec3::new(x, lo.y, lo.z)).0,
+                camera.project(DVec3::new(x, hi.y, lo.z)).0,
+            ],
+            floor,
+        );
+        painter.line_segment(
+            [
+                camera.project(DVec3::new(lo.x, y, lo.z)).0,
+                camera.project(DVec3::new(hi.x, y, lo.z)).0,
+            ],
+            floor,
+        );
+    }
+    // Axes from the low corner of the box, one per dim, labelled with the range they span.
     let corner = camera.project(lo).0;
     for (axis, unit) in [DVec3::X, DVec3::Y, DVec3::Z].into_iter().enumerate() {
         let end = camera.project(lo + unit * (hi - lo)).0;
@@ -235,10 +257,16 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             [corner, end],
             Stroke::new(1.0, pal.grid.gamma_multiply(2.0)),
         );
+        let (a, b) = (lo.to_array()[axis], hi.to_array()[axis]);
         painter.text(
             end,
             Align2::LEFT_BOTTOM,
-            &app.editor.doc().demo.dims[dims[axis]],
+            format!(
+                "{} {} … {}",
+                app.editor.doc().demo.dims[dims[axis]],
+                short_num(a),
+                short_num(b)
+            ),
             FontId::proportional(12.0),
             pal.text,
         );

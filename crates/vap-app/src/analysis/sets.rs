@@ -479,23 +479,27 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         return;
     }
     let labels = distinct_labels(&set.members);
-    egui::CollapsingHeader::new(format!("{} demonstrations", set.members.len()))
-        .id_salt("set_list")
-        .default_open(set.members.len() <= 10)
-        .show(ui, |ui| {
-            for (k, m) in set.members.iter().enumerate() {
-                let colour = label_colour(labels.iter().position(|l| *l == m.label).unwrap_or(0));
-                ui.label(
-                    RichText::new(format!(
-                        "{}. {} ({} samples)",
-                        k + 1,
-                        m.demo.name(),
-                        m.demo.sample_count()
-                    ))
-                    .color(colour),
-                );
-            }
-        });
+    let count = set.members.len();
+    egui::CollapsingHeader::new(format!(
+        "{count} demonstration{}",
+        if count == 1 { "" } else { "s" }
+    ))
+    .id_salt("set_list")
+    .default_open(set.members.len() <= 10)
+    .show(ui, |ui| {
+        for (k, m) in set.members.iter().enumerate() {
+            let colour = label_colour(labels.iter().position(|l| *l == m.label).unwrap_or(0));
+            ui.label(
+                RichText::new(format!(
+                    "{}. {} ({} samples)",
+                    k + 1,
+                    m.demo.name(),
+                    m.demo.sample_count()
+                ))
+                .color(colour),
+            );
+        }
+    });
     controls_ui(app, ui);
     results_ui(app, ui);
     overlay_ui(app, ui);
@@ -637,7 +641,7 @@ fn overlay_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         .as_ref()
         .map(|o| o.optimized.encoding.points().clone())
         .or_else(|| set.job.as_ref().map(|j| j.best.clone()));
-    let response = Plot::new("set_overlay")
+    let response = crate::plots::readable(Plot::new("set_overlay"))
         .height(260.0)
         .data_aspect(1.0)
         .allow_drag(false)

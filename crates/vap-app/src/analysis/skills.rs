@@ -196,7 +196,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         .iter()
         .map(|m| format!("{} ({})", m.demo.name(), m.file))
         .collect();
-    let response = Plot::new("skill_embedding")
+    let response = crate::plots::readable(Plot::new("skill_embedding"))
         .height(320.0)
         .legend(Legend::default())
         .show(ui, |plot| {

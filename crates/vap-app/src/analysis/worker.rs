@@ -7,7 +7,7 @@
 //! fast display the run takes about half of each frame, on a slow one (a software renderer at
 //! 6 frames a second) the slices grow so that the run still gets about half the wall time,
 //! and the UI answers within [`MAX_SLICE_MS`]. The first slice, run when the run starts, takes
-//! up to [`MAX_SLICE_MS`]: a run that short is over before the next frame.
+//! up to [`FIRST_SLICE_MS`]: a run that short is over before the next frame.
 //!
 //! Why slices and not a thread: wasm32 has no threads without cross-origin isolation and a
 //! second wasm instance, and a slice of the frame function runs the same code natively, in the
@@ -25,8 +25,10 @@ use crate::derived::now_secs;
 
 /// The shortest slice, ms (leaves room in a 60 Hz frame for drawing).
 pub const SLICE_MS: f64 = 8.0;
-/// The longest slice, ms.
+/// The longest slice while the UI is drawing frames, ms.
 pub const MAX_SLICE_MS: f64 = 150.0;
+/// The longest first slice, ms: it runs on the click that starts the run, once.
+pub const FIRST_SLICE_MS: f64 = 250.0;
 /// A slice lasts this many times the rest of the last frame.
 pub const SLICE_SHARE: f64 = 1.25;
 
@@ -129,7 +131,7 @@ impl Job {
                 .max(slicing.slice_ms),
             // The first slice runs on the click (or the API call) that started the run: a short
             // run ends there.
-            None => MAX_SLICE_MS.max(slicing.slice_ms),
+            None => FIRST_SLICE_MS.max(slicing.slice_ms),
         };
         let finished = self.run.advance(problem, |p| {
             let in_slice = p.iteration.saturating_sub(begun);
@@ -188,6 +190,15 @@ pub fn step(app: &mut VapApp) -> bool {
         Ok(true) => {
             set.outcome = job.outcome(false);
             set.job = None;
+            let message = set.outcome.as_ref().map(|o| {
+                format!(
+                    "The set's optimisation finished: {} iterations ({}). The result is in the Demonstration set window.",
+                    o.iterations, o.stop
+                )
+            });
+            if let Some(m) = message {
+                app.set_info(m);
+            }
             false
         }
         Err(e) => {
