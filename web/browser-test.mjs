@@ -115,6 +115,33 @@ try {
   let doc = await page.evaluate(() => window.vapStudio.document());
   check(doc.name.includes("sharp-turn"), `bundled example loaded (${doc.name})`);
 
+  // Open… through the browser's own file chooser: the file loads in one step, with no second
+  // confirmation box and without moving the mouse.
+  {
+    // The "Open…" button: third in the toolbar, after "VAP Studio" and "Controls" (Chromium
+    // keeps Ctrl+O for itself).
+    let chooser = null;
+    await page.mouse.move(200, 14);
+    await page.waitForTimeout(200);
+    try {
+      [chooser] = await Promise.all([
+        page.waitForEvent("filechooser", { timeout: 15_000 }),
+        page.mouse.click(200, 14),
+      ]);
+    } catch (e) {
+      await page.screenshot({ path: path.join(outDir, "open-button.png") });
+      check(false, `the Open… button opens the browser's file chooser (${e.message.split("\n")[0]})`);
+    }
+    if (chooser) {
+      await chooser.setFiles(path.join(root, "assets/examples/reach.csv"));
+      await page.mouse.move(700, 400);
+      const opened = await page
+        .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
+        .then(() => true, () => false);
+      check(opened, "a file chosen in the browser's file chooser opens at once, with no second box");
+    }
+  }
+
   // Load another demo through the API, and a broken one.
   const csv = fs.readFileSync(path.join(root, "assets/examples/passage.csv"), "utf8");
   const err = await page.evaluate((t) => window.vapStudio.loadText("passage.csv", t), csv);
@@ -205,40 +232,6 @@ try {
   check(exported.format === "vap-document" && exported.version === 1, "export is a VAP document");
   check(JSON.stringify(exported.points) === JSON.stringify(doc.points), "exported points equal the edited points");
 
-  // Open… through the browser's own file chooser (Ctrl+O): the file loads in one step, with no
-  // second confirmation box and without moving the mouse.
-  {
-    // The "Open…" button: third in the toolbar, after "VAP Studio" and "Controls" (Chromium
-    // keeps Ctrl+O for itself).
-    let chooser = null;
-    await page.mouse.move(200, 14);
-    await page.waitForTimeout(200);
-    try {
-      [chooser] = await Promise.all([
-        page.waitForEvent("filechooser", { timeout: 15_000 }),
-        page.mouse.click(200, 14),
-      ]);
-    } catch (e) {
-      await page.screenshot({ path: path.join(outDir, "open-button.png") });
-      check(false, `the Open… button opens the browser's file chooser (${e.message.split("\n")[0]})`);
-    }
-    if (chooser) {
-      await chooser.setFiles(path.join(root, "assets/examples/reach.csv"));
-      await page.mouse.move(700, 400);
-      const opened = await page
-        .waitForFunction(() => window.vapStudio.document().name.includes("reach"), null, { timeout: 15_000 })
-        .then(() => true, () => false);
-      check(opened, "a file chosen in the browser's file chooser opens at once, with no second box");
-      // Undo (Ctrl+Z) brings back the edited document for the autosave checks below.
-      await page.mouse.click(1270, 400);
-      await page.keyboard.press("Control+z");
-      const back = await page
-        .waitForFunction((name) => window.vapStudio.document().name === name, doc.name, { timeout: 15_000 })
-        .then(() => true, () => false);
-      check(back, "Undo after opening a file brings back the edited document");
-    }
-  }
-
   // Autosave: a reload restores the edited document exactly.
   await page.reload();
   await page.waitForFunction(() => window.vapStudio && window.vapStudio.ready, null, { timeout: 90_000 });
@@ -247,6 +240,21 @@ try {
     JSON.stringify(restored.points) === JSON.stringify(doc.points) && restored.name === doc.name,
     "after a reload the autosaved edit is back",
   );
+  // … and so is the undo history: Undo takes back the VAP 6 drag, Redo puts it back.
+  {
+    await page.mouse.click(1270, 400);
+    await page.keyboard.press("Control+z");
+    await page.waitForTimeout(200);
+    const undone = await page.evaluate(() => window.vapStudio.document());
+    check(
+      JSON.stringify(undone.points) === JSON.stringify(before),
+      "after a reload, Undo takes back the last edit of the previous session",
+    );
+    await page.keyboard.press("Control+Shift+z");
+    await page.waitForTimeout(200);
+    const redone = await page.evaluate(() => window.vapStudio.document());
+    check(JSON.stringify(redone.points) === JSON.stringify(doc.points), "and Redo puts it back");
+  }
 
   // Autosave mid-drag: reload while the mouse button is still down on a VAP; every move made so
   // far is in the autosaved document (nothing the user made is lost).

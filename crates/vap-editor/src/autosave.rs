@@ -84,6 +84,9 @@ pub fn unpack(text: &str) -> Option<String> {
     Some(json)
 }
 
+/// Most undo steps an autosave keeps.
+pub const AUTOSAVED_UNDO_STEPS: usize = 30;
+
 /// What [`AUTOSAVE_KEY`] holds: the document with its samples left out, and a fingerprint of
 /// the samples stored under [`AUTOSAVE_DEMO_KEY`]. A drag frame then writes a few hundred
 /// bytes, not the whole recording (100 000 samples are ~4 MB of JSON).
@@ -93,6 +96,20 @@ pub struct Autosave {
     pub demo: u64,
     /// The document; its `demo` is empty.
     pub doc: Document,
+    /// The last undo steps on the same samples (oldest first; their `demo` empty too). Steps
+    /// on other samples — before a file was opened — are not kept: their samples are not
+    /// stored.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub undo: Vec<Document>,
+}
+
+/// A document restored from autosave, with the undo steps kept for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Restored {
+    /// The document.
+    pub doc: Document,
+    /// Its undo steps, oldest first, sharing its samples.
+    pub undo: Vec<Document>,
 }
 
 impl Autosave {
@@ -101,6 +118,17 @@ impl Autosave {
     pub fn store(
         storage: &mut dyn Store,
         doc: &Document,
+        saved_demo: Option<&Arc<DemoData>>,
+    ) -> Result<Arc<DemoData>, String> {
+        Self::store_with_history(storage, doc, &[], saved_demo)
+    }
+
+    /// [`Self::store`] with the undo steps `undo` (oldest first): the last
+    /// [`AUTOSAVED_UNDO_STEPS`] of those on the same samples as `doc` are kept.
+    pub fn store_with_history(
+        storage: &mut dyn Store,
+        doc: &Document,
+        undo: &[Document],
         saved_demo: Option<&Arc<DemoData>>,
     ) -> Result<Arc<DemoData>, String> {
         if !saved_demo.is_some_and(|d| Arc::ptr_eq(d, &doc.demo)) {
@@ -118,25 +146,37 @@ impl Autosave {
             }
             storage.set(AUTOSAVE_DEMO_KEY, text);
         }
-        let empty = DemoData {
+        let empty = Arc::new(DemoData {
             name: String::new(),
             dims: Vec::new(),
             t: Vec::new(),
             positions: Vec::new(),
+        });
+        let without_samples = |d: &Document| Document {
+            demo: empty.clone(),
+            ..d.clone()
         };
+        // The most recent steps on these samples; the walk stops at the first on other samples
+        // (undoing past it would need them).
+        let mut kept: Vec<Document> = undo
+            .iter()
+            .rev()
+            .take_while(|d| Arc::ptr_eq(&d.demo, &doc.demo))
+            .take(AUTOSAVED_UNDO_STEPS)
+            .map(without_samples)
+            .collect();
+        kept.reverse();
         let edits = Self {
             demo: demo_fingerprint(&doc.demo),
-            doc: Document {
-                demo: Arc::new(empty),
-                ..doc.clone()
-            },
+            doc: without_samples(doc),
+            undo: kept,
         };
         store_json(storage, AUTOSAVE_KEY, &edits);
         Ok(doc.demo.clone())
     }
 
-    /// The autosaved document, if both parts are there and belong together.
-    pub fn load(storage: &dyn StoreRead) -> Option<Document> {
+    /// The autosaved document with its undo steps, if both parts are there and belong together.
+    pub fn load_with_history(storage: &dyn StoreRead) -> Option<Restored> {
         let edits = load_json::<Self>(storage, AUTOSAVE_KEY)?;
         let demo: DemoData = storage
             .get(AUTOSAVE_DEMO_KEY)
@@ -146,10 +186,20 @@ impl Autosave {
             log::warn!("the autosaved edits belong to another demonstration; starting afresh");
             return None;
         }
-        Some(Document {
-            demo: Arc::new(demo),
-            ..edits.doc
+        let demo = Arc::new(demo);
+        let with_samples = |d: Document| Document {
+            demo: demo.clone(),
+            ..d
+        };
+        Some(Restored {
+            undo: edits.undo.into_iter().map(with_samples).collect(),
+            doc: with_samples(edits.doc),
         })
+    }
+
+    /// The autosaved document, if both parts are there and belong together.
+    pub fn load(storage: &dyn StoreRead) -> Option<Document> {
+        Self::load_with_history(storage).map(|r| r.doc)
     }
 }
 

@@ -59,6 +59,22 @@ impl Editor {
         (editor, error)
     }
 
+    /// An editor on `doc` whose undo history is `undo` (oldest first), as autosave restores it.
+    pub fn with_history(doc: Document, undo: Vec<Document>) -> (Self, Option<EditorError>) {
+        let (mut editor, error) = Self::new(doc);
+        editor.undo = undo;
+        if editor.undo.len() > MAX_UNDO {
+            let extra = editor.undo.len() - MAX_UNDO;
+            editor.undo.drain(..extra);
+        }
+        (editor, error)
+    }
+
+    /// The undo steps, oldest first.
+    pub fn undo_steps(&self) -> &[Document] {
+        &self.undo
+    }
+
     /// The document.
     pub fn doc(&self) -> &Document {
         &self.doc

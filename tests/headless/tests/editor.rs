@@ -130,7 +130,11 @@ fn dragging_the_sink_clones_the_trajectory() {
     assert_eq!(after[0], before[0], "the clone starts at σ");
     assert_eq!(clone.original_sink, before[n]);
     // The status bar says what just happened.
-    let status = app.status.as_ref().map(|s| s.text.clone()).unwrap_or_default();
+    let status = app
+        .status
+        .as_ref()
+        .map(|s| s.text.clone())
+        .unwrap_or_default();
     assert!(status.starts_with("Cloned the movement"), "{status}");
     // The decoded clone ends exactly at the new sink.
     let d = app.derived().as_ref().unwrap();
