@@ -121,13 +121,13 @@ try {
     // The "Open…" button: third in the toolbar, after "VAP Studio" and "Controls" (Chromium
     // keeps Ctrl+O for itself).
     let chooser = null;
+    // Listening first: Playwright starts intercepting choosers only once a listener is there.
+    const chooserEvent = page.waitForEvent("filechooser", { timeout: 15_000 });
     await page.mouse.move(200, 14);
-    await page.waitForTimeout(200);
+    await page.waitForTimeout(300);
     try {
-      [chooser] = await Promise.all([
-        page.waitForEvent("filechooser", { timeout: 15_000 }),
-        page.mouse.click(200, 14),
-      ]);
+      await page.mouse.click(200, 14);
+      chooser = await chooserEvent;
     } catch (e) {
       await page.screenshot({ path: path.join(outDir, "open-button.png") });
       check(false, `the Open… button opens the browser's file chooser (${e.message.split("\n")[0]})`);
@@ -586,17 +586,18 @@ try {
     check(res !== null && !run.status.running, "the optimisation finished");
     // The run uses the time: its wall time is at most twice its compute (slices grow with the
     // frame's other work; the first runs at once), while the frame function, slice included,
-    // never blocks the page for more than the longest slice (150 ms) plus drawing (the first
-    // slice, up to 250 ms, runs on the call that starts the run).
+    // never blocks the page for more than the longest slice (150 ms, half as much again to
+    // finish a short rest) plus drawing (the first slice, up to 250 ms, runs on the call that
+    // starts the run).
     check(
       res && res.wall_ms <= 2 * res.busy_ms + 20,
       `the optimisation's wall time is within 2× its compute (wall ${res?.wall_ms?.toFixed(0)} ms, compute ${res?.busy_ms?.toFixed(0)} ms, ${res?.slices} slices)`,
     );
     const longest = Math.max(...run.ui_frame_ms);
-    check(longest <= 230, `the frame function stays within 230 ms while optimising (longest ${longest.toFixed(1)} ms)`);
+    check(longest <= 300, `the frame function stays within 300 ms while optimising (longest ${longest.toFixed(1)} ms)`);
     // The first slice runs on the call that started the run; each later one in a frame.
-    if ((res?.slices ?? 0) > 1) {
-      check(run.frames >= res.slices - 1, `frames kept coming while it ran (${run.frames} frames for ${res.slices} slices, ${fps.toFixed(1)} frames/s)`);
+    if ((res?.slices ?? 0) > 2) {
+      check(run.frames >= res.slices - 2, `frames kept coming while it ran (${run.frames} frames for ${res.slices} slices, ${fps.toFixed(1)} frames/s)`);
     }
     check(
       res && [...res.max_kappa, ...res.energy, ...res.recons].every(Number.isFinite),

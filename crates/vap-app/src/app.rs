@@ -19,6 +19,21 @@ pub use vap_editor::autosave::{
 };
 use vap_editor::autosave::{Store, StoreRead};
 
+/// A demonstration named after its file (`demo1` of `Sharpc/demo1.csv`) is named with the
+/// file's folder too (`Sharpc/demo1`): LASA's CSVs are all demo1 … demo7.
+pub fn qualified_name(file: &str, demo_name: &str) -> String {
+    let path = std::path::Path::new(file);
+    let stem = path.file_stem().map(|s| s.to_string_lossy());
+    let folder = path
+        .parent()
+        .and_then(|p| p.file_name())
+        .map(|f| f.to_string_lossy());
+    match (stem, folder) {
+        (Some(stem), Some(folder)) if stem == demo_name => format!("{folder}/{demo_name}"),
+        _ => demo_name.to_string(),
+    }
+}
+
 /// Screens narrower than this (points) start with the controls folded.
 pub const NARROW_SCREEN: f32 = 900.0;
 
@@ -881,7 +896,9 @@ impl VapApp {
                 let first = demos
                     .first()
                     .ok_or_else(|| format!("{name}: no demonstrations in the file"))?;
-                self.apply(Command::LoadDemo(Box::new(DemoData::from_demo(first))))?;
+                let mut data = DemoData::from_demo(first);
+                data.name = qualified_name(name, &data.name);
+                self.apply(Command::LoadDemo(Box::new(data)))?;
                 self.canvas.fit_requested = true;
                 self.choice = (demos.len() > 1).then(|| DemoChoice {
                     file: name.to_string(),
@@ -975,11 +992,15 @@ impl VapApp {
         }
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
         for file in dropped {
-            let name = file
-                .path()
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| file.path().display().to_string());
+            // The name with its folder where the host gives a path (native drops).
+            let path = file.path();
+            let name = match (path.parent().and_then(|p| p.file_name()), path.file_name()) {
+                (Some(folder), Some(n)) => {
+                    format!("{}/{}", folder.to_string_lossy(), n.to_string_lossy())
+                }
+                (None, Some(n)) => n.to_string_lossy().into_owned(),
+                _ => path.display().to_string(),
+            };
             #[cfg(target_arch = "wasm32")]
             crate::platform::read_dropped(file, name, self.file_sender());
             #[cfg(not(target_arch = "wasm32"))]
@@ -1216,6 +1237,35 @@ mod tests {
             name.chars().count() <= MAX_NAME_CHARS && name.contains('…'),
             "{name}"
         );
+    }
+
+    #[test]
+    fn files_of_one_name_in_several_folders_are_told_apart() {
+        use crate::analysis::sets::label_of;
+        assert_eq!(qualified_name("Sharpc/demo1.csv", "demo1"), "Sharpc/demo1");
+        assert_eq!(qualified_name("demo1.csv", "demo1"), "demo1");
+        assert_eq!(
+            qualified_name("lasa/Angle.mat", "Angle demo 3"),
+            "Angle demo 3"
+        );
+        assert_eq!(label_of("Sharpc/demo3.csv"), "Sharpc");
+        assert_eq!(label_of("arc-a-2.csv"), "arc-a");
+        assert_eq!(label_of("novice/arc-a-2.csv"), "arc-a");
+        assert_eq!(label_of("demo1.csv"), "demo");
+        let mut app = VapApp::with_document(None);
+        app.open_bytes("Sharpc/demo1.csv", b"t,x,y\n0,0,0\n1,1,2\n2,2,1\n")
+            .unwrap();
+        assert_eq!(app.editor.doc().demo.name, "Sharpc/demo1");
+        // The same file twice in a set is refused; another file of the same name is not.
+        let set = &mut app.analysis.set;
+        let a = b"t,x,y\n0,0,0\n1,1,2\n2,2,1\n3,3,3\n";
+        let b = b"t,x,y\n0,0,0\n1,1,1\n2,2,2\n3,3,2\n";
+        set.add_file("Angle/demo1.csv", a).unwrap();
+        let e = set.add_file("Angle/demo1.csv", a).unwrap_err();
+        assert!(e.contains("already in the set"), "{e}");
+        set.add_file("Sharpc/demo1.csv", b).unwrap();
+        assert_eq!(set.members.len(), 2);
+        assert_eq!(set.members[1].label, "Sharpc");
     }
 
     #[test]

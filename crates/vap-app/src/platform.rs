@@ -57,9 +57,22 @@ fn pick(multiple: bool, types: &[&str], label: &str, sink: FileSink) {
         };
         for file in files {
             let bytes = file.read().await;
-            sink.send(file.file_name(), bytes);
+            sink.send(folder_and_name(file.path()), bytes);
         }
     });
+}
+
+/// "Sharpc/demo1.csv" for `/data/lasa/Sharpc/demo1.csv`: the name with its folder, so files
+/// of the same name in different folders are told apart.
+#[cfg(not(target_arch = "wasm32"))]
+fn folder_and_name(path: &std::path::Path) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    match path.parent().and_then(|p| p.file_name()) {
+        Some(folder) => format!("{}/{name}", folder.to_string_lossy()),
+        None => name,
+    }
 }
 
 /// In the browser: a file input clicked from the user's own click, so the browser's file

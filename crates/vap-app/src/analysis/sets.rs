@@ -112,16 +112,26 @@ impl Default for SetState {
     }
 }
 
-/// "arc-a-2.csv" → "arc-a"; a stem of digits only stays as it is.
+/// "arc-a-2.csv" → "arc-a"; a stem of digits only stays as it is. A generic stem ("demo",
+/// "trial", "run", "sample", "rec" …) in a folder takes the folder's name instead:
+/// "Sharpc/demo1.csv" → "Sharpc", so LASA's CSVs, each folder's named demo1 … demo7, are told
+/// apart by shape.
 pub fn label_of(file: &str) -> String {
-    let stem = std::path::Path::new(file)
+    let path = std::path::Path::new(file);
+    let stem = path
         .file_stem()
         .map_or_else(|| file.to_string(), |s| s.to_string_lossy().into_owned());
     let trimmed = stem.trim_end_matches(|c: char| c.is_ascii_digit() || "-_ #".contains(c));
-    if trimmed.is_empty() {
-        stem
-    } else {
-        trimmed.to_string()
+    let label = if trimmed.is_empty() { &stem } else { trimmed };
+    const GENERIC: [&str; 7] = ["demo", "trial", "run", "sample", "rec", "recording", "data"];
+    let folder = path
+        .parent()
+        .and_then(|p| p.file_name())
+        .map(|f| f.to_string_lossy().into_owned())
+        .filter(|f| !f.is_empty());
+    match folder {
+        Some(folder) if GENERIC.contains(&label.to_ascii_lowercase().as_str()) => folder,
+        _ => label.to_string(),
     }
 }
 
@@ -154,8 +164,17 @@ impl SetState {
 
     /// Adds the demonstrations of a file to the set.
     pub fn add_file(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        let new = read_members(name, bytes)?;
+        // The same file twice (same name, same demonstrations) would weigh twice in the mean.
+        let already: Vec<&SetMember> = self.members.iter().filter(|m| m.file == name).collect();
+        if !already.is_empty()
+            && already.len() == new.len()
+            && already.iter().zip(&new).all(|(a, b)| a.demo == b.demo)
+        {
+            return Err(format!("{name} is already in the set"));
+        }
         let mut members = self.members.clone();
-        members.extend(read_members(name, bytes)?);
+        members.extend(new);
         self.replace(members)
     }
 

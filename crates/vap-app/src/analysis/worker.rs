@@ -7,7 +7,8 @@
 //! fast display the run takes about half of each frame, on a slow one (a software renderer at
 //! 6 frames a second) the slices grow so that the run still gets about half the wall time,
 //! and the UI answers within [`MAX_SLICE_MS`]. The first slice, run when the run starts, takes
-//! up to [`FIRST_SLICE_MS`]: a run that short is over before the next frame.
+//! up to [`FIRST_SLICE_MS`]: a run that short is over before the next frame. A slice whose
+//! run would end within half a slice more finishes it (no trailing sliver a frame later).
 //!
 //! Why slices and not a thread: wasm32 has no threads without cross-origin isolation and a
 //! second wasm instance, and a slice of the frame function runs the same code natively, in the
@@ -141,7 +142,10 @@ impl Job {
             }
             let elapsed_ms = (now_secs() - t0) * 1000.0;
             let slice_full = slicing.iterations_per_slice.is_some_and(|k| in_slice >= k);
-            if elapsed_ms >= slice_ms || slice_full {
+            // A rest that fits in half a slice more is finished now rather than a frame later.
+            let rest_ms = (budget - p.iteration) as f64 * elapsed_ms / in_slice as f64;
+            let finishes = elapsed_ms + rest_ms <= 1.5 * slice_ms;
+            if slice_full || (elapsed_ms >= slice_ms && !finishes) {
                 ControlFlow::Break(())
             } else {
                 ControlFlow::Continue(())
