@@ -416,6 +416,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut drag_ended = false;
     let mut labels = Vec::new();
     let mut point_labels: Vec<(usize, Pos2)> = Vec::new();
+    let mut transient: Vec<(Pos2, f32, Color32, Stroke)> = Vec::new();
     // Draw VAPs first, then source and sink on top.
     let order: Vec<usize> = (1..n).chain([0, n]).collect();
     for &i in &order {
@@ -451,11 +452,9 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 labels.push(group.label_prim(rect, legend, n, colour, far));
             }
         } else {
-            let radius = if active {
-                HANDLE_RADIUS + 2.0
-            } else {
-                HANDLE_RADIUS
-            };
+            // The scene (what figures export) holds the handle as it is; the hover and the
+            // selection are transient and painted over it after the scene.
+            let radius = HANDLE_RADIUS;
             let fill = if app.draw_mode {
                 colour.gamma_multiply(0.5)
             } else {
@@ -467,13 +466,16 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 fill,
                 stroke: Stroke::new(1.5, pal.outline),
             });
+            if active {
+                transient.push((at, HANDLE_RADIUS + 2.0, fill, Stroke::new(1.5, pal.outline)));
+            }
             if view.selected == Some(i) {
-                scene.push(Prim::Circle {
-                    center: at,
-                    radius: radius + 3.0,
-                    fill: Color32::TRANSPARENT,
-                    stroke: Stroke::new(1.5, colour),
-                });
+                transient.push((
+                    at,
+                    radius + 3.0,
+                    Color32::TRANSPARENT,
+                    Stroke::new(1.5, colour),
+                ));
             }
             if app.prefs.labels {
                 point_labels.push((i, at));
@@ -582,6 +584,9 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
 
     scene.paint(&painter);
+    for (center, radius, fill, stroke) in transient {
+        painter.circle(center, radius, fill, stroke);
+    }
     app.canvas_scene = scene;
     app.canvas.hovered = hovered;
     app.handles_on_screen = on_screen;

@@ -299,3 +299,31 @@ fn main_view_snapshot() {
     ));
     h.snapshot("main_view");
 }
+
+#[test]
+fn figures_leave_out_the_hover_highlight() {
+    let mut h = harness(VapApp::with_document(None));
+    let at = handle(&h, visible_vap_near_middle(&h));
+    h.hover_at(at);
+    h.run();
+    h.run();
+    assert!(h.state().canvas.hovered.is_some(), "a handle is hovered");
+    // Every handle in the scene (what the SVG and PNG figures are made of) has its plain size.
+    let radii: Vec<f32> = h
+        .state()
+        .canvas_scene
+        .prims
+        .iter()
+        .filter_map(|p| match p {
+            vap_app::figure::Prim::Circle { radius, .. } if *radius > 5.0 => Some(*radius),
+            _ => None,
+        })
+        .collect();
+    assert!(!radii.is_empty());
+    assert!(
+        radii
+            .iter()
+            .all(|&r| (r - vap_app::canvas::HANDLE_RADIUS).abs() < 1e-6),
+        "{radii:?}"
+    );
+}
