@@ -186,12 +186,13 @@ pub fn gallery_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     crate::app::in_free_area(
         egui::Window::new("Gallery"),
         app.free_rect,
-        egui::vec2(380.0, 560.0),
+        // Wide and tall enough for all five examples at 1280 × 800 (the area caps it).
+        egui::vec2(470.0, 900.0),
     )
     .open(&mut open)
     .collapsible(false)
     .show(ui.ctx(), |ui| {
-        let max_height = (ui.ctx().content_rect().height() - 160.0).max(200.0);
+        let max_height = (app.free_rect.height() - 60.0).max(200.0);
         egui::ScrollArea::vertical()
             .max_height(max_height)
             .show(ui, |ui| {

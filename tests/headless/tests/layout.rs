@@ -7,6 +7,7 @@ mod common;
 
 use egui::{Id, Pos2, Rect, Vec2, pos2};
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use vap_app::VapApp;
 use vap_app::gallery::GALLERY;
 
@@ -194,5 +195,23 @@ fn point_labels_do_not_collide() {
             let covered = handles.iter().filter(|hr| hr.intersects(*a)).count();
             assert_eq!(covered, 0, "{}: label {k} covers a handle", example.name);
         }
+    }
+}
+
+#[test]
+fn the_gallery_shows_every_example_without_scrolling() {
+    let mut h = common::harness_sized(VapApp::with_document(None), SIZES[0]);
+    h.state_mut().gallery_open = true;
+    for _ in 0..4 {
+        h.step();
+    }
+    let window = window_rect(&h, "Gallery").expect("the gallery is shown");
+    for example in GALLERY {
+        let title = h.get_by_label(example.title).rect();
+        assert!(
+            window.contains_rect(title) && title.bottom() < window.bottom() - 20.0,
+            "{} at {title:?} is not in view in the gallery {window:?}",
+            example.title
+        );
     }
 }
