@@ -23,7 +23,7 @@ use crate::cli::CloneArgs;
 use crate::encode::{Settings, encode_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::fmt_num;
 
 /// One demonstration's clone.
 #[derive(Debug, Clone)]
@@ -75,11 +75,21 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
             .map(|(job, o)| document(job, o, method, settings))
             .collect::<Result<Vec<_>>>()
             .map_err(|e| vec![e])?;
-        return match docs.as_slice() {
-            [one] if !as_array => to_json(one),
-            all => to_json(&all),
-        }
-        .map_err(|e| vec![e]);
+        // Each document is written by vap-io, which refuses one it would not read back (over
+        // its size limit); an array is those documents, comma-separated.
+        let texts = docs
+            .iter()
+            .zip(&jobs)
+            .map(|(doc, job)| {
+                vap_io::document::to_json_compact(doc)
+                    .map_err(|e| CliError::other(&job.file, written_problem(&e)))
+            })
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| vec![e])?;
+        return Ok(match texts.as_slice() {
+            [one] if !as_array => format!("{one}\n"),
+            all => format!("[{}]\n", all.join(",")),
+        });
     }
     let mut text = String::new();
     for (i, (job, o)) in jobs.iter().zip(&outcomes).enumerate() {
@@ -89,6 +99,22 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
         summary(&mut text, job, o, method);
     }
     Ok(text)
+}
+
+/// Why the clone's document cannot be written, without vap-io's source name (the document's
+/// name): the caller names the input file instead.
+fn written_problem(e: &vap_io::IoError) -> String {
+    match e {
+        vap_io::IoError::TooLarge {
+            limit,
+            got: Some(got),
+            ..
+        } => format!(
+            "the clone's VAP document would be {got} bytes, over the limit of {limit} that vap \
+             reads back: resample to fewer samples"
+        ),
+        other => other.to_string(),
+    }
 }
 
 /// A point given on the command line must have one coordinate per dim of the data.

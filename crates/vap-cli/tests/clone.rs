@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use common::{tmp, vap, vap_json};
+use common::{tmp, vap, vap_json, vap_ok};
 
 /// A bundled example written as CSV.
 fn example(dir: &Path, name: &str) -> String {
@@ -231,4 +231,29 @@ fn bad_sinks_are_refused_with_the_reason() {
             .unwrap()
             .contains("missing.csv")
     );
+}
+
+#[test]
+fn a_clone_of_thirty_thousand_samples_reads_back() {
+    // Compact JSON on one line of about 4.7 MB: vap reads its own documents back whatever
+    // their line length (they are bounded by size and nesting).
+    let dir = tmp("long-line");
+    let file = common::write(
+        &dir,
+        "long.csv",
+        common::csv(3, 30_000, |c, t| (t * (c + 1) as f64).sin()),
+    );
+    let out = vap_ok(&["clone", &file, "--order", "8", "--sink", "1,2,3", "--json"]);
+    assert!(
+        out.len() > 4_000_000 && out.lines().count() == 1,
+        "{}",
+        out.len()
+    );
+    let doc_path = common::write(&dir, "clone.json", &out);
+    let enc = vap_json(&["encode", &doc_path, "--order", "8", "--json"]);
+    assert_eq!(enc["samples"], 30_000);
+    let again = vap_json(&[
+        "clone", &doc_path, "--order", "8", "--sink", "0,0,0", "--json",
+    ]);
+    assert_eq!(again["format"], "vap-document");
 }

@@ -199,15 +199,43 @@ impl Trajectory {
 /// Refuses (with [`IoError::InvalidDocument`], the document's name as the source) a document that
 /// [`read_document`] would refuse: non-finite numbers — which JSON cannot hold and serde_json
 /// would silently write as `null` — and shapes that do not fit together.
+///
+/// A document over [`MAX_DOCUMENT_BYTES`] once written is refused with [`IoError::TooLarge`]
+/// (what is written must read back).
 pub fn to_json(doc: &VapDocument) -> Result<String> {
+    write_checked(doc, serde_json::to_string_pretty)
+}
+
+/// The document as compact JSON on one line, with the checks of [`to_json`].
+pub fn to_json_compact(doc: &VapDocument) -> Result<String> {
+    write_checked(doc, serde_json::to_string)
+}
+
+/// Validates, writes with `write`, and refuses a text that [`read_document`] would refuse by size.
+fn write_checked(
+    doc: &VapDocument,
+    write: fn(&VapDocument) -> serde_json::Result<String>,
+) -> Result<String> {
     validate(&doc.name, doc)?;
-    serde_json::to_string_pretty(doc).map_err(|e| IoError::InvalidDocument {
+    let text = write(doc).map_err(|e| IoError::InvalidDocument {
         source_name: display_name(&doc.name),
         problem: e.to_string(),
-    })
+    })?;
+    if text.len() > MAX_DOCUMENT_BYTES {
+        return Err(too_large(
+            &doc.name,
+            "document size in bytes",
+            MAX_DOCUMENT_BYTES,
+            Some(text.len()),
+        ));
+    }
+    Ok(text)
 }
 
 /// Reads and checks a VAP document.
+///
+/// A document is bounded by its size and its nesting, not by the length of its lines: compact
+/// JSON (what `vap clone --json` writes) puts it all on one line.
 ///
 /// In order: size ([`MAX_DOCUMENT_BYTES`]) and UTF-8; JSON syntax and nesting
 /// ([`MAX_JSON_DEPTH`]) → [`IoError::Json`] with line and column; `"format"` →
@@ -786,6 +814,99 @@ mod tests {
         // Brackets inside strings do not count.
         let text = with(|v| v["note"] = Value::String("[[[[".repeat(100)));
         assert!(read_str(&text).is_ok());
+    }
+
+    /// A document whose trajectory and demonstration hold `m` samples of 3 dims.
+    fn doc_of_samples(m: usize) -> VapDocument {
+        let mut d = doc();
+        d.dims = vec!["x".to_owned(), "y".to_owned(), "z".to_owned()];
+        d.points = vec![
+            vec![0.0, 1.0, 2.0],
+            vec![0.5, 0.5, 0.5],
+            vec![1.0, 0.0, 2.5],
+        ];
+        let t: Vec<f64> = (0..m).map(|j| j as f64 * 0.001_234_567_890_123).collect();
+        let positions: Vec<Vec<f64>> = t
+            .iter()
+            .map(|&u| vec![u.sin(), (0.7 * u).cos(), u / 3.0])
+            .collect();
+        d.trajectory = Trajectory {
+            t: t.clone(),
+            positions: positions.clone(),
+            extra: Map::new(),
+        };
+        d.demonstration = Some(Trajectory {
+            t,
+            positions,
+            extra: Map::new(),
+        });
+        d
+    }
+
+    #[test]
+    fn a_document_on_one_long_line_reads_back() {
+        // `vap clone --json` writes compact JSON: 30 000 samples make one line of about 4.7 MB,
+        // far beyond the line limit of the line-oriented tables, and well within the document
+        // limits.
+        let d = doc_of_samples(30_000);
+        let text = to_json_compact(&d).unwrap();
+        assert!(!text.trim_end().contains('\n'));
+        assert!(
+            text.len() > 4 * crate::limits::MAX_LINE_BYTES,
+            "{}",
+            text.len()
+        );
+        assert_eq!(read_str(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn documents_at_the_size_limit_round_trip_and_larger_ones_are_not_written() {
+        // A document just under MAX_DOCUMENT_BYTES in each form (the sample count found by a few
+        // proportional steps on the written size): it is written, and read back equal.
+        let forms: [(&str, fn(&VapDocument) -> Result<String>); 2] =
+            [("pretty", to_json), ("compact", to_json_compact)];
+        let target = MAX_DOCUMENT_BYTES - 32 * 1024;
+        for (form, write) in forms {
+            // The written size, over the limit too (the error carries it).
+            let size = |m: usize| match write(&doc_of_samples(m)) {
+                Ok(text) => text.len(),
+                Err(IoError::TooLarge { got: Some(got), .. }) => got as usize,
+                Err(e) => panic!("{form}: {e}"),
+            };
+            let (mut m, mut len) = (1_000, size(1_000));
+            for _ in 0..8 {
+                if (target - 32 * 1024..=target).contains(&len) {
+                    break;
+                }
+                m = m * target / len;
+                len = size(m);
+            }
+            let d = doc_of_samples(m);
+            let text = write(&d).unwrap();
+            assert!(
+                text.len() <= MAX_DOCUMENT_BYTES && text.len() > MAX_DOCUMENT_BYTES - 64 * 1024,
+                "{form}: {} bytes of {MAX_DOCUMENT_BYTES}",
+                text.len()
+            );
+            assert_eq!(read_str(&text).unwrap(), d, "{form}");
+            drop(text);
+            // A few hundred samples more: refused on writing, naming the limit and the size.
+            let bigger = doc_of_samples(m + 2_000);
+            match write(&bigger) {
+                Err(IoError::TooLarge {
+                    source_name,
+                    what: "document size in bytes",
+                    limit,
+                    got: Some(got),
+                }) => {
+                    assert_eq!(source_name, "Sharpc demo 1", "{form}");
+                    assert_eq!(limit, MAX_DOCUMENT_BYTES as u64, "{form}");
+                    assert!(got > limit, "{form}: {got}");
+                }
+                Ok(text) => panic!("{form}: {} bytes written, over the limit", text.len()),
+                Err(e) => panic!("{form}: expected a too-large error, got {e:?}"),
+            }
+        }
     }
 
     fn any_finite() -> impl Strategy<Value = f64> {

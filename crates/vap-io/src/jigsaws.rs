@@ -19,7 +19,7 @@ use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::{MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
-use crate::text::{decode_text, number_error, parse_f64};
+use crate::text::{decode_lines, number_error, parse_f64};
 
 /// Numbers per line.
 pub const COLUMNS: usize = 76;
@@ -204,7 +204,7 @@ pub fn read_jigsaws(
     bytes: &[u8],
     sel: &JigsawsSelection,
 ) -> Result<Demonstration> {
-    let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
+    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
     let columns = sel.columns();
     let d = columns.len();
     let mut selected = [false; COLUMNS];

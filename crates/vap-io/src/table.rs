@@ -28,7 +28,7 @@ use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, snippet, too_large};
 use crate::limits::{MAX_COLUMNS, MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
-use crate::text::{decode_text, number_error, parse_f64};
+use crate::text::{decode_lines, number_error, parse_f64};
 
 /// How to read a table.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -71,7 +71,7 @@ pub fn read_table_labelled(
     bytes: &[u8],
     opts: &TableOptions,
 ) -> Result<(Demonstration, Option<String>)> {
-    let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
+    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
     let name = || display_name(source_name);
     let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     let mut reader = csv::ReaderBuilder::new()

@@ -68,6 +68,17 @@ pub(crate) fn decode_text<'a>(
             source_name: name(),
         });
     }
+    Ok(text)
+}
+
+/// [`decode_text`] for the line-oriented formats (tables, JIGSAWS), which also refuse a line
+/// longer than [`MAX_LINE_BYTES`]. JSON documents are bounded by size and nesting instead.
+pub(crate) fn decode_lines<'a>(
+    source_name: &str,
+    bytes: &'a [u8],
+    max_bytes: usize,
+) -> Result<&'a str> {
+    let text = decode_text(source_name, bytes, max_bytes)?;
     check_line_lengths(source_name, text, MAX_LINE_BYTES)?;
     Ok(text)
 }
