@@ -64,9 +64,12 @@ pub enum IoError {
         limit: u64,
         got: Option<u64>,
     },
-    /// UTF-16 (or UTF-32) text: a byte-order mark or NUL bytes between ASCII characters.
+    /// UTF-16 text: a byte-order mark, or NUL bytes at every other position.
     #[error("{source_name}: file is UTF-16; save it as UTF-8")]
     Utf16 { source_name: String },
+    /// UTF-32 text: a byte-order mark, or three NUL bytes beside each ASCII character.
+    #[error("{source_name}: file is UTF-32; save it as UTF-8")]
+    Utf32 { source_name: String },
     /// NUL bytes in a text file: most likely a binary file.
     #[error("{source_name}: line {line}: not a text file (NUL byte at byte offset {offset})")]
     NotText {
@@ -101,6 +104,15 @@ pub enum IoError {
         source_name: String,
         line: usize,
         value: String,
+    },
+    /// The first line is numbers separated by spaces, but not the 76 of a JIGSAWS file.
+    #[error(
+        "{source_name}: line {line}: {got} numbers separated by spaces, where a JIGSAWS kinematics file has 76 per line (a table needs a header line such as \"t,x,y\")"
+    )]
+    NumbersWithoutHeader {
+        source_name: String,
+        line: usize,
+        got: usize,
     },
     /// A field that should hold a number holds something else.
     #[error("{source_name}: line {line}, column {column}: not a number: {value:?}")]
@@ -354,11 +366,13 @@ impl IoError {
             Self::Empty { source_name }
             | Self::TooLarge { source_name, .. }
             | Self::Utf16 { source_name }
+            | Self::Utf32 { source_name }
             | Self::NotText { source_name, .. }
             | Self::InvalidUtf8 { source_name, .. }
             | Self::NoDataRows { source_name, .. }
             | Self::TooFewRows { source_name, .. }
             | Self::MissingHeader { source_name, .. }
+            | Self::NumbersWithoutHeader { source_name, .. }
             | Self::NotANumber { source_name, .. }
             | Self::MissingValue { source_name, .. }
             | Self::NonFinite { source_name, .. }
@@ -401,6 +415,7 @@ impl IoError {
             | Self::InvalidUtf8 { line, .. }
             | Self::NoDataRows { line, .. }
             | Self::MissingHeader { line, .. }
+            | Self::NumbersWithoutHeader { line, .. }
             | Self::NotANumber { line, .. }
             | Self::MissingValue { line, .. }
             | Self::NonFinite { line, .. }

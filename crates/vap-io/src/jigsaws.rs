@@ -275,6 +275,9 @@ pub fn read_jigsaws(
 
 /// Whether the first non-blank line of `text` is 76 numbers: what [`crate::load_any`] takes
 /// for JIGSAWS.
+///
+/// Any number counts (`nan`, `1e999`): such a file is JIGSAWS with a bad value, which the reader
+/// then names by line and column.
 pub(crate) fn looks_like_jigsaws(text: &str) -> bool {
     text.lines()
         .find(|l| !l.trim().is_empty())
@@ -282,7 +285,7 @@ pub(crate) fn looks_like_jigsaws(text: &str) -> bool {
             let mut n = 0usize;
             l.split_ascii_whitespace().all(|f| {
                 n += 1;
-                parse_f64(f).is_ok()
+                f.parse::<f64>().is_ok()
             }) && n == COLUMNS
         })
 }

@@ -261,6 +261,50 @@ mod tests {
     }
 
     #[test]
+    fn near_jigsaws_files_get_the_jigsaws_message() {
+        let hints = LoadHints::default();
+        let line = |columns: usize, k: usize, bad: Option<(usize, &str)>| {
+            (0..columns)
+                .map(|c| match bad {
+                    Some((at, v)) if at == c => v.to_owned(),
+                    _ => (c + k).to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        // 77 columns: not JIGSAWS, not a table; the message says what a JIGSAWS file has.
+        let wide = format!("{}\n{}\n", line(77, 0, None), line(77, 1, None));
+        let err = load_any("Suturing_B001.txt", wide.as_bytes(), &hints).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::NumbersWithoutHeader {
+                source_name: "Suturing_B001.txt".to_owned(),
+                line: 1,
+                got: 77
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "Suturing_B001.txt: line 1: 77 numbers separated by spaces, where a JIGSAWS \
+             kinematics file has 76 per line (a table needs a header line such as \"t,x,y\")"
+        );
+        // 76 columns with `nan` in the first line: a JIGSAWS file with a bad value, named.
+        let with_nan = format!("{}\n{}\n", line(76, 0, Some((3, "nan"))), line(76, 1, None));
+        let err = load_any("Suturing_B001.txt", with_nan.as_bytes(), &hints).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                IoError::NonFinite {
+                    line: 1,
+                    column: 4,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    }
+
+    #[test]
     fn unknown_format_names_the_file() {
         let err =
             load_any("photo.png", b"\x89PNG\r\n\x1a\n\0\0", &LoadHints::default()).unwrap_err();

@@ -264,7 +264,19 @@ impl Layout {
                 Some(columns),
             ));
         }
-        if header.iter().all(|f| parse_f64(f).is_ok()) {
+        // Any number counts here, `nan` and `1e999` too: a header of them is data all the same.
+        let is_number = |f: &str| f.parse::<f64>().is_ok();
+        if let [only] = header.iter().collect::<Vec<_>>().as_slice() {
+            let fields: Vec<&str> = only.split_ascii_whitespace().collect();
+            if fields.len() >= 2 && fields.iter().all(|f| is_number(f)) {
+                return Err(IoError::NumbersWithoutHeader {
+                    source_name: name(),
+                    line,
+                    got: fields.len(),
+                });
+            }
+        }
+        if header.iter().all(is_number) {
             return Err(IoError::MissingHeader {
                 source_name: name(),
                 line,

@@ -7,9 +7,9 @@ const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
 
 /// The bytes as UTF-8 text, without a leading byte-order mark.
 ///
-/// Refuses, in this order: more than `max_bytes`, no bytes or only whitespace, UTF-16/32 (by
-/// byte-order mark, or NUL bytes between ASCII), NUL bytes (binary), and invalid UTF-8 (naming the
-/// line and byte column).
+/// Refuses, in this order: more than `max_bytes`, UTF-32 and UTF-16 (by byte-order mark, or by
+/// where the NUL bytes between ASCII characters are), other NUL bytes (binary, or all NUL), invalid
+/// UTF-8 (naming the line and byte column), and no bytes or only whitespace.
 pub(crate) fn decode_text<'a>(
     source_name: &str,
     bytes: &'a [u8],
@@ -24,6 +24,12 @@ pub(crate) fn decode_text<'a>(
             Some(bytes.len()),
         ));
     }
+    // The UTF-32 little-endian mark begins with the UTF-16 one: test it first.
+    if bytes.starts_with(b"\xFF\xFE\0\0") || bytes.starts_with(b"\0\0\xFE\xFF") {
+        return Err(IoError::Utf32 {
+            source_name: name(),
+        });
+    }
     if bytes.starts_with(b"\xFF\xFE") || bytes.starts_with(b"\xFE\xFF") {
         return Err(IoError::Utf16 {
             source_name: name(),
@@ -34,10 +40,18 @@ pub(crate) fn decode_text<'a>(
         None => (bytes, 0),
     };
     if let Some(first_nul) = body.iter().position(|&b| b == 0) {
-        if looks_like_utf16(body) {
-            return Err(IoError::Utf16 {
-                source_name: name(),
-            });
+        match wide_encoding(body) {
+            Some(Wide::Utf32) => {
+                return Err(IoError::Utf32 {
+                    source_name: name(),
+                });
+            }
+            Some(Wide::Utf16) => {
+                return Err(IoError::Utf16 {
+                    source_name: name(),
+                });
+            }
+            None => {}
         }
         return Err(IoError::NotText {
             source_name: name(),
@@ -99,24 +113,48 @@ fn check_line_lengths(source_name: &str, text: &str, max_line_bytes: usize) -> R
     Ok(())
 }
 
-/// UTF-16 without a byte-order mark: in the first KiB, at least 40 % of the bytes at even (or at
-/// odd) positions are NUL — the high bytes of ASCII characters.
-fn looks_like_utf16(bytes: &[u8]) -> bool {
+/// A text encoding of code units wider than a byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Wide {
+    Utf16,
+    Utf32,
+}
+
+/// UTF-16 or UTF-32 without a byte-order mark, judged on the first KiB: ASCII text in them puts
+/// its non-NUL bytes at one position in four (UTF-32) or in two (UTF-16), and NUL bytes at the
+/// others. Where at least 40 % of the bytes at the other positions are NUL and most of the
+/// non-NUL bytes are at those one (or two) positions, that is the encoding. Bytes that are all
+/// NUL are neither: they are not text.
+fn wide_encoding(bytes: &[u8]) -> Option<Wide> {
     let sample = bytes.get(..1024).unwrap_or(bytes);
-    if sample.len() < 2 {
-        return false;
+    let mut nonzero = [0usize; 4];
+    let mut zero = [0usize; 4];
+    for (i, &b) in sample.iter().enumerate() {
+        if b == 0 {
+            zero[i % 4] += 1;
+        } else {
+            nonzero[i % 4] += 1;
+        }
     }
-    let zeros_at = |parity: usize| {
-        sample
-            .iter()
-            .skip(parity)
-            .step_by(2)
-            .filter(|&&b| b == 0)
-            .count()
+    let total_nonzero: usize = nonzero.iter().sum();
+    if total_nonzero == 0 {
+        return None;
+    }
+    // Most non-NUL bytes at the positions `at`, and many NUL bytes at the others.
+    let fits = |at: &[usize]| {
+        let inside: usize = at.iter().map(|&r| nonzero[r]).sum();
+        let (zeros, slots) = (0..4)
+            .filter(|r| !at.contains(r))
+            .fold((0, 0), |(z, n), r| (z + zero[r], n + zero[r] + nonzero[r]));
+        inside * 10 >= total_nonzero * 9 && slots > 0 && zeros * 5 >= slots * 2
     };
-    let half = sample.len() / 2;
-    let threshold = (half * 2).div_ceil(5).max(1);
-    zeros_at(0) >= threshold || zeros_at(1) >= threshold
+    if fits(&[0]) || fits(&[3]) {
+        Some(Wide::Utf32)
+    } else if fits(&[0, 2]) || fits(&[1, 3]) {
+        Some(Wide::Utf16)
+    } else {
+        None
+    }
 }
 
 /// The 1-based line of byte `offset`.
@@ -226,8 +264,61 @@ mod tests {
             .encode_utf16()
             .flat_map(u16::to_le_bytes)
             .collect();
-        assert!(looks_like_utf16(&utf16));
-        assert!(!looks_like_utf16(b"t,x\n0,1\n\0"));
+        assert_eq!(wide_encoding(&utf16), Some(Wide::Utf16));
+        assert_eq!(wide_encoding(b"t,x\n0,1\n\0"), None);
+    }
+
+    #[test]
+    fn utf32_and_nul_bytes_are_told_from_utf16() {
+        let text = "t,x\n0,1\n1,2\n";
+        let utf32_le: Vec<u8> = text
+            .chars()
+            .flat_map(|c| (c as u32).to_le_bytes())
+            .collect();
+        let utf32_be: Vec<u8> = text
+            .chars()
+            .flat_map(|c| (c as u32).to_be_bytes())
+            .collect();
+        let utf16_be: Vec<u8> = text.encode_utf16().flat_map(u16::to_be_bytes).collect();
+        let with_bom = |bom: &[u8], body: &[u8]| -> Vec<u8> { [bom, body].concat() };
+        let utf32 = IoError::Utf32 {
+            source_name: "a.csv".to_owned(),
+        };
+        let utf16 = IoError::Utf16 {
+            source_name: "a.csv".to_owned(),
+        };
+        for (what, bytes, want) in [
+            ("UTF-32 LE", utf32_le.clone(), &utf32),
+            ("UTF-32 BE", utf32_be.clone(), &utf32),
+            (
+                "UTF-32 LE, BOM",
+                with_bom(b"\xFF\xFE\0\0", &utf32_le),
+                &utf32,
+            ),
+            (
+                "UTF-32 BE, BOM",
+                with_bom(b"\0\0\xFE\xFF", &utf32_be),
+                &utf32,
+            ),
+            ("UTF-16 BE", utf16_be.clone(), &utf16),
+            ("UTF-16 BE, BOM", with_bom(b"\xFE\xFF", &utf16_be), &utf16),
+        ] {
+            assert_eq!(
+                decode_text("a.csv", &bytes, 1 << 20).as_ref(),
+                Err(want),
+                "{what}"
+            );
+        }
+        assert_eq!(utf32.to_string(), "a.csv: file is UTF-32; save it as UTF-8");
+        // Only NUL bytes: not text at all, and not UTF-16 either.
+        assert_eq!(
+            decode_text("zeros.csv", &[0; 1000], 1 << 20),
+            Err(IoError::NotText {
+                source_name: "zeros.csv".to_owned(),
+                line: 1,
+                offset: 0
+            })
+        );
     }
 
     #[test]
