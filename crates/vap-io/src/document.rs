@@ -863,8 +863,8 @@ mod tests {
     fn documents_at_the_size_limit_round_trip_and_larger_ones_are_not_written() {
         // A document just under MAX_DOCUMENT_BYTES in each form (the sample count found by a few
         // proportional steps on the written size): it is written, and read back equal.
-        let forms: [(&str, fn(&VapDocument) -> Result<String>); 2] =
-            [("pretty", to_json), ("compact", to_json_compact)];
+        type Write = fn(&VapDocument) -> Result<String>;
+        let forms: [(&str, Write); 2] = [("pretty", to_json), ("compact", to_json_compact)];
         let target = MAX_DOCUMENT_BYTES - 32 * 1024;
         for (form, write) in forms {
             // The written size, over the limit too (the error carries it).
