@@ -23,7 +23,7 @@ use crate::cli::CloneArgs;
 use crate::encode::{Settings, encode_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::fmt_num;
+use crate::output::{fmt_num, json_controls_escaped, shown};
 
 /// One demonstration's clone.
 #[derive(Debug, Clone)]
@@ -82,6 +82,7 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
             .zip(&jobs)
             .map(|(doc, job)| {
                 vap_io::document::to_json_compact(doc)
+                    .map(json_controls_escaped)
                     .map_err(|e| CliError::other(&job.file, written_problem(&e)))
             })
             .collect::<Result<Vec<_>>>()
@@ -247,7 +248,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome, method: CloneMethod) {
     let _ = writeln!(
         out,
         "{} (demo {}): {} order {n}, {} clone",
-        job.file,
+        shown(&job.file),
         job.demo_index,
         o.encoding.basis().kind().name(),
         method.name()

@@ -18,7 +18,7 @@ use crate::cli::CurvatureArgs;
 use crate::encode::{Settings, fit_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, to_json};
 
 /// A raw and an encoded value.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -143,7 +143,7 @@ pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
         let _ = writeln!(
             out,
             "{} (demo {}): {} order {}{}",
-            job.file,
+            shown(&job.file),
             job.demo_index,
             row.basis,
             row.order,

@@ -24,7 +24,7 @@ use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, shown_list, to_json};
 
 /// One fitted DMP and its error.
 #[derive(Debug, Clone)]
@@ -150,12 +150,12 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
-        demo.dims().join(", "),
+        shown_list(demo.dims()),
         fmt_num(demo.duration_secs()),
     );
     let Some((_, first)) = rows.first() else {

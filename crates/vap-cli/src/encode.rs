@@ -19,7 +19,7 @@ use crate::args::{DeltaArg, check_basis_size};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, shown_list, to_json};
 
 /// What to encode with.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -315,12 +315,12 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
-        demo.dims().join(", "),
+        shown_list(demo.dims()),
         fmt_num(demo.duration_secs()),
     );
     let delta = match enc.basis().kind().delta() {
@@ -369,7 +369,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     );
     let _ = write!(out, "{:>5}  {:<6}", "k", "role");
     for dim in demo.dims() {
-        let _ = write!(out, " {dim:>14}");
+        let _ = write!(out, " {:>14}", shown(dim));
     }
     out.push('\n');
     for (k, col) in enc.points().column_iter().enumerate() {
@@ -457,9 +457,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims, endpoints {}",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
         Endpoints::from(args.endpoints).name(),

@@ -57,12 +57,10 @@ impl CliError {
         }
     }
 
-    /// The message as one line, whatever the parts held (control characters become spaces).
+    /// The message as one line for a terminal, whatever the parts held: every control character
+    /// (a line break, ESC, BEL) is shown as its escape, e.g. `\u{1b}`.
     pub fn one_line(&self) -> String {
-        self.to_string()
-            .chars()
-            .map(|c| if c.is_control() { ' ' } else { c })
-            .collect()
+        crate::output::shown(&self.to_string()).into_owned()
     }
 }
 

@@ -27,9 +27,12 @@ use crate::cli::{BasisName, Cli, Command, FitName, ManipulabilityBasis};
 use crate::error::CliError;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => exit_usage(&e),
+    };
     if let Err(e) = check_combinations(&cli.command) {
-        e.exit();
+        exit_usage(&e);
     }
     let result = match &cli.command {
         Command::Encode(a) => encode::run(a),
@@ -63,6 +66,22 @@ fn report(errors: &[CliError]) {
         // Nothing sensible is left to do if stderr itself is gone.
         let _ = writeln!(err, "vap: {}", e.one_line());
     }
+}
+
+/// Prints a clap error and exits with its status. Usage errors echo the arguments, which may come
+/// from file names (a shell glob): they are printed without colour and with their control
+/// characters escaped. Help and version go to stdout as clap writes them.
+fn exit_usage(e: &clap::Error) -> ! {
+    use std::io::Write as _;
+    if !e.use_stderr() {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    // Nothing sensible is left to do if stderr itself is gone.
+    let _ = std::io::stderr()
+        .lock()
+        .write_all(output::terminal_text(&text).as_bytes());
+    std::process::exit(e.exit_code());
 }
 
 /// Usage errors clap cannot see: options that do not go together (exit status 2).

@@ -27,7 +27,7 @@ use crate::args::{DeltaArg, check_basis_size};
 use crate::cli::{OptimizeArgs, SetBasisName};
 use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, shown_list, to_json};
 
 /// Iterations between two progress lines.
 pub const PROGRESS_EVERY: usize = 25;
@@ -360,10 +360,11 @@ fn header(
     // Writing to a String cannot fail.
     let _ = writeln!(
         out,
-        "set: {demos} demonstration{} from {label}, {} dims ({}), grid of {} samples",
+        "set: {demos} demonstration{} from {}, {} dims ({}), grid of {} samples",
         if demos == 1 { "" } else { "s" },
+        shown(label),
         dims.len(),
-        dims.join(", "),
+        shown_list(dims),
         r.problem.grid().len(),
     );
     let delta = match basis.kind().delta() {
@@ -433,7 +434,7 @@ fn summary(out: &mut String, r: &Run, dims: &[String]) {
     let n = o.encoding.basis().order();
     let _ = write!(out, "{:>5}  {:<6}", "k", "role");
     for dim in dims {
-        let _ = write!(out, " {dim:>14}");
+        let _ = write!(out, " {:>14}", shown(dim));
     }
     out.push('\n');
     for (k, col) in o.encoding.points().column_iter().enumerate() {

@@ -1,19 +1,81 @@
 //! Formatting and writing what the commands print.
 
+use std::borrow::Cow;
+use std::fmt::Write as _;
 use std::io::Write as _;
 
 use serde::Serialize;
 
 use crate::error::CliError;
 
-/// Compact JSON on one line (f64 in shortest round-trip form; non-finite numbers as `null`).
+/// Compact JSON on one line (f64 in shortest round-trip form; non-finite numbers as `null`),
+/// with no control character left raw (see [`json_controls_escaped`]).
 pub fn to_json(value: &impl Serialize) -> Result<String, CliError> {
     serde_json::to_string(value)
-        .map(|mut s| {
+        .map(|s| {
+            let mut s = json_controls_escaped(s);
             s.push('\n');
             s
         })
         .map_err(|e| CliError::other("json", e.to_string()))
+}
+
+/// JSON text with DEL and the C1 controls (U+0080–U+009F; U+009B is a terminal's CSI) written as
+/// `\uXXXX` escapes. serde_json escapes the C0 controls only; JSON allows the others raw, but a
+/// terminal may act on them. They can only stand inside strings, where the escape is the same
+/// character.
+pub fn json_controls_escaped(json: String) -> String {
+    if !json.chars().any(char::is_control) {
+        return json;
+    }
+    let mut out = String::with_capacity(json.len() + 16);
+    for c in json.chars() {
+        if c.is_control() {
+            // Writing to a String cannot fail.
+            let _ = write!(out, "\\u{:04x}", u32::from(c));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// `s` with every control character (C0, DEL, C1: ESC, BEL, CR, line breaks, tabs…) shown as
+/// its Rust escape, e.g. `\u{1b}`: a name from a file shown to people can neither drive the
+/// terminal nor forge a line of output.
+pub fn shown(s: &str) -> Cow<'_, str> {
+    escaped_except(s, None)
+}
+
+/// Names shown as by [`shown`], comma-separated.
+pub fn shown_list(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| shown(n))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `s` with every control character but `keep` escaped as in [`shown`].
+fn escaped_except(s: &str, keep: Option<char>) -> Cow<'_, str> {
+    let escape = |c: char| c.is_control() && Some(c) != keep;
+    if !s.chars().any(escape) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 16);
+    for c in s.chars() {
+        if escape(c) {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// Text for a terminal: every control character but the line break escaped as in [`shown`].
+pub fn terminal_text(s: &str) -> Cow<'_, str> {
+    escaped_except(s, Some('\n'))
 }
 
 /// A number for people: 6 significant digits, plain notation from 1e-4 to 1e9, scientific
@@ -43,7 +105,12 @@ pub fn fmt_num(v: f64) -> String {
 
 /// Writes `text` to stdout. A closed pipe (`vap … | head`) is not an error: the reader has what
 /// it wanted.
+///
+/// Whatever a command built, no control character but the line break reaches the terminal
+/// (see [`terminal_text`]): JSON holds none raw ([`to_json`]), and summaries escape the names
+/// they show ([`shown`]), so this only catches what those missed.
 pub fn write_stdout(text: &str) -> Result<(), CliError> {
+    let text = terminal_text(text);
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Stdout(e)),
@@ -65,5 +132,29 @@ mod tests {
         assert_eq!(fmt_num(0.000_123_456_78), "0.000123457");
         assert_eq!(fmt_num(1e-12), "1.00000e-12");
         assert_eq!(fmt_num(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn control_characters_are_escaped_for_the_terminal() {
+        let osc = "\u{1b}]0;pwned\u{7}x";
+        assert_eq!(shown(osc), "\\u{1b}]0;pwned\\u{7}x");
+        assert_eq!(
+            shown("a\nb\tc\rd\u{9b}e\u{7f}"),
+            "a\\u{a}b\\u{9}c\\u{d}d\\u{9b}e\\u{7f}"
+        );
+        assert!(matches!(shown("plain δ, x"), Cow::Borrowed("plain δ, x")));
+        assert_eq!(
+            terminal_text("line 1\u{1b}[2J\nline 2\n"),
+            "line 1\\u{1b}[2J\nline 2\n"
+        );
+        // JSON: serde_json escapes the C0 controls; DEL and C1 become \u escapes of the same
+        // characters, so the value reads back unchanged.
+        let name = format!("{osc}\u{7f}\u{9b}31m");
+        let json = to_json(&vec![name.clone()]).unwrap();
+        assert!(!json.trim_end().chars().any(char::is_control), "{json:?}");
+        assert_eq!(
+            serde_json::from_str::<Vec<String>>(&json).unwrap(),
+            vec![name]
+        );
     }
 }
