@@ -6,6 +6,7 @@
 
 use std::io::Read;
 use std::path::Path;
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
 
 use rayon::prelude::*;
 use vap_core::Demonstration;
@@ -14,6 +15,137 @@ use crate::error::{CliError, Result, collect_all};
 
 /// Largest input file read (the same limit vap-io applies to the bytes it is given).
 pub const MAX_INPUT_BYTES: u64 = vap_io::limits::MAX_INPUT_BYTES as u64;
+
+/// The most memory the inputs of one `vap` process may hold at once (1 GiB), all files together:
+/// the bytes being read and parsed, and the demonstrations already read. See [`Budget`].
+pub const MAX_TOTAL_INPUT_BYTES: u64 = 1 << 30;
+
+/// What the readers of vap-io may build from one file besides its bytes: its numbers (at most
+/// `MAX_VALUES` f64), or four times the bytes where that is less (a number takes at least two
+/// bytes of text, a digit and a separator, and eight as f64).
+const PARSE_ALLOWANCE: u64 = vap_io::limits::MAX_VALUES as u64 * 8;
+
+/// The one memory budget of the inputs of this process: every file read charges it, whichever
+/// thread reads it, so no list of arguments holds more than [`MAX_TOTAL_INPUT_BYTES`] of input
+/// at once (sixteen `/dev/zero` on sixteen threads would otherwise hold 16 × 256 MiB).
+static BUDGET: Budget = Budget::new(MAX_TOTAL_INPUT_BYTES);
+
+/// A memory budget shared by threads.
+///
+/// Two kinds of charge: *held* while a file is read and parsed (its bytes and what the parse
+/// builds), given back when the parse is done; and *kept* for the demonstrations read, for the
+/// rest of the run. A read waits while the budget is busy with other reads, and fails at once
+/// when it could never fit beside what is kept. Each charge is at most the limit, and every wait
+/// ends when a held charge is given back, so waits end.
+#[derive(Debug)]
+pub struct Budget {
+    limit: u64,
+    state: Mutex<Charges>,
+    changed: Condvar,
+}
+
+#[derive(Debug, Default)]
+struct Charges {
+    held: u64,
+    kept: u64,
+    /// The most ever charged at once, held and kept together.
+    peak: u64,
+}
+
+/// A held charge on a [`Budget`], given back when dropped.
+#[derive(Debug)]
+pub struct Held<'a> {
+    budget: &'a Budget,
+    bytes: u64,
+}
+
+impl Drop for Held<'_> {
+    fn drop(&mut self) {
+        let mut c = self.budget.lock();
+        c.held = c.held.saturating_sub(self.bytes);
+        drop(c);
+        self.budget.changed.notify_all();
+    }
+}
+
+impl Budget {
+    /// A budget of `limit` bytes.
+    pub const fn new(limit: u64) -> Self {
+        Self {
+            limit,
+            state: Mutex::new(Charges {
+                held: 0,
+                kept: 0,
+                peak: 0,
+            }),
+            changed: Condvar::new(),
+        }
+    }
+
+    /// The charges, even if a thread panicked while holding the lock (they stay consistent:
+    /// each update is one statement).
+    fn lock(&self) -> MutexGuard<'_, Charges> {
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Holds `bytes` for reading `file`, waiting while other reads hold too much.
+    pub fn hold(&self, file: &str, bytes: u64) -> Result<Held<'_>> {
+        let mut c = self.lock();
+        loop {
+            if c.kept.saturating_add(bytes) > self.limit {
+                return Err(self.over(file, c.kept));
+            }
+            if c.kept.saturating_add(c.held).saturating_add(bytes) <= self.limit {
+                c.held += bytes;
+                c.peak = c.peak.max(c.held + c.kept);
+                return Ok(Held {
+                    budget: self,
+                    bytes,
+                });
+            }
+            c = self.changed.wait(c).unwrap_or_else(PoisonError::into_inner);
+        }
+    }
+
+    /// Keeps `bytes` (demonstrations of `file`) for the rest of the run.
+    pub fn keep(&self, file: &str, bytes: u64) -> Result<()> {
+        let mut c = self.lock();
+        let kept = c.kept.saturating_add(bytes);
+        if kept > self.limit {
+            return Err(self.over(file, c.kept));
+        }
+        c.kept = kept;
+        c.peak = c.peak.max(c.held + c.kept);
+        drop(c);
+        // Waiting reads may now know that they can never fit.
+        self.changed.notify_all();
+        Ok(())
+    }
+
+    /// The most ever charged at once.
+    #[cfg(test)]
+    fn peak(&self) -> u64 {
+        self.lock().peak
+    }
+
+    fn over(&self, file: &str, kept: u64) -> CliError {
+        CliError::other(
+            file,
+            format!(
+                "not read: the input files together need more than {} bytes ({} MiB) at once, \
+                 and the demonstrations already read hold {kept}: give fewer or smaller files",
+                self.limit,
+                self.limit >> 20
+            ),
+        )
+    }
+}
+
+/// What a demonstration holds in memory: its times and its d × m positions as f64.
+fn demo_bytes(demo: &Demonstration) -> u64 {
+    let values = demo.sample_count() as u64 * (demo.dim_count() as u64 + 1);
+    values.saturating_mul(8)
+}
 
 /// Which demonstrations of a file to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,14 +196,34 @@ pub fn load_jobs(
     collect_all(loaded).map(|per_file| per_file.into_iter().flatten().collect())
 }
 
-/// Every demonstration in one file.
+/// Every demonstration in one file, charged to the process's input budget.
 pub fn read_demos(
     path: &Path,
     file: &str,
     hints: &vap_io::LoadHints,
 ) -> Result<Vec<Demonstration>> {
-    let bytes = read_bytes(path, file)?;
-    match vap_io::load_any(file, &bytes, hints)? {
+    read_demos_in(&BUDGET, path, file, hints)
+}
+
+/// [`read_demos`] charged to `budget`: held while the file is read and parsed, then the
+/// demonstrations kept.
+fn read_demos_in(
+    budget: &Budget,
+    path: &Path,
+    file: &str,
+    hints: &vap_io::LoadHints,
+) -> Result<Vec<Demonstration>> {
+    let demos = {
+        let (bytes, _held) = read_bytes(budget, path, file)?;
+        parse(file, &bytes, hints)?
+    };
+    budget.keep(file, demos.iter().map(demo_bytes).sum())?;
+    Ok(demos)
+}
+
+/// The demonstrations in the bytes of `file`.
+fn parse(file: &str, bytes: &[u8], hints: &vap_io::LoadHints) -> Result<Vec<Demonstration>> {
+    match vap_io::load_any(file, bytes, hints)? {
         vap_io::Loaded::Demos(demos) => Ok(demos),
         vap_io::Loaded::Document(doc) => {
             // Encode the samples the document was made from when it carries them, else its
@@ -85,8 +237,13 @@ pub fn read_demos(
     }
 }
 
-/// The bytes of a file, refusing one over [`MAX_INPUT_BYTES`] before reading it all.
-fn read_bytes(path: &Path, file: &str) -> Result<Vec<u8>> {
+/// The bytes of a file, refusing one over [`MAX_INPUT_BYTES`] before reading it all, and the
+/// charge on `budget` they hold until the caller has parsed them.
+///
+/// The charge is what the file may need: its size (plus one byte, to see it grow), or the limit
+/// for a file of unknown size (a pipe, a device), and what the parse may build from it
+/// ([`PARSE_ALLOWANCE`]). The buffer is allocated once at that size, so reading never doubles it.
+fn read_bytes<'b>(budget: &'b Budget, path: &Path, file: &str) -> Result<(Vec<u8>, Held<'b>)> {
     let open_err = |source| CliError::File {
         file: file.to_string(),
         action: "read",
@@ -104,11 +261,21 @@ fn read_bytes(path: &Path, file: &str) -> Result<Vec<u8>> {
             limit: MAX_INPUT_BYTES,
         });
     }
+    let to_read = if meta.is_file() {
+        meta.len() + 1
+    } else {
+        MAX_INPUT_BYTES + 1
+    };
+    let held = budget.hold(
+        file,
+        to_read + PARSE_ALLOWANCE.min(to_read.saturating_mul(4)),
+    )?;
     let mut bytes = Vec::new();
+    bytes
+        .try_reserve_exact(usize::try_from(to_read).unwrap_or(usize::MAX))
+        .map_err(|e| CliError::other(file, format!("cannot read: {e}")))?;
     // `take` bounds what is read even if the file grows while we read it (or is a pipe).
-    f.take(MAX_INPUT_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(open_err)?;
+    f.take(to_read).read_to_end(&mut bytes).map_err(open_err)?;
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(CliError::TooLarge {
             file: file.to_string(),
@@ -116,7 +283,13 @@ fn read_bytes(path: &Path, file: &str) -> Result<Vec<u8>> {
             limit: MAX_INPUT_BYTES,
         });
     }
-    Ok(bytes)
+    if meta.is_file() && bytes.len() as u64 > meta.len() {
+        return Err(CliError::other(
+            file,
+            "grew while being read: read it again once it is complete",
+        ));
+    }
+    Ok((bytes, held))
 }
 
 /// The demonstrations asked for, as jobs.
@@ -146,5 +319,85 @@ fn select(file: &str, demos: Vec<Demonstration>, pick: Pick) -> Result<Vec<Job>>
                 |job| Ok(vec![job]),
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::mpsc;
+    use std::time::Duration;
+
+    use super::*;
+
+    #[test]
+    fn a_read_waits_while_others_hold_the_budget() {
+        let budget = Budget::new(100);
+        let first = budget.hold("a", 60).unwrap();
+        let (done, finished) = mpsc::channel();
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let second = budget.hold("b", 60).unwrap();
+                done.send(()).unwrap();
+                drop(second);
+            });
+            // The second read cannot start beside the first…
+            assert!(finished.recv_timeout(Duration::from_millis(200)).is_err());
+            // …and starts once the first is done.
+            drop(first);
+            finished.recv_timeout(Duration::from_secs(10)).unwrap();
+        });
+        assert_eq!(budget.peak(), 60, "never 120 at once");
+    }
+
+    #[test]
+    fn what_can_never_fit_is_refused_at_once() {
+        let budget = Budget::new(100);
+        budget.keep("a", 70).unwrap();
+        let e = budget.hold("b.csv", 40).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "b.csv: not read: the input files together need more than 100 bytes (0 MiB) at \
+             once, and the demonstrations already read hold 70: give fewer or smaller files"
+        );
+        assert!(budget.keep("c.csv", 31).is_err());
+        budget.keep("c.csv", 30).unwrap();
+        assert!(budget.hold("d.csv", 1).is_err());
+    }
+
+    #[test]
+    fn parallel_reads_share_one_budget() {
+        // Twelve files of 10 kB read on every thread against a budget of four reads: at no time
+        // is more charged than the budget, and every file is read.
+        let dir = std::env::temp_dir().join(format!("vap-budget-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut body = String::from("t,x\n");
+        for j in 0..1000 {
+            body.push_str(&format!("{j},{}\n", j % 7));
+        }
+        let files: Vec<_> = (0..12)
+            .map(|i| {
+                let path = dir.join(format!("f{i}.csv"));
+                std::fs::write(&path, &body).unwrap();
+                path
+            })
+            .collect();
+        let one_read = (body.len() as u64 + 1) * 5;
+        let budget = Budget::new(4 * one_read + 12 * 16_000);
+        let read: Vec<Result<Vec<Demonstration>>> = files
+            .par_iter()
+            .map(|p| {
+                read_demos_in(
+                    &budget,
+                    p,
+                    &p.display().to_string(),
+                    &vap_io::LoadHints::default(),
+                )
+            })
+            .collect();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(read.iter().all(Result::is_ok));
+        assert!(budget.peak() <= 4 * one_read + 12 * 16_000);
+        assert_eq!(budget.lock().held, 0, "every read gave its charge back");
+        assert_eq!(budget.lock().kept, 12 * 1000 * 2 * 8);
     }
 }
