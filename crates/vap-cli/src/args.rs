@@ -35,6 +35,54 @@ pub fn check_dmp_size(samples: usize, weights: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Refuses, before any work, the orders of a list that `samples` cannot carry (order n needs
+/// n + 1 samples) and a basis matrix over [`MAX_BASIS_VALUES`] for the largest of them.
+pub fn check_orders_fit(samples: usize, orders: &[usize]) -> Result<(), String> {
+    let Some(&max) = orders.iter().max() else {
+        return Ok(());
+    };
+    if max.saturating_add(1) > samples {
+        let higher = orders
+            .iter()
+            .filter(|&&n| n.saturating_add(1) > samples)
+            .count();
+        return Err(format!(
+            "order {max} needs at least {} samples (order + 1), got {samples}: ask for orders \
+             up to {}{}",
+            max.saturating_add(1),
+            samples.saturating_sub(1),
+            how_many(higher, orders.len(), "higher")
+        ));
+    }
+    check_basis_size(samples, max)
+}
+
+/// Refuses, before any work, the DMP weight counts of a list that `samples` cannot carry (K
+/// weights need K samples) and a design matrix over [`MAX_BASIS_VALUES`] for the largest.
+pub fn check_weights_fit(samples: usize, weights: &[usize]) -> Result<(), String> {
+    let Some(&max) = weights.iter().max() else {
+        return Ok(());
+    };
+    if max > samples {
+        let more = weights.iter().filter(|&&k| k > samples).count();
+        return Err(format!(
+            "{max} DMP weights need at least {max} samples, got {samples}: ask for at most \
+             {samples} weights{}",
+            how_many(more, weights.len(), "more")
+        ));
+    }
+    check_dmp_size(samples, max)
+}
+
+/// ` (B of the A asked for are …)` where some of a list are refused, nothing where all are.
+fn how_many(refused: usize, asked: usize, comparison: &str) -> String {
+    if refused < asked {
+        format!(" ({refused} of the {asked} asked for are {comparison})")
+    } else {
+        String::new()
+    }
+}
+
 /// The most orders (or weight counts) one `--order` (`--weights`) list or range may name.
 pub const MAX_ORDERS: usize = 1000;
 

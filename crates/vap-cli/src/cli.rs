@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use vap_core::{BasisKind, Endpoints};
 
 use crate::args::{self, DeltaArg, OrderSpec, Point};
+use crate::progress::ProgressArgs;
 
 /// `vap`: encode trajectories as Virtual Attention Points.
 #[derive(Debug, Parser)]
@@ -265,6 +266,8 @@ pub struct EncodeArgs {
     /// Print JSON (SPEC §13) instead of a readable summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -286,6 +289,8 @@ pub struct CompareArgs {
     /// Print JSON: an array of {"order", "basis", "delta", "error", "manipulability"}.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -309,6 +314,8 @@ pub struct DmpArgs {
     /// readable summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -330,6 +337,8 @@ pub struct ManipulabilityArgs {
     /// Print JSON: {"mu"} for one order, an array of {"order", "mu"} for several.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 /// How a clone's inner points follow the moved sink.
@@ -385,6 +394,8 @@ pub struct CloneArgs {
     /// demonstrations give a JSON array of documents.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -409,6 +420,8 @@ pub struct CurvatureArgs {
     /// With --json, leave out the per-sample series "t" and "kappa".
     #[arg(long, requires = "json")]
     pub no_series: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -672,4 +685,6 @@ pub struct FeaturesArgs {
     /// Print JSON instead of CSV.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }

@@ -24,6 +24,7 @@ use crate::encode::{Settings, encode_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::{fmt_num, json_controls_escaped, shown};
+use crate::progress::Progress;
 
 /// One demonstration's clone.
 #[derive(Debug, Clone)]
@@ -50,10 +51,16 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
     if !dims_ok.is_empty() {
         return Err(dims_ok);
     }
+    let progress = Progress::new("clone", jobs.len(), args.progress);
     let encodings: Vec<Result<Encoding>> = jobs
         .par_iter()
-        .map(|job| encode_demo(&job.file, &job.demo, settings).map(|o| o.encoding))
+        .map(|job| {
+            let enc = encode_demo(&job.file, &job.demo, settings).map(|o| o.encoding);
+            progress.step();
+            enc
+        })
         .collect();
+    progress.finish();
     let encodings = collect_all(encodings)?;
     let source = match &args.source {
         Some(s) => Some(s.0.clone()),

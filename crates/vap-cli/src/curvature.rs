@@ -19,6 +19,7 @@ use crate::encode::{Settings, fit_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::{fmt_num, shown, to_json};
+use crate::progress::Progress;
 
 /// A raw and an encoded value.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -118,10 +119,16 @@ pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
+    let progress = Progress::new("curvature", jobs.len(), args.progress);
     let results: Vec<Result<CurvatureJson>> = jobs
         .par_iter()
-        .map(|job| measure(job, settings, args.json && !args.no_series))
+        .map(|job| {
+            let row = measure(job, settings, args.json && !args.no_series);
+            progress.step();
+            row
+        })
         .collect();
+    progress.finish();
     let mut rows = collect_all(results)?;
     let as_array = jobs.len() > 1 || args.all_demos;
     if args.json {

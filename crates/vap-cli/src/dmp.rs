@@ -19,12 +19,13 @@ use vap_core::dmp::{Dmp, DmpParams};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability};
 use vap_core::{ErrorMeasures, Real};
 
-use crate::args::check_dmp_size;
+use crate::args::{check_dmp_size, check_weights_fit};
 use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::{fmt_num, shown, shown_list, to_json};
+use crate::progress::Progress;
 
 /// One fitted DMP and its error.
 #[derive(Debug, Clone)]
@@ -76,23 +77,39 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     let ks = &args.weights.orders;
+    // Every demonstration must carry every K before any fit starts.
+    collect_all(
+        jobs.iter()
+            .map(|job| {
+                check_weights_fit(job.demo.sample_count(), ks)
+                    .map_err(|e| CliError::other(&job.file, e))
+            })
+            .collect(),
+    )?;
+    let cases: Vec<(usize, usize)> = (0..jobs.len())
+        .flat_map(|j| ks.iter().map(move |&k| (j, k)))
+        .collect();
+    let progress = Progress::new("dmp", ks.len() + cases.len(), args.progress);
     // μ depends on K only: once per K, not per demonstration.
     let mus: BTreeMap<usize, Real> = ks
         .par_iter()
         .map(|&k| {
             let mu = dmp_manipulability(&DmpParams::new(k), manip_samples(k))
-                .map_err(|e| CliError::core(format!("--weights {k}"), e))?;
-            Ok((k, mu))
+                .map_err(|e| CliError::core(format!("--weights {k}"), e));
+            progress.step();
+            Ok((k, mu?))
         })
         .collect::<Result<_>>()
         .map_err(|e| vec![e])?;
-    let cases: Vec<(usize, usize)> = (0..jobs.len())
-        .flat_map(|j| ks.iter().map(move |&k| (j, k)))
-        .collect();
     let results: Vec<Result<Outcome>> = cases
         .par_iter()
-        .map(|&(j, k)| fit_demo(&jobs[j], k))
+        .map(|&(j, k)| {
+            let out = fit_demo(&jobs[j], k);
+            progress.step();
+            out
+        })
         .collect();
+    progress.finish();
     let outcomes = collect_all(results)?;
     let mu = |k: usize| mus.get(&k).copied().unwrap_or(Real::NAN);
     // An array (several files, demonstrations or K): every object says where it is from.

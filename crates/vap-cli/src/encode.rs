@@ -15,11 +15,12 @@ use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
-use crate::args::{DeltaArg, check_basis_size};
+use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::{fmt_num, shown, shown_list, to_json};
+use crate::progress::Progress;
 
 /// What to encode with.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -269,10 +270,16 @@ pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     let shared = shared_grid(&jobs, settings);
+    let progress = Progress::new("encode", jobs.len(), args.progress);
     let results: Vec<Result<Outcome>> = jobs
         .par_iter()
-        .map(|job| encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref()))
+        .map(|job| {
+            let out = encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref());
+            progress.step();
+            out
+        })
         .collect();
+    progress.finish();
     let outcomes = collect_all(results)?;
     let as_array = args.files.len() > 1 || args.all_demos;
     let text = if args.json {
@@ -409,6 +416,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             "holds no demonstrations",
         )]);
     };
+    // Every order must fit the samples before any encoding starts.
+    check_orders_fit(job.demo.sample_count(), &args.order.orders)
+        .map_err(|e| vec![CliError::other(&job.file, e)])?;
     let bases = [
         BasisName::Bernstein,
         BasisName::Nbernstein,
@@ -420,6 +430,7 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
         .iter()
         .flat_map(|&n| bases.iter().map(move |&b| (n, b)))
         .collect();
+    let progress = Progress::new("compare", cases.len(), args.progress);
     let results: Vec<Result<Outcome>> = cases
         .par_iter()
         .map(|&(order, basis)| {
@@ -431,9 +442,12 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
                 fit: Fit::Free,
                 reach: vap_core::near::DEFAULT_REACH,
             };
-            encode_demo(&job.file, &job.demo, s)
+            let out = encode_demo(&job.file, &job.demo, s);
+            progress.step();
+            out
         })
         .collect();
+    progress.finish();
     // The first error (in order) is the one to report: the others are the same file's.
     let outcomes = results
         .into_iter()

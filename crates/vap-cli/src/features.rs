@@ -32,6 +32,7 @@ use crate::encode::{Settings, fit_demo, shared_grid};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
 use crate::output::to_json;
+use crate::progress::Progress;
 
 /// The most rows `--embed tsne` takes: the exact method holds two N × N matrices (N = 5000:
 /// 400 MB) and costs O(N²) per step.
@@ -109,13 +110,19 @@ pub fn run(args: &FeaturesArgs) -> std::result::Result<String, Vec<CliError>> {
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     check_same_dims(&jobs)?;
     let shared = shared_grid(&jobs, settings);
+    let progress = Progress::new("features", jobs.len(), args.progress);
     let results: Vec<Result<FeatureVector>> = jobs
         .par_iter()
         .map(|job| {
-            let enc = fit_demo(&job.file, &job.demo, settings, shared.as_ref())?;
-            features_of_encoding(&job.demo, &enc, &opts).map_err(|e| CliError::core(&job.file, e))
+            let row = fit_demo(&job.file, &job.demo, settings, shared.as_ref()).and_then(|enc| {
+                features_of_encoding(&job.demo, &enc, &opts)
+                    .map_err(|e| CliError::core(&job.file, e))
+            });
+            progress.step();
+            row
         })
         .collect();
+    progress.finish();
     let rows = collect_all(results)?;
     let labels: Vec<Option<String>> = jobs
         .iter()

@@ -17,6 +17,7 @@ mod input;
 mod manipulability;
 mod optimize;
 mod output;
+mod progress;
 mod reproduce;
 
 use std::process::ExitCode;

@@ -10,6 +10,7 @@ use vap_core::{Basis, DmpParams, Real};
 use crate::cli::{ManipulabilityArgs, ManipulabilityBasis};
 use crate::error::{CliError, Result};
 use crate::output::{fmt_num, to_json};
+use crate::progress::Progress;
 
 /// `{"mu"}` (SPEC §13).
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -47,10 +48,23 @@ fn mu(
 /// The text (JSON or a table) to print.
 pub fn run(args: &ManipulabilityArgs) -> Result<String> {
     let orders = &args.order.orders;
+    // Every order must fit the samples before any μ is computed; the message names the largest.
+    let max = orders.iter().max().copied().unwrap_or(0);
+    match args.basis {
+        ManipulabilityBasis::Dmp => crate::args::check_weights_fit(args.samples, orders),
+        _ => crate::args::check_orders_fit(args.samples, orders),
+    }
+    .map_err(|e| CliError::other(format!("--order {max}"), e))?;
+    let progress = Progress::new("manipulability", orders.len(), args.progress);
     let mus: Vec<Result<Real>> = orders
         .par_iter()
-        .map(|&n| mu(args.basis, n, args.delta, args.samples))
+        .map(|&n| {
+            let mu = mu(args.basis, n, args.delta, args.samples);
+            progress.step();
+            mu
+        })
         .collect();
+    progress.finish();
     let mus = mus.into_iter().collect::<Result<Vec<_>>>()?;
     if args.json {
         return match (args.order.single, mus.as_slice()) {

@@ -281,7 +281,7 @@ fn manipulability_of_the_dmp_forcing_basis() {
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(
         stderr(&out),
-        "vap: --order 20: 20 DMP weights need at least 20 samples, got 10\n"
+        "vap: --order 20: 20 DMP weights need at least 20 samples, got 10: ask for at most 10 weights\n"
     );
     let out = vap(&["manipulability", "--basis", "dmp", "--order", "3"]);
     let text = String::from_utf8(out.stdout).unwrap();
