@@ -196,5 +196,11 @@ pub fn check_times(times: &[Real]) -> Result<()> {
             });
         }
     }
+    // Normalised time divides by the span: it must be a finite number.
+    if let (Some(&first), Some(&last)) = (times.first(), times.last())
+        && !(last - first).is_finite()
+    {
+        return Err(CoreError::TimeSpanTooLarge { first, last });
+    }
     Ok(())
 }

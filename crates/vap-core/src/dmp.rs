@@ -404,10 +404,15 @@ impl Dmp {
         if !(weights.iter().all(|w| w.is_finite())
             && start_velocity_phase.iter().all(|v| v.is_finite()))
         {
-            // Only reachable with values near f64::MAX, where differences overflow.
-            return Err(CoreError::Numerical(
-                "positions are too large to fit a DMP (differences overflow f64)",
-            ));
+            // Only reachable with values near f64::MAX, where differences overflow, or time
+            // steps of subnormal seconds, where velocities do.
+            let spans_finite = f.row_iter().all(|row| (row.max() - row.min()).is_finite());
+            return Err(CoreError::Numerical(if spans_finite {
+                "time steps are too short (velocities overflow f64): rescale the time, e.g. to \
+                 seconds"
+            } else {
+                "positions are too large to fit a DMP (differences overflow f64)"
+            }));
         }
         Ok(Self {
             params: *params,

@@ -61,12 +61,34 @@ pub struct ErrorMeasures {
 
 impl ErrorMeasures {
     /// The measures of a d × m error matrix (column j = error at sample j).
+    ///
+    /// Squares of residuals beyond ~1e154 overflow f64; then the sums are taken of the residual
+    /// divided by its largest magnitude and scaled back, so the measures are finite wherever they
+    /// fit in f64. Residuals whose squares fit keep the plain sums (and their exact values).
     pub fn of(residual: &DMatrix<Real>) -> Self {
+        let plain = Self::scaled(residual, 1.0);
+        if plain.l2.is_finite() {
+            return plain;
+        }
+        let scale = residual.amax();
+        if !(scale.is_finite() && scale > 0.0) {
+            return plain;
+        }
+        let unit = Self::scaled(residual, scale.recip());
+        Self {
+            l2: unit.l2 * scale,
+            rmse: unit.rmse * scale,
+            max: unit.max * scale,
+        }
+    }
+
+    /// The measures of `factor` × the residual.
+    fn scaled(residual: &DMatrix<Real>, factor: Real) -> Self {
         let m = residual.ncols().max(1) as Real;
         let mut sum = 0.0;
         let mut max: Real = 0.0;
         for col in residual.column_iter() {
-            let sq = col.norm_squared();
+            let sq = col.iter().map(|v| (v * factor).powi(2)).sum::<Real>();
             sum += sq;
             max = max.max(sq);
         }

@@ -37,6 +37,11 @@ pub enum CoreError {
         previous: Real,
         value: Real,
     },
+    /// The first and last timestamps are so far apart that their difference overflows f64.
+    #[error(
+        "the time span from {first:e} to {last:e} s is too large (its length overflows f64): rescale the time"
+    )]
+    TimeSpanTooLarge { first: Real, last: Real },
     /// Normalised time must lie in [0, 1].
     #[error("normalised time must lie in [0, 1]: sample {index} is {value}")]
     TimeOutOfRange { index: usize, value: Real },

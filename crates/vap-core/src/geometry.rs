@@ -51,10 +51,22 @@ pub fn curvature(d1: &DMatrix<Real>, d2: &DMatrix<Real>) -> Result<Vec<Real>> {
         .collect())
 }
 
+/// Why derivatives of finite samples overflowed: positions whose differences overflow (values
+/// near f64::MAX), or else time steps so short (subnormal seconds) that dividing by them does.
+fn overflowing_derivatives(f: &DMatrix<Real>) -> CoreError {
+    let spans_finite = f.row_iter().all(|row| (row.max() - row.min()).is_finite());
+    CoreError::Numerical(if spans_finite {
+        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds"
+    } else {
+        "positions are too large (differences overflow f64)"
+    })
+}
+
 /// First and second derivatives of samples (d × m) with respect to real time, by second-order
 /// finite differences on non-uniform timestamps (three-point formulas; one-sided at the ends).
 ///
-/// Needs m ≥ 3 and strictly increasing times.
+/// Needs m ≥ 3 and strictly increasing times. Derivatives that overflow f64 (time steps of
+/// subnormal seconds, positions near f64::MAX) are a [`CoreError::Numerical`] saying which.
 pub fn finite_differences(
     times_secs: &[Real],
     f: &DMatrix<Real>,
@@ -95,6 +107,9 @@ pub fn finite_differences(
             d1[(r, j)] = w0 * y0 + w1 * y1 + w2 * y2;
             d2[(r, j)] = s0 * y0 + s1 * y1 + s2 * y2;
         }
+    }
+    if !(d1.iter().all(|v| v.is_finite()) && d2.iter().all(|v| v.is_finite())) {
+        return Err(overflowing_derivatives(f));
     }
     Ok((d1, d2))
 }

@@ -3,7 +3,7 @@
 //! coincident timestamps' neighbours. Every core operation must give finite numbers or a typed
 //! error — never NaN, never a panic.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
 
 use nalgebra::DMatrix;
 use proptest::prelude::*;
@@ -142,4 +142,80 @@ fn order_two_hundred_on_exactly_two_hundred_and_one_samples() {
             Err(e) => assert!(!e.to_string().is_empty()),
         }
     }
+}
+
+/// A 2-D demonstration at times `t` of a quarter circle of radius `radius`.
+fn arc(t: Vec<Real>, radius: Real) -> Demonstration {
+    let m = t.len();
+    let f = DMatrix::from_fn(2, m, |i, j| {
+        let u = j as Real / (m - 1) as Real * std::f64::consts::FRAC_PI_2;
+        radius * if i == 0 { u.cos() } else { u.sin() }
+    });
+    Demonstration::new("arc", vec!["x".into(), "y".into()], t, f).unwrap()
+}
+
+#[test]
+fn error_measures_of_huge_residuals_do_not_overflow() {
+    // Squares of 1e200 overflow f64; the measures themselves do not.
+    let r = DMatrix::from_fn(2, 4, |i, _| if i == 0 { 3e200 } else { 4e200 });
+    let e = vap_core::ErrorMeasures::of(&r);
+    let close = |a: Real, b: Real| (a - b).abs() <= 1e-12 * b;
+    assert!(
+        close(e.max, 5e200) && close(e.rmse, 5e200) && close(e.l2, 1e201),
+        "{e:?}"
+    );
+    // Ordinary residuals keep their exact values.
+    let small = DMatrix::from_fn(1, 2, |_, j| j as Real + 1.0);
+    assert_eq!(vap_core::ErrorMeasures::of(&small).l2, 5f64.sqrt());
+}
+
+#[test]
+fn a_dmp_of_values_near_1e200_has_finite_errors() {
+    let demo = arc((0..50).map(|j| j as Real).collect(), 1e200);
+    let dmp = Dmp::fit(&demo, &DmpParams::new(5)).unwrap();
+    let e = dmp.error_against(&demo.t_norm(), demo.positions()).unwrap();
+    assert!(
+        e.l2.is_finite() && e.rmse.is_finite() && e.max.is_finite(),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn a_time_span_beyond_f64_is_refused_as_such() {
+    let m = 200;
+    let t: Vec<Real> = (0..m)
+        .map(|j| {
+            let a = j as Real / (m - 1) as Real;
+            -1.7e308 * (1.0 - a) + 1.7e308 * a
+        })
+        .collect();
+    let f = DMatrix::from_fn(1, m, |_, j| j as Real);
+    let e = Demonstration::new("wide", vec!["x".into()], t, f).unwrap_err();
+    assert_eq!(
+        e,
+        vap_core::CoreError::TimeSpanTooLarge {
+            first: -1.7e308,
+            last: 1.7e308
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "the time span from -1.7e308 to 1.7e308 s is too large (its length overflows f64): \
+         rescale the time"
+    );
+}
+
+#[test]
+fn subnormal_time_steps_are_called_too_short() {
+    let demo = arc((0..50).map(|j| j as Real * 1e-320).collect(), 1.0);
+    let want = vap_core::CoreError::Numerical(
+        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds",
+    );
+    let fd = vap_core::geometry::finite_differences(demo.times_secs(), demo.positions());
+    assert_eq!(fd.err(), Some(want.clone()), "finite differences");
+    assert_eq!(
+        Dmp::fit(&demo, &DmpParams::new(5)).err(),
+        Some(want),
+        "DMP fit"
+    );
 }
