@@ -77,6 +77,12 @@ fn argmax(v: &[Real]) -> (Real, usize) {
 fn measure(job: &Job, s: Settings, series: bool) -> Result<CurvatureJson> {
     let demo: &Demonstration = &job.demo;
     let core = |e| CliError::core(&job.file, e);
+    if path_length(demo.positions()) == 0.0 {
+        return Err(CliError::other(
+            &job.file,
+            "does not move (every sample at the same position): its curvature is undefined",
+        ));
+    }
     let enc = fit_demo(&job.file, demo, s, None)?;
     let times = demo.times_secs();
     let (d1, d2) = finite_differences(times, demo.positions()).map_err(core)?;

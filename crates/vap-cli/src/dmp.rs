@@ -24,7 +24,7 @@ use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, shown, shown_list, to_json};
+use crate::output::{fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
 use crate::progress::Progress;
 
 /// One fitted DMP and its error.
@@ -52,6 +52,9 @@ struct DmpJson {
     alpha_x: Real,
     overlap: Real,
     manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    manipulability_note: Option<&'static str>,
 }
 
 /// The samples μ of the forcing basis is measured on.
@@ -135,6 +138,7 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
                     alpha_x: p.alpha_x,
                     overlap: p.overlap,
                     manipulability: mu(k),
+                    manipulability_note: mu_note(mu(k)),
                 }
             })
             .collect();
@@ -211,7 +215,7 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
             fmt_num(e.l2),
             fmt_num(e.rmse),
             fmt_num(e.max),
-            fmt_num(mu(*k)),
+            fmt_mu(mu(*k)),
         );
     }
 }

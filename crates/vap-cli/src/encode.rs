@@ -19,7 +19,7 @@ use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, shown, shown_list, to_json};
+use crate::output::{SINGULAR_NOTE, fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
 use crate::progress::Progress;
 
 /// What to encode with.
@@ -96,6 +96,9 @@ pub struct EncodeJson {
     pub points: Vec<Vec<Real>>,
     pub error: ErrorJson,
     pub manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manipulability_note: Option<&'static str>,
     /// `free` or `near`.
     pub fit: &'static str,
     /// The farthest inner VAP's distance from the path over the path's extent.
@@ -119,6 +122,7 @@ impl EncodeJson {
             points: points_rows(enc),
             error: enc.error().into(),
             manipulability: out.manipulability,
+            manipulability_note: mu_note(out.manipulability),
             fit: out.fit.name(),
             reach: out.reach,
             reach_limit: out.reach_limit,
@@ -365,7 +369,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let _ = writeln!(
         out,
         "manipulability: μ = {} (m = {})",
-        fmt_num(o.manipulability),
+        fmt_mu(o.manipulability),
         manip_samples(enc.basis())
     );
     let vaps = n.saturating_sub(1);
@@ -401,6 +405,9 @@ pub struct CompareJson {
     pub delta: Option<Real>,
     pub error: ErrorJson,
     pub manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manipulability_note: Option<&'static str>,
 }
 
 /// `vap compare`: Bernstein, N-Bernstein (automatic δ) and power on one demonstration.
@@ -461,6 +468,7 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             delta: o.encoding.basis().kind().delta(),
             error: o.encoding.error().into(),
             manipulability: o.manipulability,
+            manipulability_note: mu_note(o.manipulability),
         })
         .collect();
     if args.json {
@@ -496,6 +504,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             fmt_num(r.error.max),
             fmt_num(r.manipulability),
         );
+    }
+    if rows.iter().any(|r| !r.manipulability.is_finite()) {
+        let _ = writeln!(out, "μ = inf: {SINGULAR_NOTE}");
     }
     Ok(out)
 }

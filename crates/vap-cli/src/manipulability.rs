@@ -9,13 +9,15 @@ use vap_core::{Basis, DmpParams, Real};
 
 use crate::cli::{ManipulabilityArgs, ManipulabilityBasis};
 use crate::error::{CliError, Result};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_mu, fmt_num, mu_note, to_json};
 use crate::progress::Progress;
 
-/// `{"mu"}` (SPEC §13).
+/// `{"mu"}` (SPEC §13); an unbounded μ is `null` with `mu_note` saying why.
 #[derive(Debug, Clone, Copy, Serialize)]
 struct MuJson {
     mu: Real,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu_note: Option<&'static str>,
 }
 
 /// One row of a table of orders.
@@ -23,6 +25,8 @@ struct MuJson {
 struct OrderMuJson {
     order: usize,
     mu: Real,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu_note: Option<&'static str>,
 }
 
 /// μ of one basis; errors are about the arguments, so they are named after the option.
@@ -68,12 +72,19 @@ pub fn run(args: &ManipulabilityArgs) -> Result<String> {
     let mus = mus.into_iter().collect::<Result<Vec<_>>>()?;
     if args.json {
         return match (args.order.single, mus.as_slice()) {
-            (true, [mu]) => to_json(&MuJson { mu: *mu }),
+            (true, [mu]) => to_json(&MuJson {
+                mu: *mu,
+                mu_note: mu_note(*mu),
+            }),
             _ => to_json(
                 &orders
                     .iter()
                     .zip(&mus)
-                    .map(|(&order, &mu)| OrderMuJson { order, mu })
+                    .map(|(&order, &mu)| OrderMuJson {
+                        order,
+                        mu,
+                        mu_note: mu_note(mu),
+                    })
                     .collect::<Vec<_>>(),
             ),
         };
@@ -95,7 +106,7 @@ pub fn run(args: &ManipulabilityArgs) -> Result<String> {
     };
     let _ = writeln!(out, "{label:>5} {:>14}", "μ");
     for (n, mu) in orders.iter().zip(&mus) {
-        let _ = writeln!(out, "{n:>5} {:>14}", fmt_num(*mu));
+        let _ = writeln!(out, "{n:>5} {:>14}", fmt_mu(*mu));
     }
     Ok(out)
 }

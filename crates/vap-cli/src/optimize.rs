@@ -135,7 +135,7 @@ pub fn run(args: &OptimizeArgs) -> std::result::Result<String, Vec<CliError>> {
         .par_iter()
         .map(|&(alpha, beta)| run_one(&demos, args, alpha, beta, progress))
         .collect::<vap_core::Result<Vec<Run>>>()
-        .map_err(|e| vec![CliError::core(&label, e)])?;
+        .map_err(|e| vec![set_error(&label, e, args)])?;
     let files: Vec<String> = args.files.iter().map(|f| f.display().to_string()).collect();
     let dims = jobs
         .first()
@@ -295,6 +295,24 @@ fn check_samples(jobs: &[Job], args: &OptimizeArgs) -> Result<()> {
             },
         )),
         _ => Ok(()),
+    }
+}
+
+/// An error of the set's optimisation; where the user can do something about it, the options
+/// that do it.
+fn set_error(label: &str, e: vap_core::CoreError, args: &OptimizeArgs) -> CliError {
+    match e {
+        vap_core::CoreError::MeanStopsAndTurns => CliError::other(
+            label,
+            format!(
+                "the mean of the set stops and turns (zero speed, non-zero acceleration) at \
+                 order {}, so its curvature is infinite: leave the slowest samples out of max κ \
+                 (--min-speed 0.01), give curvature no weight (--alpha 0), or choose another \
+                 --order",
+                args.order
+            ),
+        ),
+        other => CliError::core(label, other),
     }
 }
 
@@ -496,4 +514,33 @@ fn fmt_pct(v: Real) -> String {
 
 fn join_nums(v: &[Real]) -> String {
     v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser as _;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    #[test]
+    fn a_mean_that_stops_and_turns_names_the_options_that_help() {
+        let cli = Cli::try_parse_from(["vap", "optimize", "a.csv", "--order", "1"]).unwrap();
+        let Command::Optimize(args) = cli.command else {
+            panic!("not optimize");
+        };
+        let e = set_error("a.csv", vap_core::CoreError::MeanStopsAndTurns, &args);
+        assert_eq!(
+            e.to_string(),
+            "a.csv: the mean of the set stops and turns (zero speed, non-zero acceleration) at \
+             order 1, so its curvature is infinite: leave the slowest samples out of max κ \
+             (--min-speed 0.01), give curvature no weight (--alpha 0), or choose another --order"
+        );
+        // Other errors are the core's, named after the files.
+        let e = set_error("a.csv", vap_core::CoreError::OrderTooSmall(0), &args);
+        assert_eq!(
+            e.to_string(),
+            "a.csv: basis order must be at least 1, got 0"
+        );
+    }
 }

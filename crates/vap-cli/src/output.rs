@@ -78,6 +78,24 @@ pub fn terminal_text(s: &str) -> Cow<'_, str> {
     escaped_except(s, Some('\n'))
 }
 
+/// What stands beside a μ of `null` (+∞) in JSON, and in words in a summary.
+pub const SINGULAR_NOTE: &str = "numerically singular: its smallest singular value is 0 at f64 \
+                                 precision, so μ is unbounded";
+
+/// [`SINGULAR_NOTE`] for an infinite μ, `None` otherwise.
+pub fn mu_note(mu: f64) -> Option<&'static str> {
+    (!mu.is_finite()).then_some(SINGULAR_NOTE)
+}
+
+/// μ for people: the number, and "(numerically singular)" where it is unbounded.
+pub fn fmt_mu(mu: f64) -> String {
+    if mu.is_finite() {
+        fmt_num(mu)
+    } else {
+        "inf (numerically singular)".to_owned()
+    }
+}
+
 /// A number for people: 6 significant digits, plain notation from 1e-4 to 1e9, scientific
 /// outside, `inf`/`NaN` as Rust writes them.
 pub fn fmt_num(v: f64) -> String {

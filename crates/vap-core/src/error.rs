@@ -73,6 +73,12 @@ pub enum CoreError {
         expected: String,
         got: String,
     },
+    /// The mean of a set, encoded at the chosen order, comes to rest and turns: its curvature
+    /// is infinite, so the curvature term of the set objective cannot be evaluated.
+    #[error(
+        "the mean of the set stops and turns (zero speed, non-zero acceleration), so its curvature is infinite: leave the slowest samples out of max κ (a minimum speed), give curvature no weight (α = 0), or choose another order"
+    )]
+    MeanStopsAndTurns,
     /// A factorisation or solver failed (e.g. an exactly singular basis).
     #[error("numerical failure: {0}")]
     Numerical(&'static str),

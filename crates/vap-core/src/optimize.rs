@@ -535,10 +535,7 @@ impl SetProblem {
             problem.mask = problem.speed_mask(&(&problem.start * &problem.d1t));
             let start_max = problem.max_kappa(&problem.start);
             if start_max.is_infinite() && problem.alpha > 0.0 {
-                return Err(CoreError::Numerical(
-                    "the mean of the set stops and turns (zero speed, non-zero acceleration): \
-                     its curvature is infinite",
-                ));
+                return Err(CoreError::MeanStopsAndTurns);
             }
             problem.temperature = if start_max > 0.0 && start_max.is_finite() {
                 start_max / opts.sharpness
