@@ -1,7 +1,8 @@
-//! Numerical hostility (issue 7): orders up to 200, δ from 1e-6 to 1e9, coincident and nearly
-//! constant samples, offsets of 1e9 and scales of 1e-9, one sample per basis function, bursts of
-//! coincident timestamps' neighbours. Every core operation must give finite numbers or a typed
-//! error — never NaN, never a panic.
+//! Numerical hostility: orders up to 200, δ from 1e-6 to 1e9, coincident and nearly constant
+//! samples, offsets of 1e9 and scales of 1e-9, one sample per basis function. Every core
+//! operation on these must give finite numbers — a refusal fails the test with its message —
+//! and what the core does refuse (too few samples, a bad δ, values or time steps beyond f64)
+//! it refuses with the error kind and the message users see.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
 
@@ -12,7 +13,7 @@ use vap_core::delta::encode_auto;
 use vap_core::dmp::{Dmp, DmpParams};
 use vap_core::encode::encode;
 use vap_core::manipulability::manipulability;
-use vap_core::{Basis, BasisKind, Demonstration, Endpoints, Real};
+use vap_core::{Basis, BasisKind, CoreError, Demonstration, Endpoints, Real};
 
 fn finite(m: &DMatrix<Real>) -> bool {
     m.iter().all(|v| v.is_finite())
@@ -43,44 +44,54 @@ fn hostile_demo(shape: u8, m: usize, d: usize, scale: Real, offset: Real) -> Dem
     Demonstration::new("hostile", dims, t, f).unwrap()
 }
 
-/// Runs every operation; asserts each result is finite or a typed error.
+/// Runs every operation and asserts each gives finite numbers. Every input made here is within
+/// what the core encodes (m ≥ n + 1, |values| ≤ 2e9, δ in [1e-6, 1e9], n ≤ 200): a refusal of
+/// any of them is a bug, and fails with the error the user would see.
 fn exercise(demo: &Demonstration, order: usize, delta: Real) {
     let kinds = [
         BasisKind::Bernstein,
         BasisKind::NBernstein { delta },
         BasisKind::Power,
     ];
+    let m = demo.sample_count();
     for kind in kinds {
-        let Ok(basis) = Basis::new(kind, order) else {
-            continue;
-        };
+        let at = format!("{kind:?}, n = {order}, m = {m}");
+        let basis = Basis::new(kind, order).unwrap_or_else(|e| panic!("{at}: basis refused: {e}"));
         for endpoints in [Endpoints::Pinned, Endpoints::Paper] {
-            match encode(demo, &basis, endpoints) {
-                Ok(enc) => {
-                    assert!(finite(enc.points()), "{kind:?} n={order}: points");
-                    let e = enc.error();
-                    assert!(e.l2.is_finite() && e.rmse.is_finite() && e.max.is_finite());
-                    let curve = enc.decode(&demo.t_norm()).unwrap();
-                    assert!(finite(&curve), "{kind:?} n={order}: decoded");
-                    if demo.dim_count() >= 2
-                        && let Ok(k) = enc.curvature(&demo.t_norm())
-                    {
-                        assert!(k.iter().all(|v| !v.is_nan()), "κ is never NaN");
-                    }
-                    let sink: Vec<Real> = enc.sink().iter().map(|v| -v + 1.0).collect();
-                    if let Ok(c) = clone_to_sink(enc.points(), &sink, CloneMethod::Cosine) {
-                        assert!(finite(&c.points) && c.loss.is_finite());
-                    }
-                }
-                Err(e) => {
-                    // A typed error with a message.
-                    assert!(!e.to_string().is_empty());
-                }
+            let at = format!("{at}, {endpoints:?}");
+            let enc = encode(demo, &basis, endpoints)
+                .unwrap_or_else(|e| panic!("{at}: encoding refused: {e}"));
+            assert!(finite(enc.points()), "{at}: points");
+            let e = enc.error();
+            assert!(
+                e.l2.is_finite() && e.rmse.is_finite() && e.max.is_finite(),
+                "{at}: {e:?}"
+            );
+            let curve = enc.decode(&demo.t_norm()).unwrap();
+            assert!(finite(&curve), "{at}: decoded");
+            if demo.dim_count() >= 2 {
+                let k = enc.curvature(&demo.t_norm()).unwrap();
+                assert!(k.iter().all(|v| !v.is_nan()), "{at}: κ is never NaN");
+            } else {
+                // One dim has no curvature: that refusal, and its message.
+                let e = enc.curvature(&demo.t_norm()).unwrap_err();
+                assert_eq!(e, CoreError::CurvatureNeedsTwoDims(1), "{at}");
+                assert_eq!(
+                    e.to_string(),
+                    "curvature needs at least 2 dimensions, got 1"
+                );
             }
+            let sink: Vec<Real> = enc.sink().iter().map(|v| -v + 1.0).collect();
+            let c = clone_to_sink(enc.points(), &sink, CloneMethod::Cosine)
+                .unwrap_or_else(|e| panic!("{at}: clone refused: {e}"));
+            assert!(finite(&c.points) && c.loss.is_finite(), "{at}: clone");
         }
-        if let Ok(mu) = manipulability(&basis, demo.sample_count().max(order + 1)) {
-            assert!(!mu.is_nan() && mu >= 1.0 - 1e-9, "μ ≥ 1 or +∞, got {mu}");
-        }
+        let mu = manipulability(&basis, m.max(order + 1))
+            .unwrap_or_else(|e| panic!("{at}: μ refused: {e}"));
+        assert!(
+            !mu.is_nan() && mu >= 1.0 - 1e-9,
+            "{at}: μ ≥ 1 or +∞, got {mu}"
+        );
     }
 }
 
@@ -88,7 +99,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     #[test]
-    fn every_operation_is_finite_or_a_typed_error(
+    fn every_operation_gives_finite_numbers(
         shape in 0u8..5,
         d in 1usize..4,
         order in prop_oneof![1usize..12, 190usize..=200],
@@ -112,24 +123,50 @@ fn delta_extremes_and_the_automatic_search_on_degenerate_data() {
             for delta in [1e-6, 1e9] {
                 exercise(&demo, 20, delta);
             }
-            match encode_auto(&demo, 20, Endpoints::Pinned) {
-                Ok((enc, found)) => {
-                    assert!(found.delta.is_finite() && found.delta > 0.0);
-                    assert!(finite(enc.points()));
-                }
-                Err(e) => assert!(!e.to_string().is_empty()),
-            }
-            match Dmp::fit(&demo, &DmpParams::new(10)) {
-                Ok(dmp) => {
-                    let err = dmp.error_against(&demo.t_norm(), demo.positions());
-                    if let Ok(e) = err {
-                        assert!(e.rmse.is_finite(), "DMP rmse finite");
-                    }
-                }
-                Err(e) => assert!(!e.to_string().is_empty()),
-            }
+            let at = format!("shape {shape}, scale {scale}, offset {offset}");
+            let (enc, found) = encode_auto(&demo, 20, Endpoints::Pinned)
+                .unwrap_or_else(|e| panic!("{at}: automatic δ refused: {e}"));
+            assert!(found.delta.is_finite() && found.delta > 0.0, "{at}");
+            assert!(finite(enc.points()), "{at}");
+            let dmp = Dmp::fit(&demo, &DmpParams::new(10))
+                .unwrap_or_else(|e| panic!("{at}: DMP fit refused: {e}"));
+            let e = dmp
+                .error_against(&demo.t_norm(), demo.positions())
+                .unwrap_or_else(|e| panic!("{at}: DMP error refused: {e}"));
+            assert!(e.rmse.is_finite(), "{at}: DMP rmse finite");
         }
     }
+    // What the core does refuse, it refuses with its kind and message: too few samples for
+    // the order, and a δ that is not positive.
+    let demo = hostile_demo(0, 10, 2, 1.0, 0.0);
+    let e = encode(&demo, &Basis::bernstein(20).unwrap(), Endpoints::Pinned).unwrap_err();
+    assert_eq!(
+        e,
+        CoreError::TooFewSamples {
+            order: 20,
+            needed: 21,
+            samples: 10
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "order 20 needs at least 21 samples (order + 1), got 10"
+    );
+    let e = Basis::nbernstein(20, -1.0).unwrap_err();
+    assert_eq!(e, CoreError::InvalidDelta(-1.0));
+    assert_eq!(e.to_string(), "delta must be positive and finite, got -1");
+    let e = Dmp::fit(&demo, &DmpParams::new(20)).unwrap_err();
+    assert_eq!(
+        e,
+        CoreError::DmpTooFewSamples {
+            weights: 20,
+            samples: 10
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "20 DMP weights need at least 20 samples, got 10"
+    );
 }
 
 #[test]
@@ -137,10 +174,9 @@ fn order_two_hundred_on_exactly_two_hundred_and_one_samples() {
     let demo = hostile_demo(0, 201, 2, 1.0, 0.0);
     for delta in [1e-6, 1.0, 1e3, 1e9] {
         let basis = Basis::nbernstein(200, delta).unwrap();
-        match encode(&demo, &basis, Endpoints::Pinned) {
-            Ok(enc) => assert!(finite(enc.points())),
-            Err(e) => assert!(!e.to_string().is_empty()),
-        }
+        let enc = encode(&demo, &basis, Endpoints::Pinned)
+            .unwrap_or_else(|e| panic!("δ = {delta}: encoding refused: {e}"));
+        assert!(finite(enc.points()), "δ = {delta}");
     }
 }
 
