@@ -407,12 +407,13 @@ impl Dmp {
             // Only reachable with values near f64::MAX, where differences overflow, or time
             // steps of subnormal seconds, where velocities do.
             let spans_finite = f.row_iter().all(|row| (row.max() - row.min()).is_finite());
-            return Err(CoreError::Numerical(if spans_finite {
-                "time steps are too short (velocities overflow f64): rescale the time, e.g. to \
-                 seconds"
+            return Err(if spans_finite {
+                CoreError::TimeStepsTooShort
             } else {
-                "positions are too large to fit a DMP (differences overflow f64)"
-            }));
+                CoreError::Numerical(
+                    "positions are too large to fit a DMP (differences overflow f64)",
+                )
+            });
         }
         Ok(Self {
             params: *params,

@@ -42,6 +42,11 @@ pub enum CoreError {
         "the time span from {first:e} to {last:e} s is too large (its length overflows f64): rescale the time"
     )]
     TimeSpanTooLarge { first: Real, last: Real },
+    /// Time steps so short (subnormal seconds) that derivatives by them overflow f64.
+    #[error(
+        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds"
+    )]
+    TimeStepsTooShort,
     /// Normalised time must lie in [0, 1].
     #[error("normalised time must lie in [0, 1]: sample {index} is {value}")]
     TimeOutOfRange { index: usize, value: Real },

@@ -55,11 +55,11 @@ pub fn curvature(d1: &DMatrix<Real>, d2: &DMatrix<Real>) -> Result<Vec<Real>> {
 /// near f64::MAX), or else time steps so short (subnormal seconds) that dividing by them does.
 fn overflowing_derivatives(f: &DMatrix<Real>) -> CoreError {
     let spans_finite = f.row_iter().all(|row| (row.max() - row.min()).is_finite());
-    CoreError::Numerical(if spans_finite {
-        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds"
+    if spans_finite {
+        CoreError::TimeStepsTooShort
     } else {
-        "positions are too large (differences overflow f64)"
-    })
+        CoreError::Numerical("positions are too large (differences overflow f64)")
+    }
 }
 
 /// First and second derivatives of samples (d × m) with respect to real time, by second-order

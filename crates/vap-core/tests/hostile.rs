@@ -244,8 +244,10 @@ fn a_time_span_beyond_f64_is_refused_as_such() {
 #[test]
 fn subnormal_time_steps_are_called_too_short() {
     let demo = arc((0..50).map(|j| j as Real * 1e-320).collect(), 1.0);
-    let want = vap_core::CoreError::Numerical(
-        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds",
+    let want = CoreError::TimeStepsTooShort;
+    assert_eq!(
+        want.to_string(),
+        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds"
     );
     let fd = vap_core::geometry::finite_differences(demo.times_secs(), demo.positions());
     assert_eq!(fd.err(), Some(want.clone()), "finite differences");
