@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use vap_core::{BasisKind, Endpoints};
 
 use crate::args::{self, DeltaArg, OrderSpec, Point};
+use crate::progress::ProgressArgs;
 
 /// `vap`: encode trajectories as Virtual Attention Points.
 #[derive(Debug, Parser)]
@@ -265,6 +266,8 @@ pub struct EncodeArgs {
     /// Print JSON (SPEC §13) instead of a readable summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -286,6 +289,8 @@ pub struct CompareArgs {
     /// Print JSON: an array of {"order", "basis", "delta", "error", "manipulability"}.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 /// How `vap dmp` fits the weights.
@@ -332,6 +337,8 @@ pub struct DmpArgs {
     /// readable summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -353,6 +360,8 @@ pub struct ManipulabilityArgs {
     /// Print JSON: {"mu"} for one order, an array of {"order", "mu"} for several.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 /// How a clone's inner points follow the moved sink.
@@ -408,6 +417,8 @@ pub struct CloneArgs {
     /// demonstrations give a JSON array of documents.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -432,6 +443,8 @@ pub struct CurvatureArgs {
     /// With --json, leave out the per-sample series "t" and "kappa".
     #[arg(long, requires = "json")]
     pub no_series: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -710,4 +723,6 @@ pub struct FeaturesArgs {
     /// Print JSON instead of CSV.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub progress: ProgressArgs,
 }

@@ -23,7 +23,8 @@ use crate::cli::CloneArgs;
 use crate::encode::{Settings, encode_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, json_controls_escaped, shown};
+use crate::progress::Progress;
 
 /// One demonstration's clone.
 #[derive(Debug, Clone)]
@@ -50,10 +51,16 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
     if !dims_ok.is_empty() {
         return Err(dims_ok);
     }
+    let progress = Progress::new("clone", jobs.len(), args.progress);
     let encodings: Vec<Result<Encoding>> = jobs
         .par_iter()
-        .map(|job| encode_demo(&job.file, &job.demo, settings).map(|o| o.encoding))
+        .map(|job| {
+            let enc = encode_demo(&job.file, &job.demo, settings).map(|o| o.encoding);
+            progress.step();
+            enc
+        })
         .collect();
+    progress.finish();
     let encodings = collect_all(encodings)?;
     let source = match &args.source {
         Some(s) => Some(s.0.clone()),
@@ -75,11 +82,22 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
             .map(|(job, o)| document(job, o, method, settings))
             .collect::<Result<Vec<_>>>()
             .map_err(|e| vec![e])?;
-        return match docs.as_slice() {
-            [one] if !as_array => to_json(one),
-            all => to_json(&all),
-        }
-        .map_err(|e| vec![e]);
+        // Each document is written by vap-io, which refuses one it would not read back (over
+        // its size limit); an array is those documents, comma-separated.
+        let texts = docs
+            .iter()
+            .zip(&jobs)
+            .map(|(doc, job)| {
+                vap_io::document::to_json_compact(doc)
+                    .map(json_controls_escaped)
+                    .map_err(|e| CliError::other(&job.file, written_problem(&e)))
+            })
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| vec![e])?;
+        return Ok(match texts.as_slice() {
+            [one] if !as_array => format!("{one}\n"),
+            all => format!("[{}]\n", all.join(",")),
+        });
     }
     let mut text = String::new();
     for (i, (job, o)) in jobs.iter().zip(&outcomes).enumerate() {
@@ -89,6 +107,22 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
         summary(&mut text, job, o, method);
     }
     Ok(text)
+}
+
+/// Why the clone's document cannot be written, without vap-io's source name (the document's
+/// name): the caller names the input file instead.
+fn written_problem(e: &vap_io::IoError) -> String {
+    match e {
+        vap_io::IoError::TooLarge {
+            limit,
+            got: Some(got),
+            ..
+        } => format!(
+            "the clone's VAP document would be {got} bytes, over the limit of {limit} that vap \
+             reads back: resample to fewer samples"
+        ),
+        other => other.to_string(),
+    }
 }
 
 /// A point given on the command line must have one coordinate per dim of the data.
@@ -221,7 +255,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome, method: CloneMethod) {
     let _ = writeln!(
         out,
         "{} (demo {}): {} order {n}, {} clone",
-        job.file,
+        shown(&job.file),
         job.demo_index,
         o.encoding.basis().kind().name(),
         method.name()

@@ -18,7 +18,8 @@ use crate::cli::CurvatureArgs;
 use crate::encode::{Settings, fit_demo};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, to_json};
+use crate::progress::Progress;
 
 /// A raw and an encoded value.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -76,6 +77,12 @@ fn argmax(v: &[Real]) -> (Real, usize) {
 fn measure(job: &Job, s: Settings, series: bool) -> Result<CurvatureJson> {
     let demo: &Demonstration = &job.demo;
     let core = |e| CliError::core(&job.file, e);
+    if path_length(demo.positions()) == 0.0 {
+        return Err(CliError::other(
+            &job.file,
+            "does not move (every sample at the same position): its curvature is undefined",
+        ));
+    }
     let enc = fit_demo(&job.file, demo, s, None)?;
     let times = demo.times_secs();
     let (d1, d2) = finite_differences(times, demo.positions()).map_err(core)?;
@@ -118,10 +125,16 @@ pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
+    let progress = Progress::new("curvature", jobs.len(), args.progress);
     let results: Vec<Result<CurvatureJson>> = jobs
         .par_iter()
-        .map(|job| measure(job, settings, args.json && !args.no_series))
+        .map(|job| {
+            let row = measure(job, settings, args.json && !args.no_series);
+            progress.step();
+            row
+        })
         .collect();
+    progress.finish();
     let mut rows = collect_all(results)?;
     let as_array = jobs.len() > 1 || args.all_demos;
     if args.json {
@@ -143,7 +156,7 @@ pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
         let _ = writeln!(
             out,
             "{} (demo {}): {} order {}{}",
-            job.file,
+            shown(&job.file),
             job.demo_index,
             row.basis,
             row.order,

@@ -19,12 +19,13 @@ use vap_core::dmp::{Dmp, DmpFit, DmpParams};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability};
 use vap_core::{ErrorMeasures, Real};
 
-use crate::args::check_dmp_size;
+use crate::args::{check_dmp_size, check_weights_fit};
 use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
+use crate::progress::Progress;
 
 /// One fitted DMP and its error.
 #[derive(Debug, Clone)]
@@ -53,6 +54,9 @@ struct DmpJson {
     alpha_x: Real,
     overlap: Real,
     manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    manipulability_note: Option<&'static str>,
 }
 
 /// The samples μ of the forcing basis is measured on.
@@ -78,23 +82,39 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     let ks = &args.weights.orders;
+    // Every demonstration must carry every K before any fit starts.
+    collect_all(
+        jobs.iter()
+            .map(|job| {
+                check_weights_fit(job.demo.sample_count(), ks)
+                    .map_err(|e| CliError::other(&job.file, e))
+            })
+            .collect(),
+    )?;
+    let cases: Vec<(usize, usize)> = (0..jobs.len())
+        .flat_map(|j| ks.iter().map(move |&k| (j, k)))
+        .collect();
+    let progress = Progress::new("dmp", ks.len() + cases.len(), args.progress);
     // μ depends on K only: once per K, not per demonstration.
     let mus: BTreeMap<usize, Real> = ks
         .par_iter()
         .map(|&k| {
             let mu = dmp_manipulability(&DmpParams::new(k), manip_samples(k))
-                .map_err(|e| CliError::core(format!("--weights {k}"), e))?;
-            Ok((k, mu))
+                .map_err(|e| CliError::core(format!("--weights {k}"), e));
+            progress.step();
+            Ok((k, mu?))
         })
         .collect::<Result<_>>()
         .map_err(|e| vec![e])?;
-    let cases: Vec<(usize, usize)> = (0..jobs.len())
-        .flat_map(|j| ks.iter().map(move |&k| (j, k)))
-        .collect();
     let results: Vec<Result<Outcome>> = cases
         .par_iter()
-        .map(|&(j, k)| fit_demo(&jobs[j], k, args.fit.into()))
+        .map(|&(j, k)| {
+            let out = fit_demo(&jobs[j], k, args.fit.into());
+            progress.step();
+            out
+        })
         .collect();
+    progress.finish();
     let outcomes = collect_all(results)?;
     let mu = |k: usize| mus.get(&k).copied().unwrap_or(Real::NAN);
     // An array (several files, demonstrations or K): every object says where it is from.
@@ -121,6 +141,7 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
                     alpha_x: p.alpha_x,
                     overlap: p.overlap,
                     manipulability: mu(k),
+                    manipulability_note: mu_note(mu(k)),
                 }
             })
             .collect();
@@ -153,12 +174,12 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
-        demo.dims().join(", "),
+        shown_list(demo.dims()),
         fmt_num(demo.duration_secs()),
     );
     let Some((_, first)) = rows.first() else {
@@ -201,7 +222,7 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
             fmt_num(e.l2),
             fmt_num(e.rmse),
             fmt_num(e.max),
-            fmt_num(mu(*k)),
+            fmt_mu(mu(*k)),
         );
     }
 }

@@ -15,11 +15,12 @@ use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
-use crate::args::{DeltaArg, check_basis_size};
+use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
 use crate::error::{CliError, Result, collect_all};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{SINGULAR_NOTE, fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
+use crate::progress::Progress;
 
 /// What to encode with.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,6 +96,9 @@ pub struct EncodeJson {
     pub points: Vec<Vec<Real>>,
     pub error: ErrorJson,
     pub manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manipulability_note: Option<&'static str>,
     /// `free` or `near`.
     pub fit: &'static str,
     /// The farthest inner VAP's distance from the path over the path's extent.
@@ -118,6 +122,7 @@ impl EncodeJson {
             points: points_rows(enc),
             error: enc.error().into(),
             manipulability: out.manipulability,
+            manipulability_note: mu_note(out.manipulability),
             fit: out.fit.name(),
             reach: out.reach,
             reach_limit: out.reach_limit,
@@ -269,10 +274,16 @@ pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     let shared = shared_grid(&jobs, settings);
+    let progress = Progress::new("encode", jobs.len(), args.progress);
     let results: Vec<Result<Outcome>> = jobs
         .par_iter()
-        .map(|job| encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref()))
+        .map(|job| {
+            let out = encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref());
+            progress.step();
+            out
+        })
         .collect();
+    progress.finish();
     let outcomes = collect_all(results)?;
     let as_array = args.files.len() > 1 || args.all_demos;
     let text = if args.json {
@@ -315,12 +326,12 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
-        demo.dims().join(", "),
+        shown_list(demo.dims()),
         fmt_num(demo.duration_secs()),
     );
     let delta = match enc.basis().kind().delta() {
@@ -358,7 +369,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let _ = writeln!(
         out,
         "manipulability: μ = {} (m = {})",
-        fmt_num(o.manipulability),
+        fmt_mu(o.manipulability),
         manip_samples(enc.basis())
     );
     let vaps = n.saturating_sub(1);
@@ -369,7 +380,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     );
     let _ = write!(out, "{:>5}  {:<6}", "k", "role");
     for dim in demo.dims() {
-        let _ = write!(out, " {dim:>14}");
+        let _ = write!(out, " {:>14}", shown(dim));
     }
     out.push('\n');
     for (k, col) in enc.points().column_iter().enumerate() {
@@ -394,6 +405,9 @@ pub struct CompareJson {
     pub delta: Option<Real>,
     pub error: ErrorJson,
     pub manipulability: Real,
+    /// Why `manipulability` is `null`, where it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manipulability_note: Option<&'static str>,
 }
 
 /// `vap compare`: Bernstein, N-Bernstein (automatic δ) and power on one demonstration.
@@ -409,6 +423,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             "holds no demonstrations",
         )]);
     };
+    // Every order must fit the samples before any encoding starts.
+    check_orders_fit(job.demo.sample_count(), &args.order.orders)
+        .map_err(|e| vec![CliError::other(&job.file, e)])?;
     let bases = [
         BasisName::Bernstein,
         BasisName::Nbernstein,
@@ -420,6 +437,7 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
         .iter()
         .flat_map(|&n| bases.iter().map(move |&b| (n, b)))
         .collect();
+    let progress = Progress::new("compare", cases.len(), args.progress);
     let results: Vec<Result<Outcome>> = cases
         .par_iter()
         .map(|&(order, basis)| {
@@ -431,9 +449,12 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
                 fit: Fit::Free,
                 reach: vap_core::near::DEFAULT_REACH,
             };
-            encode_demo(&job.file, &job.demo, s)
+            let out = encode_demo(&job.file, &job.demo, s);
+            progress.step();
+            out
         })
         .collect();
+    progress.finish();
     // The first error (in order) is the one to report: the others are the same file's.
     let outcomes = results
         .into_iter()
@@ -447,6 +468,7 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             delta: o.encoding.basis().kind().delta(),
             error: o.encoding.error().into(),
             manipulability: o.manipulability,
+            manipulability_note: mu_note(o.manipulability),
         })
         .collect();
     if args.json {
@@ -457,9 +479,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
     let _ = writeln!(
         out,
         "{} (demo {}, \"{}\"): {} samples × {} dims, endpoints {}",
-        job.file,
+        shown(&job.file),
         job.demo_index,
-        demo.name(),
+        shown(demo.name()),
         demo.sample_count(),
         demo.dim_count(),
         Endpoints::from(args.endpoints).name(),
@@ -482,6 +504,9 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
             fmt_num(r.error.max),
             fmt_num(r.manipulability),
         );
+    }
+    if rows.iter().any(|r| !r.manipulability.is_finite()) {
+        let _ = writeln!(out, "μ = inf: {SINGULAR_NOTE}");
     }
     Ok(out)
 }

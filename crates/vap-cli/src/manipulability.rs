@@ -9,12 +9,15 @@ use vap_core::{Basis, DmpParams, Real};
 
 use crate::cli::{ManipulabilityArgs, ManipulabilityBasis};
 use crate::error::{CliError, Result};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_mu, fmt_num, mu_note, to_json};
+use crate::progress::Progress;
 
-/// `{"mu"}` (SPEC §13).
+/// `{"mu"}` (SPEC §13); an unbounded μ is `null` with `mu_note` saying why.
 #[derive(Debug, Clone, Copy, Serialize)]
 struct MuJson {
     mu: Real,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu_note: Option<&'static str>,
 }
 
 /// One row of a table of orders.
@@ -22,6 +25,8 @@ struct MuJson {
 struct OrderMuJson {
     order: usize,
     mu: Real,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu_note: Option<&'static str>,
 }
 
 /// μ of one basis; errors are about the arguments, so they are named after the option.
@@ -47,19 +52,39 @@ fn mu(
 /// The text (JSON or a table) to print.
 pub fn run(args: &ManipulabilityArgs) -> Result<String> {
     let orders = &args.order.orders;
+    // Every order must fit the samples before any μ is computed; the message names the largest.
+    let max = orders.iter().max().copied().unwrap_or(0);
+    match args.basis {
+        ManipulabilityBasis::Dmp => crate::args::check_weights_fit(args.samples, orders),
+        _ => crate::args::check_orders_fit(args.samples, orders),
+    }
+    .map_err(|e| CliError::other(format!("--order {max}"), e))?;
+    let progress = Progress::new("manipulability", orders.len(), args.progress);
     let mus: Vec<Result<Real>> = orders
         .par_iter()
-        .map(|&n| mu(args.basis, n, args.delta, args.samples))
+        .map(|&n| {
+            let mu = mu(args.basis, n, args.delta, args.samples);
+            progress.step();
+            mu
+        })
         .collect();
+    progress.finish();
     let mus = mus.into_iter().collect::<Result<Vec<_>>>()?;
     if args.json {
         return match (args.order.single, mus.as_slice()) {
-            (true, [mu]) => to_json(&MuJson { mu: *mu }),
+            (true, [mu]) => to_json(&MuJson {
+                mu: *mu,
+                mu_note: mu_note(*mu),
+            }),
             _ => to_json(
                 &orders
                     .iter()
                     .zip(&mus)
-                    .map(|(&order, &mu)| OrderMuJson { order, mu })
+                    .map(|(&order, &mu)| OrderMuJson {
+                        order,
+                        mu,
+                        mu_note: mu_note(mu),
+                    })
                     .collect::<Vec<_>>(),
             ),
         };
@@ -81,7 +106,7 @@ pub fn run(args: &ManipulabilityArgs) -> Result<String> {
     };
     let _ = writeln!(out, "{label:>5} {:>14}", "μ");
     for (n, mu) in orders.iter().zip(&mus) {
-        let _ = writeln!(out, "{n:>5} {:>14}", fmt_num(*mu));
+        let _ = writeln!(out, "{n:>5} {:>14}", fmt_mu(*mu));
     }
     Ok(out)
 }

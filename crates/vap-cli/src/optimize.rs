@@ -28,7 +28,7 @@ use crate::args::{DeltaArg, check_basis_size};
 use crate::cli::{FitName, OptimizeArgs, SetBasisName};
 use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, shown, shown_list, to_json};
 
 /// Iterations between two progress lines.
 pub const PROGRESS_EVERY: usize = 25;
@@ -144,7 +144,7 @@ pub fn run(args: &OptimizeArgs) -> std::result::Result<String, Vec<CliError>> {
         .par_iter()
         .map(|&(alpha, beta)| run_one(&demos, args, alpha, beta, progress))
         .collect::<vap_core::Result<Vec<Run>>>()
-        .map_err(|e| vec![CliError::core(&label, e)])?;
+        .map_err(|e| vec![set_error(&label, e, args)])?;
     let files: Vec<String> = args.files.iter().map(|f| f.display().to_string()).collect();
     let dims = jobs
         .first()
@@ -309,6 +309,24 @@ fn check_samples(jobs: &[Job], args: &OptimizeArgs) -> Result<()> {
     }
 }
 
+/// An error of the set's optimisation; where the user can do something about it, the options
+/// that do it.
+fn set_error(label: &str, e: vap_core::CoreError, args: &OptimizeArgs) -> CliError {
+    match e {
+        vap_core::CoreError::MeanStopsAndTurns => CliError::other(
+            label,
+            format!(
+                "the mean of the set stops and turns (zero speed, non-zero acceleration) at \
+                 order {}, so its curvature is infinite: leave the slowest samples out of max κ \
+                 (--min-speed 0.01), give curvature no weight (--alpha 0), or choose another \
+                 --order",
+                args.order
+            ),
+        ),
+        other => CliError::core(label, other),
+    }
+}
+
 /// What errors about the whole set are prefixed with: the file, or the files.
 fn files_label(args: &OptimizeArgs) -> String {
     args.files
@@ -374,10 +392,11 @@ fn header(
     // Writing to a String cannot fail.
     let _ = writeln!(
         out,
-        "set: {demos} demonstration{} from {label}, {} dims ({}), grid of {} samples",
+        "set: {demos} demonstration{} from {}, {} dims ({}), grid of {} samples",
         if demos == 1 { "" } else { "s" },
+        shown(label),
         dims.len(),
-        dims.join(", "),
+        shown_list(dims),
         r.problem.grid().len(),
     );
     let delta = match basis.kind().delta() {
@@ -460,7 +479,7 @@ fn summary(out: &mut String, r: &Run, dims: &[String]) {
     let n = o.encoding.basis().order();
     let _ = write!(out, "{:>5}  {:<6}", "k", "role");
     for dim in dims {
-        let _ = write!(out, " {dim:>14}");
+        let _ = write!(out, " {:>14}", shown(dim));
     }
     out.push('\n');
     for (k, col) in o.encoding.points().column_iter().enumerate() {
@@ -522,4 +541,33 @@ fn fmt_pct(v: Real) -> String {
 
 fn join_nums(v: &[Real]) -> String {
     v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser as _;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    #[test]
+    fn a_mean_that_stops_and_turns_names_the_options_that_help() {
+        let cli = Cli::try_parse_from(["vap", "optimize", "a.csv", "--order", "1"]).unwrap();
+        let Command::Optimize(args) = cli.command else {
+            panic!("not optimize");
+        };
+        let e = set_error("a.csv", vap_core::CoreError::MeanStopsAndTurns, &args);
+        assert_eq!(
+            e.to_string(),
+            "a.csv: the mean of the set stops and turns (zero speed, non-zero acceleration) at \
+             order 1, so its curvature is infinite: leave the slowest samples out of max κ \
+             (--min-speed 0.01), give curvature no weight (--alpha 0), or choose another --order"
+        );
+        // Other errors are the core's, named after the files.
+        let e = set_error("a.csv", vap_core::CoreError::OrderTooSmall(0), &args);
+        assert_eq!(
+            e.to_string(),
+            "a.csv: basis order must be at least 1, got 0"
+        );
+    }
 }

@@ -559,10 +559,16 @@ impl Dmp {
         if !(weights.iter().all(|w| w.is_finite())
             && start_velocity_phase.iter().all(|v| v.is_finite()))
         {
-            // Only reachable with values near f64::MAX, where differences overflow.
-            return Err(CoreError::Numerical(
-                "positions are too large to fit a DMP (differences overflow f64)",
-            ));
+            // Only reachable with values near f64::MAX, where differences overflow, or time
+            // steps of subnormal seconds, where velocities do.
+            let spans_finite = f.row_iter().all(|row| (row.max() - row.min()).is_finite());
+            return Err(if spans_finite {
+                CoreError::TimeStepsTooShort
+            } else {
+                CoreError::Numerical(
+                    "positions are too large to fit a DMP (differences overflow f64)",
+                )
+            });
         }
         Ok(Self {
             fit: DmpFit::Acceleration,

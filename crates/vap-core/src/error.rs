@@ -37,6 +37,16 @@ pub enum CoreError {
         previous: Real,
         value: Real,
     },
+    /// The first and last timestamps are so far apart that their difference overflows f64.
+    #[error(
+        "the time span from {first:e} to {last:e} s is too large (its length overflows f64): rescale the time"
+    )]
+    TimeSpanTooLarge { first: Real, last: Real },
+    /// Time steps so short (subnormal seconds) that derivatives by them overflow f64.
+    #[error(
+        "time steps are too short (velocities overflow f64): rescale the time, e.g. to seconds"
+    )]
+    TimeStepsTooShort,
     /// Normalised time must lie in [0, 1].
     #[error("normalised time must lie in [0, 1]: sample {index} is {value}")]
     TimeOutOfRange { index: usize, value: Real },
@@ -68,6 +78,12 @@ pub enum CoreError {
         expected: String,
         got: String,
     },
+    /// The mean of a set, encoded at the chosen order, comes to rest and turns: its curvature
+    /// is infinite, so the curvature term of the set objective cannot be evaluated.
+    #[error(
+        "the mean of the set stops and turns (zero speed, non-zero acceleration), so its curvature is infinite: leave the slowest samples out of max κ (a minimum speed), give curvature no weight (α = 0), or choose another order"
+    )]
+    MeanStopsAndTurns,
     /// A factorisation or solver failed (e.g. an exactly singular basis).
     #[error("numerical failure: {0}")]
     Numerical(&'static str),

@@ -19,7 +19,7 @@ use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::{MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
-use crate::text::{decode_text, number_error, parse_f64};
+use crate::text::{decode_lines, number_error, parse_f64};
 
 /// Numbers per line.
 pub const COLUMNS: usize = 76;
@@ -204,7 +204,7 @@ pub fn read_jigsaws(
     bytes: &[u8],
     sel: &JigsawsSelection,
 ) -> Result<Demonstration> {
-    let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
+    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
     let columns = sel.columns();
     let d = columns.len();
     let mut selected = [false; COLUMNS];
@@ -275,6 +275,9 @@ pub fn read_jigsaws(
 
 /// Whether the first non-blank line of `text` is 76 numbers: what [`crate::load_any`] takes
 /// for JIGSAWS.
+///
+/// Any number counts (`nan`, `1e999`): such a file is JIGSAWS with a bad value, which the reader
+/// then names by line and column.
 pub(crate) fn looks_like_jigsaws(text: &str) -> bool {
     text.lines()
         .find(|l| !l.trim().is_empty())
@@ -282,7 +285,7 @@ pub(crate) fn looks_like_jigsaws(text: &str) -> bool {
             let mut n = 0usize;
             l.split_ascii_whitespace().all(|f| {
                 n += 1;
-                parse_f64(f).is_ok()
+                f.parse::<f64>().is_ok()
             }) && n == COLUMNS
         })
 }

@@ -28,7 +28,7 @@ use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, snippet, too_large};
 use crate::limits::{MAX_COLUMNS, MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
-use crate::text::{decode_text, number_error, parse_f64};
+use crate::text::{decode_lines, number_error, parse_f64};
 
 /// How to read a table.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -71,7 +71,7 @@ pub fn read_table_labelled(
     bytes: &[u8],
     opts: &TableOptions,
 ) -> Result<(Demonstration, Option<String>)> {
-    let text = decode_text(source_name, bytes, MAX_INPUT_BYTES)?;
+    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
     let name = || display_name(source_name);
     let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     let mut reader = csv::ReaderBuilder::new()
@@ -264,7 +264,19 @@ impl Layout {
                 Some(columns),
             ));
         }
-        if header.iter().all(|f| parse_f64(f).is_ok()) {
+        // Any number counts here, `nan` and `1e999` too: a header of them is data all the same.
+        let is_number = |f: &str| f.parse::<f64>().is_ok();
+        if let [only] = header.iter().collect::<Vec<_>>().as_slice() {
+            let fields: Vec<&str> = only.split_ascii_whitespace().collect();
+            if fields.len() >= 2 && fields.iter().all(|f| is_number(f)) {
+                return Err(IoError::NumbersWithoutHeader {
+                    source_name: name(),
+                    line,
+                    got: fields.len(),
+                });
+            }
+        }
+        if header.iter().all(is_number) {
             return Err(IoError::MissingHeader {
                 source_name: name(),
                 line,
