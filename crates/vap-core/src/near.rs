@@ -19,11 +19,14 @@
 //!   when it lowers the error, so rounds never make the fit worse.
 //! - **One round on k rows.** The free fit's Householder QR of the design (m × k) leaves R and
 //!   Qᵀb; ‖F − P·A‖² = ‖E_free‖² + ‖R·X − Qᵀb‖² for the inner points X (k × d), so the
-//!   constrained problem has k rows, not m, and never forms AᵀA. It is solved by ADMM with
-//!   the splitting X = Z, Z in the balls: X ← (RᵀR + μI)⁻¹(RᵀQᵀb + μ(Z − U)) through one SVD
-//!   of R (so changing μ costs nothing), Z ← the projection of X + U on the balls, U ← U + X − Z,
-//!   with Boyd's residual balancing of μ, to a relative tolerance of 1e-7. The returned points
-//!   are Z: inside the balls to rounding whatever the iteration count.
+//!   constrained problem has k rows, not m, and never forms AᵀA. It is solved on its dual, one
+//!   multiplier λ_r ≥ 0 per ball: at given λ the minimiser is a regularised least-squares
+//!   solution (Givens rotations of R's triangle with the rows √λ_r·e_r), the dual value is a
+//!   lower bound on the optimum, and Newton's method on λ (the secular equation
+//!   1/ρ − 1/‖x_r − c_r‖ = 0, safeguarded by Newton's step on the dual with backtracking)
+//!   runs until the minimiser pulled into the balls is within a relative duality gap of
+//!   `tol`. The returned points are always inside the balls. Rounds and δ evaluations start
+//!   from the multipliers of the last round or the nearest δ.
 //! - **δ jointly** ([`encode_near_auto`]). The near error at δ is at least the free error at
 //!   δ (a constrained minimum), so the free search's evaluations are lower bounds: the near fit
 //!   is evaluated at them in ascending order of the free error, on the search's subsample,
@@ -83,9 +86,10 @@ pub struct NearOptions {
     /// Rounds that re-anchor each VAP at its nearest path point after the first (0: the
     /// attention-time anchors only, one convex problem).
     pub reanchor: usize,
-    /// Most ADMM iterations per round.
+    /// Most Newton steps per round.
     pub max_iters: usize,
-    /// Relative tolerance of the ADMM residuals.
+    /// Relative duality gap at which a round stops: (objective − dual bound) over the
+    /// squared error ½‖F − P·A‖².
     pub tol: Real,
     /// Most near evaluations of the δ search at the free search's points (before Brent).
     pub max_candidates: usize,
@@ -100,8 +104,8 @@ impl Default for NearOptions {
         Self {
             reach: DEFAULT_REACH,
             reanchor: 3,
-            max_iters: 600,
-            tol: 1e-7,
+            max_iters: 50,
+            tol: 1e-9,
             max_candidates: 20,
             refine_evals: 8,
             refine_starts: 1,
@@ -160,14 +164,54 @@ pub fn extent(f: &DMatrix<Real>) -> Real {
         .sqrt()
 }
 
-/// The nearest point to `p` on the polyline through the columns of `f` (d × m, m ≥ 1), and
-/// the squared distance to it.
-fn nearest_on_path(f: &DMatrix<Real>, p: &[Real]) -> (Vec<Real>, Real) {
-    let d = f.nrows();
-    let m = f.ncols();
-    let dist_sq = |j: usize| -> Real { (0..d).map(|i| (f[(i, j)] - p[i]).powi(2)).sum() };
-    let (mut best_j, mut best_u, mut best) = (0, 0.0, dist_sq(0));
-    for j in 0..m.saturating_sub(1) {
+/// Segments per box of [`Polyline`]: a query reads one box per this many segments and then
+/// only the segments of boxes that could hold the nearest point.
+const RUN: usize = 16;
+
+/// The polyline through the columns of `f` (d × m, m ≥ 1), with the bounding box of every
+/// run of [`RUN`] segments, for exact nearest-point queries.
+struct Polyline {
+    f: DMatrix<Real>,
+    /// Box b's lower and upper corner (d entries each, box after box); box b holds segments
+    /// b·RUN … (b+1)·RUN − 1, i.e. the vertices b·RUN … (b+1)·RUN.
+    lo: Vec<Real>,
+    hi: Vec<Real>,
+    /// (1e-9 × the largest coordinate)²: below it squared distances are rounding.
+    floor_sq: Real,
+}
+
+impl Polyline {
+    fn new(f: DMatrix<Real>) -> Self {
+        let (d, m) = f.shape();
+        let boxes = m.saturating_sub(1).div_ceil(RUN);
+        let (mut lo, mut hi) = (Vec::with_capacity(boxes * d), Vec::with_capacity(boxes * d));
+        let mut big: Real = 0.0;
+        for b in 0..boxes {
+            let (j0, j1) = (b * RUN, ((b + 1) * RUN).min(m - 1));
+            for i in 0..d {
+                let (mut l, mut h) = (Real::INFINITY, Real::NEG_INFINITY);
+                for j in j0..=j1 {
+                    l = l.min(f[(i, j)]);
+                    h = h.max(f[(i, j)]);
+                }
+                lo.push(l);
+                hi.push(h);
+                big = big.max(l.abs()).max(h.abs());
+            }
+        }
+        Self {
+            f,
+            lo,
+            hi,
+            floor_sq: (1e-9 * big).powi(2),
+        }
+    }
+
+    /// Squared distance from `p` to segment j (j + 1 < m), and the segment's parameter
+    /// u ∈ [0, 1] of the nearest point.
+    fn segment(&self, j: usize, p: &[Real]) -> (Real, Real) {
+        let f = &self.f;
+        let d = f.nrows();
         let (mut ab2, mut apab) = (0.0, 0.0);
         for i in 0..d {
             let ab = f[(i, j + 1)] - f[(i, j)];
@@ -179,26 +223,67 @@ fn nearest_on_path(f: &DMatrix<Real>, p: &[Real]) -> (Vec<Real>, Real) {
         } else {
             0.0
         };
-        let dd: Real = (0..d)
+        let dd = (0..d)
             .map(|i| {
                 let q = f[(i, j)] + u * (f[(i, j + 1)] - f[(i, j)]);
                 (q - p[i]).powi(2)
             })
             .sum();
-        if dd < best {
-            (best_j, best_u, best) = (j, u, dd);
-        }
+        (dd, u)
     }
-    let q = (0..d)
-        .map(|i| {
-            if best_j + 1 < m {
-                f[(i, best_j)] + best_u * (f[(i, best_j + 1)] - f[(i, best_j)])
-            } else {
-                f[(i, best_j)]
+
+    /// A lower bound on the squared distance from `p` to the segments of box b.
+    fn box_bound(&self, b: usize, p: &[Real]) -> Real {
+        let d = p.len();
+        let (lo, hi) = (&self.lo[b * d..(b + 1) * d], &self.hi[b * d..(b + 1) * d]);
+        (0..d)
+            .map(|i| (lo[i] - p[i]).max(p[i] - hi[i]).max(0.0).powi(2))
+            .sum()
+    }
+
+    /// The nearest point to `p` on the polyline and the squared distance to it.
+    ///
+    /// Exactly the scan of every segment in order (the first segment at the least distance,
+    /// vertex 0 before all): a first pass over the box with the least bound gives an upper
+    /// bound U on the least distance, and the ordered scan then reads only the boxes whose
+    /// bound is within rounding of U (every segment of the others is farther than U).
+    fn nearest(&self, p: &[Real]) -> (Vec<Real>, Real) {
+        let f = &self.f;
+        let (d, m) = f.shape();
+        let boxes = self.lo.len() / d.max(1);
+        let (mut best_j, mut best_u) = (0, 0.0);
+        let mut best: Real = (0..d).map(|i| (f[(i, 0)] - p[i]).powi(2)).sum();
+        if boxes > 0 {
+            let bounds: Vec<Real> = (0..boxes).map(|b| self.box_bound(b, p)).collect();
+            let first = (0..boxes).fold(0, |a, b| if bounds[b] < bounds[a] { b } else { a });
+            let segments = |b: usize| b * RUN..((b + 1) * RUN).min(m - 1);
+            let upper = segments(first)
+                .map(|j| self.segment(j, p).0)
+                .fold(best, Real::min);
+            let cut = upper * (1.0 + 1e-9) + self.floor_sq;
+            for (b, &lb) in bounds.iter().enumerate() {
+                if lb > cut {
+                    continue;
+                }
+                for j in segments(b) {
+                    let (dd, u) = self.segment(j, p);
+                    if dd < best {
+                        (best_j, best_u, best) = (j, u, dd);
+                    }
+                }
             }
-        })
-        .collect();
-    (q, best)
+        }
+        let q = (0..d)
+            .map(|i| {
+                if best_j + 1 < m {
+                    f[(i, best_j)] + best_u * (f[(i, best_j + 1)] - f[(i, best_j)])
+                } else {
+                    f[(i, best_j)]
+                }
+            })
+            .collect();
+        (q, best)
+    }
 }
 
 /// Each inner point's distance (columns 1 … n−1 of `points`, d × (n+1)) from the polyline of
@@ -208,10 +293,11 @@ pub fn vap_distances(points: &DMatrix<Real>, f: &DMatrix<Real>) -> Vec<Real> {
     if k < 3 || f.ncols() == 0 || points.nrows() != f.nrows() {
         return Vec::new();
     }
+    let path = Polyline::new(f.clone());
     (1..k - 1)
         .map(|c| {
             let p: Vec<Real> = points.column(c).iter().copied().collect();
-            nearest_on_path(f, &p).1.sqrt()
+            path.nearest(&p).1.sqrt()
         })
         .collect()
 }
@@ -275,9 +361,9 @@ pub fn encode_near(
             return Ok(free);
         }
     }
-    let problem = Problem::new(f, extent(f) * opts.reach);
-    let (points, _) = problem.solve(basis, endpoints, &t, f, opts)?;
-    finish(basis, endpoints, points, &t, f)
+    let mut problem = Problem::new(f, extent(f) * opts.reach);
+    let solved = problem.solve(basis, endpoints, &t, f, opts, None)?;
+    problem.finish(basis, endpoints, solved.points, f)
 }
 
 /// The near encoding with δ searched jointly (N-Bernstein): see the module docs.
@@ -306,16 +392,17 @@ pub fn encode_near_auto(
     }
     let t = demo.t_norm();
     let rho = extent(f) * opts.reach;
-    let delta = search(order, endpoints, &t, f, rho, &found, opts, &mut report)?;
+    let (delta, warm) = search(order, endpoints, &t, f, rho, &found, opts, &mut report)?;
     let basis = Basis::nbernstein(order, delta)?;
-    let problem = Problem::new(f, rho);
-    let (points, _) = problem.solve(&basis, endpoints, &t, f, opts)?;
-    let enc = finish(&basis, endpoints, points, &t, f)?;
+    let mut problem = Problem::new(f, rho);
+    let solved = problem.solve(&basis, endpoints, &t, f, opts, warm.as_deref())?;
+    let enc = problem.finish(&basis, endpoints, solved.points, f)?;
     report.reach = reach(enc.points(), f);
     Ok((enc, report))
 }
 
-/// The δ of the joint search (module docs), on the free search's subsample.
+/// The δ of the joint search (module docs), on the free search's subsample, and the
+/// multipliers there scaled to all samples (a warm start for the final fit).
 #[allow(clippy::too_many_arguments)]
 fn search(
     order: usize,
@@ -326,7 +413,7 @@ fn search(
     found: &DeltaResult,
     opts: &NearOptions,
     report: &mut NearReport,
-) -> Result<Real> {
+) -> Result<(Real, Option<Vec<Real>>)> {
     let search_opts = DeltaSearch::default();
     let idx = subsample_indices(order, t.len(), &search_opts);
     // Lower bounds on the same data the near fit is evaluated on.
@@ -338,17 +425,24 @@ fn search(
         ),
         _ => (t.to_vec(), f.clone(), found.evaluated.clone()),
     };
-    let problem = Problem::new(&fs, rho);
-    let mut cache: Vec<(Real, Real)> = Vec::new();
+    let mut problem = Problem::new(&fs, rho);
+    // Every evaluation: log₁₀ δ, the error and the multipliers. A new one starts from the
+    // multipliers of the nearest δ evaluated (they change the work, not the optimum).
+    let mut cache: Vec<(Real, Real, Vec<Real>)> = Vec::new();
     let mut eval = |x: Real, report: &mut NearReport| -> Result<Real> {
-        if let Some(&(_, e)) = cache.iter().find(|(cx, _)| cx.to_bits() == x.to_bits()) {
-            return Ok(e);
+        if let Some((_, e, _)) = cache.iter().find(|(cx, _, _)| cx.to_bits() == x.to_bits()) {
+            return Ok(*e);
         }
         let basis = Basis::nbernstein(order, Real::powf(10.0, x))?;
-        let (_, l2) = problem.solve(&basis, endpoints, &ts, &fs, opts)?;
+        let warm = cache
+            .iter()
+            .filter(|(_, _, l)| !l.is_empty())
+            .min_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()))
+            .map(|(_, _, l)| l.as_slice());
+        let solved = problem.solve(&basis, endpoints, &ts, &fs, opts, warm)?;
         report.evaluations += 1;
-        cache.push((x, l2));
-        Ok(l2)
+        cache.push((x, solved.l2, solved.lambda));
+        Ok(solved.l2)
     };
     let mut candidates: Vec<(Real, Real)> = bounds
         .iter()
@@ -367,7 +461,7 @@ fn search(
         seen.push((x, e));
     }
     if !best.is_finite() {
-        return Ok(found.delta);
+        return Ok((found.delta, None));
     }
     // Brent within a grid cell of each of the best `refine_starts` points, inside the search
     // range; the best of all.
@@ -382,32 +476,37 @@ fn search(
             result = found;
         }
     }
-    Ok(Real::powf(10.0, result.0))
+    // GᵀG grows with the samples, and with it the multipliers.
+    let scale = t.len() as Real / ts.len() as Real;
+    let warm = cache
+        .iter()
+        .find(|(x, _, _)| x.to_bits() == result.0.to_bits())
+        .filter(|(_, _, l)| !l.is_empty())
+        .map(|(_, _, l)| l.iter().map(|v| v * scale).collect());
+    Ok((Real::powf(10.0, result.0), warm))
 }
 
-/// The encoding of fitted points: their error measured on all samples.
-fn finish(
-    basis: &Basis,
-    endpoints: Endpoints,
-    points: DMatrix<Real>,
-    t: &[Real],
-    f: &DMatrix<Real>,
-) -> Result<Encoding> {
-    let enc = Encoding::from_points(basis.clone(), endpoints, points, ErrorMeasures::default())?;
-    let error = enc.error_against(t, f)?;
-    if !error.l2.is_finite() {
-        return Err(CoreError::Numerical(
-            "positions are too large to encode (differences overflow f64)",
-        ));
-    }
-    Encoding::from_points(basis.clone(), endpoints, enc.points().clone(), error)
-}
-
-/// The path (shifted by the source) and the radius ρ, for the fits of one demonstration.
+/// The path (shifted by the source), the radius ρ and the buffers of the fits of one
+/// demonstration (reused from δ to δ).
 struct Problem {
-    /// F − σ·1ᵀ.
-    path: DMatrix<Real>,
+    /// The polyline of F − σ·1ᵀ.
+    path: Polyline,
     rho: Real,
+    /// Aᵀ (m × (n+1)) and the design with its right-hand sides (m × (k + d)).
+    cols: DMatrix<Real>,
+    w: DMatrix<Real>,
+    ls: LsWorkspace,
+}
+
+/// One near fit: the points, the error and the multipliers of its last round (empty when
+/// no round ran: the free fit was near, or nothing was constrained).
+struct Solved {
+    /// d × (n+1), unshifted.
+    points: DMatrix<Real>,
+    /// ‖F − P·A‖_F of the constrained optimum before the paper rule overwrites its ends.
+    l2: Real,
+    /// λ per row of X.
+    lambda: Vec<Real>,
 }
 
 impl Problem {
@@ -417,19 +516,26 @@ impl Problem {
             let s = f[(i, 0)];
             path.row_mut(i).add_scalar_mut(-s);
         }
-        Self { path, rho }
+        Self {
+            path: Polyline::new(path),
+            rho,
+            cols: DMatrix::zeros(0, 0),
+            w: DMatrix::zeros(0, 0),
+            ls: LsWorkspace::default(),
+        }
     }
 
-    /// The near points (d × (n+1), unshifted) at this basis on (t, f), and ‖F − P·A‖_F of the
-    /// constrained optimum before the paper rule overwrites its ends.
+    /// The near fit at this basis on (t, f) (module docs), started from the multipliers
+    /// `warm` when given (they change the work, not the optimum).
     fn solve(
-        &self,
+        &mut self,
         basis: &Basis,
         endpoints: Endpoints,
         t: &[Real],
         f: &DMatrix<Real>,
         opts: &NearOptions,
-    ) -> Result<(DMatrix<Real>, Real)> {
+        warm: Option<&[Real]>,
+    ) -> Result<Solved> {
         if basis.kind() == BasisKind::Power {
             return Err(CoreError::InvalidOption {
                 what: "the near fit needs a Bernstein or N-Bernstein basis (the power basis has no points on the path)",
@@ -452,66 +558,76 @@ impl Problem {
                 got: t.len(),
             });
         }
-        let cols = basis.columns(t)?; // m × (n+1)
+        basis.columns_into(t, &mut self.cols)?;
+        let (cols, path) = (&self.cols, &self.path.f);
         let pinned = endpoints == Endpoints::Pinned;
         // Design columns: the inner ones (pinned) or all (paper); right-hand sides: the data
         // shifted by σ, minus ζ's column when it is pinned.
         let first = usize::from(pinned);
         let k = if pinned { n - 1 } else { n + 1 };
-        let sink: Vec<Real> = (0..d).map(|i| self.path[(i, m - 1)]).collect();
-        let mut w = DMatrix::zeros(m, k + d);
+        let sink: Vec<Real> = (0..d).map(|i| path[(i, m - 1)]).collect();
+        let mut points = DMatrix::zeros(d, n + 1);
+        for i in 0..d {
+            points[(i, n)] = sink[i];
+        }
+        if k == 0 {
+            let l2 = residual_l2(cols, &points, path);
+            return Ok(Solved {
+                points: unshift(points, f),
+                l2,
+                lambda: Vec::new(),
+            });
+        }
+        if self.w.shape() != (m, k + d) {
+            self.w = DMatrix::zeros(m, k + d);
+        }
+        let w = &mut self.w;
         for c in 0..k {
             w.column_mut(c).copy_from(&cols.column(first + c));
         }
         for i in 0..d {
             for j in 0..m {
                 let pinned_sink = if pinned { sink[i] * cols[(j, n)] } else { 0.0 };
-                w[(j, k + i)] = self.path[(i, j)] - pinned_sink;
+                w[(j, k + i)] = path[(i, j)] - pinned_sink;
             }
         }
-        let mut points = DMatrix::zeros(d, n + 1);
-        for i in 0..d {
-            points[(i, n)] = sink[i];
-        }
-        if k == 0 {
-            let l2 = residual_l2(&cols, &points, &self.path);
-            return Ok((unshift(points, f), l2));
-        }
-        let mut ws = LsWorkspace::default();
-        let sol = solve_least_squares_combined(&mut w, k, &mut ws);
+        let sol = solve_least_squares_combined(w, k, &mut self.ls);
         // Constrained rows of X (k × d): the inner points.
         let inner: Vec<usize> = if pinned {
             (0..k).collect()
         } else {
             (1..k - 1).collect()
         };
-        let x_free = sol.x.clone();
-        let free_ok = inner.iter().all(|&r| {
-            let p: Vec<Real> = x_free.row(r).iter().copied().collect();
-            nearest_on_path(&self.path, &p).1.sqrt() <= self.rho
-        });
+        let x_free = sol.x;
+        let row = |x: &DMatrix<Real>, r: usize| -> Vec<Real> { x.row(r).iter().copied().collect() };
+        let free_ok = inner
+            .iter()
+            .all(|&r| self.path.nearest(&row(&x_free, r)).1.sqrt() <= self.rho);
+        let (g, y) = least_squares_triangle(w, k, &self.ls);
+        let balls = Balls::new(&g, &y, &inner, 0.5 * sol.residual_sq);
+        let mut lambda = Vec::new();
         let x = if free_ok {
             x_free
         } else {
-            let (g, y) = least_squares_triangle(&w, k, &ws);
-            let admm = Admm::new(&g, &y)?;
-            // Round one: each VAP anchored at the sample where its basis function peaks.
-            let mut anchors = DMatrix::zeros(k, d);
+            // Round one: each VAP anchored at the sample where its basis function peaks;
+            // the unconstrained rows (the paper's ends) keep their free values as anchors.
+            let mut anchors = x_free.clone();
             for &r in &inner {
-                let col = cols.column(first + r);
-                let j = col.iamax();
+                let j = cols.column(first + r).iamax();
                 for i in 0..d {
-                    anchors[(r, i)] = self.path[(i, j)];
+                    anchors[(r, i)] = path[(i, j)];
                 }
             }
             let radius = self.rho * (1.0 - 1e-9);
-            let mut best = admm.solve(&anchors, &inner, radius, &x_free, opts);
-            let mut best_obj = admm.objective(&best);
+            lambda = warm
+                .filter(|l| l.len() == k)
+                .map_or_else(|| vec![0.0; k], <[Real]>::to_vec);
+            let mut best = balls.solve(&anchors, radius, &mut lambda, opts);
+            let mut best_obj = balls.objective(&best);
             for _ in 0..opts.reanchor {
                 let mut moved = false;
                 for &r in &inner {
-                    let p: Vec<Real> = best.row(r).iter().copied().collect();
-                    let (q, _) = nearest_on_path(&self.path, &p);
+                    let (q, _) = self.path.nearest(&row(&best, r));
                     for i in 0..d {
                         moved |= anchors[(r, i)].to_bits() != q[i].to_bits();
                         anchors[(r, i)] = q[i];
@@ -520,16 +636,21 @@ impl Problem {
                 if !moved {
                     break;
                 }
-                let next = admm.solve(&anchors, &inner, radius, &best, opts);
-                let obj = admm.objective(&next);
+                let mut next_lambda = lambda.clone();
+                let next = balls.solve(&anchors, radius, &mut next_lambda, opts);
+                let obj = balls.objective(&next);
                 if obj < best_obj {
-                    (best, best_obj) = (next, obj);
+                    (best, best_obj, lambda) = (next, obj, next_lambda);
                 } else {
                     break;
                 }
             }
             best
         };
+        // ‖F − P·A‖² = ‖E_free‖² + ‖G·X − Y‖² (the triangle's identity).
+        let l2 = (sol.residual_sq + 2.0 * balls.objective(&x))
+            .max(0.0)
+            .sqrt();
         for c in 0..k {
             for i in 0..d {
                 points[(i, first + c)] = x[(c, i)];
@@ -537,15 +658,46 @@ impl Problem {
         }
         if !pinned {
             // Paper: fit with free ends, then the ends are the end samples.
-            let l2 = residual_l2(&cols, &points, &self.path);
             for i in 0..d {
                 points[(i, 0)] = 0.0;
                 points[(i, n)] = sink[i];
             }
-            return Ok((unshift(points, f), l2));
         }
-        let l2 = residual_l2(&cols, &points, &self.path);
-        Ok((unshift(points, f), l2))
+        Ok(Solved {
+            points: unshift(points, f),
+            l2,
+            lambda,
+        })
+    }
+
+    /// The encoding of points fitted by the last [`Problem::solve`] on (basis, f): its error
+    /// measured on those samples with the basis columns that solve left.
+    fn finish(
+        &self,
+        basis: &Basis,
+        endpoints: Endpoints,
+        points: DMatrix<Real>,
+        f: &DMatrix<Real>,
+    ) -> Result<Encoding> {
+        let recon = &self.cols * points.transpose(); // m × d
+        let (d, m) = f.shape();
+        let (mut sum, mut max): (Real, Real) = (0.0, 0.0);
+        for j in 0..m {
+            let sq: Real = (0..d).map(|i| (f[(i, j)] - recon[(j, i)]).powi(2)).sum();
+            sum += sq;
+            max = max.max(sq);
+        }
+        if !sum.is_finite() {
+            return Err(CoreError::Numerical(
+                "positions are too large to encode (differences overflow f64)",
+            ));
+        }
+        let error = ErrorMeasures {
+            l2: sum.sqrt(),
+            rmse: (sum / m.max(1) as Real).sqrt(),
+            max: max.sqrt(),
+        };
+        Encoding::from_points(basis.clone(), endpoints, points, error)
     }
 }
 
@@ -567,111 +719,418 @@ fn unshift(mut points: DMatrix<Real>, f: &DMatrix<Real>) -> DMatrix<Real> {
     points
 }
 
-/// ADMM on min ½‖G·X − Y‖²_F over X (k × d) with some rows in balls (module docs).
-struct Admm {
-    /// Vᵀ of G = U·Σ·Vᵀ (k × k) and σ², for (GᵀG + μI)⁻¹ = V·diag(1/(σ² + μ))·Vᵀ.
-    v_t: DMatrix<Real>,
-    sigma_sq: Vec<Real>,
-    /// Vᵀ·Gᵀ·Y (k × d).
-    vt_gty: DMatrix<Real>,
-    g: DMatrix<Real>,
-    y: DMatrix<Real>,
+/// One round's convex problem (module docs): min ½‖G·X − Y‖²_F over X (k × d) with row r of
+/// X within ρ of row r of the anchors C for every constrained row r, solved on its dual.
+///
+/// With Δ = X − C and Y′ = Y − G·C, the Lagrangian's minimiser at multipliers λ ≥ 0 is
+/// Δ(λ) = (GᵀG + Λ)⁻¹GᵀY′, taken from the QR of [G; Λ^½] (Givens rotations of G's triangle,
+/// never GᵀG), and φ(λ) = ½‖G·Δ − Y′‖² + ½Σ λ_r(‖Δ_r‖² − ρ²) is a lower bound on the
+/// optimum. The iteration stops when the rows of Δ pulled into their balls (a feasible point)
+/// are within the tolerance of φ.
+struct Balls {
+    k: usize,
+    d: usize,
+    /// G, row-major (k × k, upper triangular; zero rows from its rank down).
+    g: Vec<Real>,
+    /// Y, row-major (k × d).
+    y: Vec<Real>,
+    /// The constrained rows, ascending.
+    rows: Vec<usize>,
+    /// λ's least value per row: 0, or for a constrained row whose G row is zero (a dependent
+    /// column) a weight 1e-14 × G's largest squared entry, which keeps GᵀG + Λ definite.
+    floor: Vec<Real>,
+    /// ½‖E_free‖²: the error every X has beside ½‖G·X − Y‖², the tolerance's scale.
+    base: Real,
 }
 
-impl Admm {
-    fn new(g: &DMatrix<Real>, y: &DMatrix<Real>) -> Result<Self> {
-        let k = g.ncols();
-        let svd = g
-            .clone()
-            .try_svd(false, true, Real::EPSILON, 10_000)
-            .ok_or(CoreError::Numerical(
-                "the SVD of the near fit's triangle did not converge",
-            ))?;
-        let v_t = svd.v_t.ok_or(CoreError::Numerical(
-            "the SVD of the near fit's triangle has no V",
-        ))?;
-        if v_t.nrows() != k {
-            return Err(CoreError::Numerical(
-                "the near fit's triangle is not square",
-            ));
+/// The dual at one λ: the inner minimiser and what the Newton step needs of it.
+struct DualPoint {
+    lambda: Vec<Real>,
+    /// T (k × k, row-major upper triangular) with TᵀT = GᵀG + Λ.
+    t: Vec<Real>,
+    /// Δ(λ) (k × d, row-major).
+    delta: Vec<Real>,
+    /// ‖Δ_r‖ per row.
+    norm: Vec<Real>,
+    /// φ(λ).
+    phi: Real,
+    /// Δ with every constrained row pulled into its ball, and ½‖G·Δ − Y′‖² there.
+    feasible: Vec<Real>,
+    objective: Real,
+}
+
+impl Balls {
+    fn new(g: &DMatrix<Real>, y: &DMatrix<Real>, rows: &[usize], base: Real) -> Self {
+        let (k, d) = (g.ncols(), y.ncols());
+        let g_rows: Vec<Real> = (0..k)
+            .flat_map(|i| g.row(i).iter().copied().collect::<Vec<_>>())
+            .collect();
+        let y_rows: Vec<Real> = (0..k)
+            .flat_map(|i| y.row(i).iter().copied().collect::<Vec<_>>())
+            .collect();
+        let big = g_rows.iter().fold(0.0, |a: Real, v| a.max(v.abs()));
+        let tiny = 1e-14 * big * big;
+        let mut floor = vec![0.0; k];
+        for &r in rows {
+            if g_rows[r * k..(r + 1) * k].iter().all(|&v| v == 0.0) {
+                floor[r] = if tiny > 0.0 { tiny } else { 1.0 };
+            }
         }
-        let sigma_sq = svd.singular_values.iter().map(|s| s * s).collect();
-        let vt_gty = &v_t * (g.transpose() * y);
-        Ok(Self {
-            v_t,
-            sigma_sq,
-            vt_gty,
-            g: g.clone(),
-            y: y.clone(),
-        })
+        Self {
+            k,
+            d,
+            g: g_rows,
+            y: y_rows,
+            rows: rows.to_vec(),
+            floor,
+            base,
+        }
     }
 
+    /// ½‖G·X − Y‖²_F.
     fn objective(&self, x: &DMatrix<Real>) -> Real {
-        (&self.g * x - &self.y).norm_squared()
+        let (k, d) = (self.k, self.d);
+        let mut sum = 0.0;
+        for c in 0..k {
+            for i in 0..d {
+                let gx: Real = (c..k).map(|j| self.g[c * k + j] * x[(j, i)]).sum();
+                sum += (gx - self.y[c * d + i]).powi(2);
+            }
+        }
+        0.5 * sum
     }
 
-    /// Z in the balls (row r of `rows` within `radius` of row r of `anchors`) minimising the
-    /// objective, started at `start`.
+    /// ½‖G·Δ − Y′‖²_F for Δ row-major.
+    fn shifted_objective(&self, delta: &[Real], yc: &[Real]) -> Real {
+        let (k, d) = (self.k, self.d);
+        let mut sum = 0.0;
+        for c in 0..k {
+            let g = &self.g[c * k..(c + 1) * k];
+            for i in 0..d {
+                let gx: Real = (c..k).map(|j| g[j] * delta[j * d + i]).sum();
+                sum += (gx - yc[c * d + i]).powi(2);
+            }
+        }
+        0.5 * sum
+    }
+
+    /// The dual at λ (see [`Balls`]).
+    fn point(&self, yc: &[Real], radius: Real, lambda: Vec<Real>) -> DualPoint {
+        let (k, d) = (self.k, self.d);
+        let mut t = self.g.clone();
+        let mut z = yc.to_vec();
+        let mut extra = vec![0.0; k];
+        let mut extra_z = vec![0.0; d];
+        // Each row √λ_r·e_rᵀ of [G; Λ^½] rotated into the triangle, columns r … k−1.
+        for &r in &self.rows {
+            if lambda[r] <= 0.0 {
+                continue;
+            }
+            extra.fill(0.0);
+            extra[r] = lambda[r].sqrt();
+            extra_z.fill(0.0);
+            for c in r..k {
+                let b = extra[c];
+                if b == 0.0 {
+                    continue;
+                }
+                let a = t[c * k + c];
+                let mut h = (a * a + b * b).sqrt();
+                if !(h.is_finite() && h > 0.0) {
+                    h = a.hypot(b);
+                }
+                let (cs, sn) = (a / h, b / h);
+                for (tv, ev) in t[c * k + c..(c + 1) * k].iter_mut().zip(&mut extra[c..k]) {
+                    let (tt, ee) = (*tv, *ev);
+                    *tv = cs * tt + sn * ee;
+                    *ev = cs * ee - sn * tt;
+                }
+                for (zv, ev) in z[c * d..(c + 1) * d].iter_mut().zip(&mut extra_z) {
+                    let (zz, ee) = (*zv, *ev);
+                    *zv = cs * zz + sn * ee;
+                    *ev = cs * ee - sn * zz;
+                }
+            }
+        }
+        // Δ = T⁻¹z; a zero diagonal (a dependent, unconstrained column) gives a zero row.
+        let mut delta = vec![0.0; k * d];
+        for c in (0..k).rev() {
+            let diag = t[c * k + c];
+            for i in 0..d {
+                let mut acc = z[c * d + i];
+                for j in c + 1..k {
+                    acc -= t[c * k + j] * delta[j * d + i];
+                }
+                delta[c * d + i] = if diag == 0.0 { 0.0 } else { acc / diag };
+            }
+        }
+        let mut norm = vec![0.0; k];
+        let mut feasible = delta.clone();
+        let mut penalty = 0.0;
+        for &r in &self.rows {
+            let row = &mut feasible[r * d..(r + 1) * d];
+            let nr = row.iter().map(|v| v * v).sum::<Real>().sqrt();
+            norm[r] = nr;
+            penalty += lambda[r] * (nr * nr - radius * radius);
+            if nr > radius {
+                let s = if nr.is_finite() { radius / nr } else { 0.0 };
+                row.iter_mut().for_each(|v| *v *= s);
+            }
+        }
+        let phi = self.shifted_objective(&delta, yc) + 0.5 * penalty;
+        let objective = self.shifted_objective(&feasible, yc);
+        DualPoint {
+            lambda,
+            t,
+            delta,
+            norm,
+            phi,
+            feasible,
+            objective,
+        }
+    }
+
+    /// The constrained minimiser, started at the multipliers `lambda` (left at the last ones
+    /// reached). At most `opts.max_iters` Newton steps, to a duality gap of `opts.tol` ×
+    /// (½‖E_free‖² + the objective); the point returned is always inside the balls.
     fn solve(
         &self,
         anchors: &DMatrix<Real>,
-        rows: &[usize],
         radius: Real,
-        start: &DMatrix<Real>,
+        lambda: &mut Vec<Real>,
         opts: &NearOptions,
     ) -> DMatrix<Real> {
-        let (k, d) = start.shape();
-        let project = |v: &mut DMatrix<Real>| {
-            for &r in rows {
-                let norm = (0..d)
-                    .map(|i| (v[(r, i)] - anchors[(r, i)]).powi(2))
-                    .sum::<Real>()
-                    .sqrt();
-                if norm.is_nan() || norm > radius {
-                    let s = if norm.is_finite() && norm > 0.0 {
-                        radius / norm
+        let (k, d) = (self.k, self.d);
+        let c: Vec<Real> = (0..k * d).map(|e| anchors[(e / d, e % d)]).collect();
+        let mut yc = self.y.clone();
+        for row in 0..k {
+            for i in 0..d {
+                yc[row * d + i] -= (row..k)
+                    .map(|j| self.g[row * k + j] * c[j * d + i])
+                    .sum::<Real>();
+            }
+        }
+        let to_x = |delta: &[Real]| DMatrix::from_fn(k, d, |r, i| c[r * d + i] + delta[r * d + i]);
+        if radius <= 0.0 {
+            return self.pinned_to_anchors(anchors, &yc);
+        }
+        let start: Vec<Real> = (0..k)
+            .map(|r| {
+                let l = lambda.get(r).copied().unwrap_or(0.0);
+                if self.floor[r] > 0.0 || self.rows.binary_search(&r).is_ok() {
+                    if l.is_finite() {
+                        l.max(self.floor[r])
                     } else {
-                        0.0
-                    };
-                    for i in 0..d {
-                        v[(r, i)] = anchors[(r, i)] + s * (v[(r, i)] - anchors[(r, i)]);
+                        self.floor[r]
+                    }
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut cur = self.point(&yc, radius, start);
+        // The best feasible point seen; the anchors themselves to begin with.
+        let mut best = (
+            vec![0.0; k * d],
+            self.shifted_objective(&vec![0.0; k * d], &yc),
+        );
+        for _ in 0..opts.max_iters {
+            if cur.objective.is_finite() && cur.objective < best.1 {
+                best = (cur.feasible.clone(), cur.objective);
+            }
+            let gap = best.1 - cur.phi;
+            if gap.is_nan() || gap <= opts.tol * (self.base + best.1) || !cur.phi.is_finite() {
+                break;
+            }
+            let Some(next) = self.step(&cur, &yc, radius) else {
+                break;
+            };
+            cur = next;
+        }
+        if cur.objective.is_finite() && cur.objective < best.1 {
+            best = (cur.feasible.clone(), cur.objective);
+        }
+        *lambda = cur.lambda;
+        to_x(&best.0)
+    }
+
+    /// ρ = 0: every constrained row is its anchor; the others (the paper's ends) their least
+    /// squares given those, through an SVD of their columns of G.
+    fn pinned_to_anchors(&self, anchors: &DMatrix<Real>, yc: &[Real]) -> DMatrix<Real> {
+        let (k, d) = (self.k, self.d);
+        let free: Vec<usize> = (0..k)
+            .filter(|r| self.rows.binary_search(r).is_err())
+            .collect();
+        let mut x = anchors.clone();
+        if free.is_empty() {
+            return x;
+        }
+        let a = DMatrix::from_fn(k, free.len(), |row, j| self.g[row * k + free[j]]);
+        let b = DMatrix::from_fn(k, d, |row, i| yc[row * d + i]);
+        if let Ok(sol) = a.svd(true, true).solve(&b, 1e-13) {
+            for (j, &r) in free.iter().enumerate() {
+                for i in 0..d {
+                    x[(r, i)] += sol[(j, i)];
+                }
+            }
+        }
+        x
+    }
+
+    /// One safeguarded Newton step on the dual from `cur`, or None when no step raises φ.
+    ///
+    /// The rows moved are those with λ_r above its floor or Δ_r outside its ball. With
+    /// M = (GᵀG + Λ)⁻¹ (from T), ∂Δ_r/∂λ_s = −M_rs·Δ_s, so the Hessian of φ on them is
+    /// −(M ∘ ΔΔᵀ) and its gradient g_r = ½(‖Δ_r‖² − ρ²). The step first tried is Newton's on
+    /// 1/ρ − 1/‖Δ_r‖ = 0 (the secular equation of trust-region methods, nearly linear in λ
+    /// where ‖Δ_r‖ ≫ ρ): (M ∘ ΔΔᵀ)·s = ‖Δ_r‖²(‖Δ_r‖ − ρ)/ρ. If it does not raise φ, Newton's
+    /// on φ itself, (M ∘ ΔΔᵀ)·s = g, an ascent direction, is halved until φ rises (Armijo).
+    /// Each trial λ is clamped to the floors.
+    fn step(&self, cur: &DualPoint, yc: &[Real], radius: Real) -> Option<DualPoint> {
+        let (k, d) = (self.k, self.d);
+        let moved: Vec<usize> = self
+            .rows
+            .iter()
+            .copied()
+            .filter(|&r| {
+                cur.norm[r] > 0.0 && (cur.lambda[r] > self.floor[r] || cur.norm[r] > radius)
+            })
+            .collect();
+        let a = moved.len();
+        if a == 0 {
+            return None;
+        }
+        // Column s of W = T⁻ᵀ·e_s (zero above s), so M_rs = w_r·w_s.
+        let mut w = vec![0.0; a * k];
+        for (col, &s) in moved.iter().enumerate() {
+            let wc = &mut w[col * k..(col + 1) * k];
+            wc[s] = 1.0;
+            for i in s..k {
+                let diag = cur.t[i * k + i];
+                let v = if diag == 0.0 { 0.0 } else { wc[i] / diag };
+                wc[i] = v;
+                if v != 0.0 {
+                    for (wj, tij) in wc[i + 1..]
+                        .iter_mut()
+                        .zip(&cur.t[i * k + i + 1..(i + 1) * k])
+                    {
+                        *wj -= tij * v;
                     }
                 }
             }
-        };
-        let mut z = start.clone();
-        project(&mut z);
-        let mut u = DMatrix::zeros(k, d);
-        let mean_sq = self.sigma_sq.iter().sum::<Real>() / k.max(1) as Real;
-        let mut mu = if mean_sq > 0.0 { 1e-2 * mean_sq } else { 1.0 };
-        let scale = (k * d) as Real;
-        for _ in 0..opts.max_iters {
-            // X = V·diag(1/(σ² + μ))·Vᵀ·(GᵀY + μ(Z − U)).
-            let mut c = &self.vt_gty + (&self.v_t * (&z - &u)) * mu;
-            for (r, s2) in self.sigma_sq.iter().enumerate() {
-                let w = 1.0 / (s2 + mu);
-                c.row_mut(r).scale_mut(w);
-            }
-            let x = self.v_t.tr_mul(&c);
-            let mut z_new = &x + &u;
-            project(&mut z_new);
-            let primal = (&x - &z_new).norm();
-            let dual = mu * (&z_new - &z).norm();
-            u += &x - &z_new;
-            z = z_new;
-            let eps_pri = opts.tol * (x.norm().max(z.norm()) + radius * scale.sqrt());
-            let eps_dual = opts.tol * (mu * u.norm()).max(Real::MIN_POSITIVE);
-            if primal <= eps_pri && dual <= eps_dual {
-                break;
-            }
-            if primal > 10.0 * dual {
-                mu *= 2.0;
-                u /= 2.0;
-            } else if dual > 10.0 * primal {
-                mu /= 2.0;
-                u *= 2.0;
+        }
+        let mut h = vec![0.0; a * a];
+        for p in 0..a {
+            for q in 0..=p {
+                let from = moved[p].max(moved[q]);
+                let m_pq: Real = w[p * k + from..(p + 1) * k]
+                    .iter()
+                    .zip(&w[q * k + from..(q + 1) * k])
+                    .map(|(x, y)| x * y)
+                    .sum();
+                let (rp, rq) = (moved[p], moved[q]);
+                let dd: Real = (0..d)
+                    .map(|i| cur.delta[rp * d + i] * cur.delta[rq * d + i])
+                    .sum();
+                h[p * a + q] = m_pq * dd;
+                h[q * a + p] = m_pq * dd;
             }
         }
-        z
+        let chol = cholesky(&mut h, a)?;
+        let grad: Vec<Real> = moved
+            .iter()
+            .map(|&r| 0.5 * (cur.norm[r] * cur.norm[r] - radius * radius))
+            .collect();
+        let secular: Vec<Real> = moved
+            .iter()
+            .map(|&r| cur.norm[r] * cur.norm[r] * (cur.norm[r] - radius) / radius)
+            .collect();
+        let trial = |dir: &[Real], alpha: Real| -> (DualPoint, Real) {
+            let mut lambda = cur.lambda.clone();
+            let mut rise = 0.0;
+            for (j, &r) in moved.iter().enumerate() {
+                let l = (cur.lambda[r] + alpha * dir[j]).max(self.floor[r]);
+                rise += grad[j] * (l - cur.lambda[r]);
+                lambda[r] = l;
+            }
+            (self.point(yc, radius, lambda), rise)
+        };
+        let dir = chol.solve(&secular);
+        let (next, _) = trial(&dir, 1.0);
+        if next.phi >= cur.phi {
+            return Some(next);
+        }
+        let dir = chol.solve(&grad);
+        let mut alpha = 1.0;
+        for _ in 0..40 {
+            let (next, rise) = trial(&dir, alpha);
+            if next.phi >= cur.phi + 1e-4 * rise && next.phi > cur.phi {
+                return Some(next);
+            }
+            alpha *= 0.5;
+        }
+        None
     }
+}
+
+/// The Cholesky factor L (lower, row-major a × a) of a symmetric positive definite matrix.
+struct Cholesky {
+    l: Vec<Real>,
+    a: usize,
+}
+
+impl Cholesky {
+    /// x with L·Lᵀ·x = b.
+    fn solve(&self, b: &[Real]) -> Vec<Real> {
+        let (l, a) = (&self.l, self.a);
+        let mut x = b.to_vec();
+        for i in 0..a {
+            let s: Real = (0..i).map(|j| l[i * a + j] * x[j]).sum();
+            x[i] = (x[i] - s) / l[i * a + i];
+        }
+        for i in (0..a).rev() {
+            let s: Real = (i + 1..a).map(|j| l[j * a + i] * x[j]).sum();
+            x[i] = (x[i] - s) / l[i * a + i];
+        }
+        x
+    }
+}
+
+/// The Cholesky factor of the Newton system H (a × a, row-major, overwritten); where
+/// rounding leaves H not numerically definite, of H + τ·diag(H) with the least
+/// τ ∈ {1e-12, 1e-10, …, 1e-2} that works (a damped Newton step); None when none does.
+fn cholesky(h: &mut [Real], a: usize) -> Option<Cholesky> {
+    let diag: Vec<Real> = (0..a).map(|i| h[i * a + i]).collect();
+    if diag.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return None;
+    }
+    let original = h.to_vec();
+    for tau in [0.0, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2] {
+        h.copy_from_slice(&original);
+        for i in 0..a {
+            h[i * a + i] += tau * diag[i];
+        }
+        if factor_in_place(h, a) {
+            return Some(Cholesky { l: h.to_vec(), a });
+        }
+    }
+    None
+}
+
+/// In-place Cholesky (lower triangle, row-major); false at a pivot that is not positive.
+fn factor_in_place(h: &mut [Real], a: usize) -> bool {
+    for j in 0..a {
+        let s: Real = (0..j).map(|p| h[j * a + p] * h[j * a + p]).sum();
+        let pivot = h[j * a + j] - s;
+        if !(pivot > 0.0 && pivot.is_finite()) {
+            return false;
+        }
+        let ljj = pivot.sqrt();
+        h[j * a + j] = ljj;
+        for i in j + 1..a {
+            let s: Real = (0..j).map(|p| h[i * a + p] * h[j * a + p]).sum();
+            h[i * a + j] = (h[i * a + j] - s) / ljj;
+        }
+    }
+    true
 }
