@@ -947,15 +947,58 @@ pub(crate) fn brent(
     start: (Real, Real),
     tol: Real,
     max_evals: usize,
+    f: impl FnMut(Real) -> Result<Real>,
+) -> Result<(Real, Real)> {
+    brent_seeded(lo, hi, &[start], tol, max_evals, f)
+}
+
+/// [`brent`] started from points already evaluated (`seen`, at least one; those outside
+/// [lo, hi] are ignored unless none is inside): x, w and v are the best three, the bracket
+/// [a, b] is narrowed to the nearest seen points either side of x that are no lower
+/// (a unimodal f has its minimum between them), and with three distinct points the first
+/// step may be parabolic. With one point it is [`brent`] exactly.
+pub(crate) fn brent_seeded(
+    lo: Real,
+    hi: Real,
+    seen: &[(Real, Real)],
+    tol: Real,
+    max_evals: usize,
     mut f: impl FnMut(Real) -> Result<Real>,
 ) -> Result<(Real, Real)> {
     const GOLD: Real = 0.381_966_011_250_105_1; // (3 − √5)/2
+    let mut inside: Vec<(Real, Real)> = seen
+        .iter()
+        .copied()
+        .filter(|&(x, fx)| x >= lo && x <= hi && !fx.is_nan())
+        .collect();
+    if inside.is_empty() {
+        inside = seen.iter().copied().take(1).collect();
+    }
+    inside.sort_by(|p, q| p.1.total_cmp(&q.1));
+    let Some(&(mut x, mut fx)) = inside.first() else {
+        return Err(CoreError::Numerical(
+            "Brent's search needs a starting point",
+        ));
+    };
+    let (mut w, mut fw) = inside.get(1).copied().unwrap_or((x, fx));
+    let (mut v, mut fv) = inside.get(2).copied().unwrap_or((w, fw));
     let (mut a, mut b) = (lo, hi);
-    let (mut x, mut fx) = start;
-    let (mut w, mut fw) = (x, fx);
-    let (mut v, mut fv) = (x, fx);
+    for &(s, fs) in &inside[1..] {
+        if fs >= fx {
+            if s < x {
+                a = a.max(s);
+            } else if s > x {
+                b = b.min(s);
+            }
+        }
+    }
     let mut d: Real = 0.0;
-    let mut e: Real = 0.0;
+    // Three distinct points: let the first step be parabolic.
+    let mut e: Real = if same(x, w) || same(x, v) || same(w, v) {
+        0.0
+    } else {
+        b - a
+    };
     for _ in 0..max_evals {
         let mid = 0.5 * (a + b);
         let tol1 = tol;

@@ -45,11 +45,13 @@
 //! off to reproduce sharp turns, so its near fit trades much more error than N-Bernstein's,
 //! which also has δ to trade with.
 
+use std::cmp::Ordering;
+
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::basis::{Basis, BasisKind};
-use crate::delta::{DeltaResult, DeltaSearch, brent, encode_auto, subsample_indices};
+use crate::delta::{DeltaResult, DeltaSearch, brent_seeded, encode_auto, subsample_indices};
 use crate::encode::{Encoding, Endpoints, ErrorMeasures};
 use crate::linalg::{LsWorkspace, least_squares_triangle, solve_least_squares_combined};
 use crate::{CoreError, Demonstration, Real, Result};
@@ -210,13 +212,14 @@ impl Polyline {
     /// Squared distance from `p` to segment j (j + 1 < m), and the segment's parameter
     /// u ∈ [0, 1] of the nearest point.
     fn segment(&self, j: usize, p: &[Real]) -> (Real, Real) {
-        let f = &self.f;
-        let d = f.nrows();
+        let d = p.len();
+        let data = self.f.as_slice();
+        let (a, b) = (&data[j * d..(j + 1) * d], &data[(j + 1) * d..(j + 2) * d]);
         let (mut ab2, mut apab) = (0.0, 0.0);
         for i in 0..d {
-            let ab = f[(i, j + 1)] - f[(i, j)];
+            let ab = b[i] - a[i];
             ab2 += ab * ab;
-            apab += (p[i] - f[(i, j)]) * ab;
+            apab += (p[i] - a[i]) * ab;
         }
         let u = if ab2 > 0.0 {
             (apab / ab2).clamp(0.0, 1.0)
@@ -224,10 +227,7 @@ impl Polyline {
             0.0
         };
         let dd = (0..d)
-            .map(|i| {
-                let q = f[(i, j)] + u * (f[(i, j + 1)] - f[(i, j)]);
-                (q - p[i]).powi(2)
-            })
+            .map(|i| (a[i] + u * (b[i] - a[i]) - p[i]).powi(2))
             .sum();
         (dd, u)
     }
@@ -241,47 +241,53 @@ impl Polyline {
             .sum()
     }
 
-    /// The nearest point to `p` on the polyline and the squared distance to it.
+    /// The nearest point to `p` (d entries) on the polyline and the squared distance to it.
     ///
-    /// Exactly the scan of every segment in order (the first segment at the least distance,
-    /// vertex 0 before all): a first pass over the box with the least bound gives an upper
-    /// bound U on the least distance, and the ordered scan then reads only the boxes whose
-    /// bound is within rounding of U (every segment of the others is farther than U).
+    /// The same point as a scan of vertex 0 and then every segment in order keeping the first
+    /// least distance: the least (distance, index) over the segments of the boxes that can
+    /// hold it. The box with the least bound is read first; the others only where their
+    /// bound is within rounding of the best distance so far (their segments are all
+    /// farther).
     fn nearest(&self, p: &[Real]) -> (Vec<Real>, Real) {
         let f = &self.f;
         let (d, m) = f.shape();
+        let data = f.as_slice();
         let boxes = self.lo.len() / d.max(1);
-        let (mut best_j, mut best_u) = (0, 0.0);
-        let mut best: Real = (0..d).map(|i| (f[(i, 0)] - p[i]).powi(2)).sum();
+        // None: vertex 0, which precedes every segment.
+        let (mut best_j, mut best_u): (Option<usize>, Real) = (None, 0.0);
+        let mut best: Real = (0..d).map(|i| (data[i] - p[i]).powi(2)).sum();
         if boxes > 0 {
             let bounds: Vec<Real> = (0..boxes).map(|b| self.box_bound(b, p)).collect();
             let first = (0..boxes).fold(0, |a, b| if bounds[b] < bounds[a] { b } else { a });
-            let segments = |b: usize| b * RUN..((b + 1) * RUN).min(m - 1);
-            let upper = segments(first)
-                .map(|j| self.segment(j, p).0)
-                .fold(best, Real::min);
-            let cut = upper * (1.0 + 1e-9) + self.floor_sq;
-            for (b, &lb) in bounds.iter().enumerate() {
-                if lb > cut {
-                    continue;
-                }
-                for j in segments(b) {
+            let mut scan = |b: usize, best: &mut Real| {
+                for j in b * RUN..((b + 1) * RUN).min(m - 1) {
                     let (dd, u) = self.segment(j, p);
-                    if dd < best {
-                        (best_j, best_u, best) = (j, u, dd);
+                    let first = match dd.total_cmp(best) {
+                        Ordering::Less => true,
+                        Ordering::Equal => best_j.is_some_and(|bj| j < bj),
+                        Ordering::Greater => false,
+                    };
+                    if first {
+                        (best_j, best_u, *best) = (Some(j), u, dd);
                     }
+                }
+            };
+            scan(first, &mut best);
+            for (b, &lb) in bounds.iter().enumerate() {
+                if b != first && lb <= best * (1.0 + 1e-9) + self.floor_sq {
+                    scan(b, &mut best);
                 }
             }
         }
-        let q = (0..d)
-            .map(|i| {
-                if best_j + 1 < m {
-                    f[(i, best_j)] + best_u * (f[(i, best_j + 1)] - f[(i, best_j)])
-                } else {
-                    f[(i, best_j)]
-                }
-            })
-            .collect();
+        let q = match best_j {
+            Some(j) => (0..d)
+                .map(|i| {
+                    let (a, b) = (data[j * d + i], data[(j + 1) * d + i]);
+                    a + best_u * (b - a)
+                })
+                .collect(),
+            None => data[..d].to_vec(),
+        };
         (q, best)
     }
 }
@@ -471,7 +477,14 @@ fn search(
     for &start in seen.iter().take(opts.refine_starts.max(1)) {
         let lo = (start.0 - cell).max(search_opts.lo.log10());
         let hi = (start.0 + cell).min(search_opts.hi.log10());
-        let found = brent(lo, hi, start, 0.01, opts.refine_evals, |x| eval(x, report))?;
+        // Seeded with every evaluation inside the cell (the candidates cluster there).
+        let mut seeds = vec![start];
+        seeds.extend(
+            seen.iter()
+                .copied()
+                .filter(|p| p.0.to_bits() != start.0.to_bits()),
+        );
+        let found = brent_seeded(lo, hi, &seeds, 0.01, opts.refine_evals, |x| eval(x, report))?;
         if found.1 < result.1 {
             result = found;
         }
@@ -505,7 +518,8 @@ struct Solved {
     points: DMatrix<Real>,
     /// ‖F − P·A‖_F of the constrained optimum before the paper rule overwrites its ends.
     l2: Real,
-    /// λ per row of X.
+    /// λ per row of X reached by round one (empty when no round ran: the free fit was
+    /// near, or nothing was constrained).
     lambda: Vec<Real>,
 }
 
@@ -605,7 +619,7 @@ impl Problem {
             .all(|&r| self.path.nearest(&row(&x_free, r)).1.sqrt() <= self.rho);
         let (g, y) = least_squares_triangle(w, k, &self.ls);
         let balls = Balls::new(&g, &y, &inner, 0.5 * sol.residual_sq);
-        let mut lambda = Vec::new();
+        let mut round_one = Vec::new();
         let x = if free_ok {
             x_free
         } else {
@@ -619,10 +633,16 @@ impl Problem {
                 }
             }
             let radius = self.rho * (1.0 - 1e-9);
-            lambda = warm
+            // Round one starts from `warm` (the multipliers of round one at a nearby δ), the
+            // later ones from the round before (their anchors moved a little).
+            let mut lambda = warm
                 .filter(|l| l.len() == k)
                 .map_or_else(|| vec![0.0; k], <[Real]>::to_vec);
-            let mut best = balls.solve(&anchors, radius, &mut lambda, opts);
+            // Round one beats anything: the anchors themselves are feasible.
+            let mut best = balls
+                .solve(&anchors, radius, &mut lambda, Real::INFINITY, opts)
+                .unwrap_or_else(|| anchors.clone());
+            round_one.clone_from(&lambda);
             let mut best_obj = balls.objective(&best);
             for _ in 0..opts.reanchor {
                 let mut moved = false;
@@ -637,7 +657,11 @@ impl Problem {
                     break;
                 }
                 let mut next_lambda = lambda.clone();
-                let next = balls.solve(&anchors, radius, &mut next_lambda, opts);
+                // A round whose dual bound reaches the best error cannot improve on it.
+                let Some(next) = balls.solve(&anchors, radius, &mut next_lambda, best_obj, opts)
+                else {
+                    break;
+                };
                 let obj = balls.objective(&next);
                 if obj < best_obj {
                     (best, best_obj, lambda) = (next, obj, next_lambda);
@@ -666,7 +690,7 @@ impl Problem {
         Ok(Solved {
             points: unshift(points, f),
             l2,
-            lambda,
+            lambda: round_one,
         })
     }
 
@@ -736,11 +760,17 @@ struct Balls {
     y: Vec<Real>,
     /// The constrained rows, ascending.
     rows: Vec<usize>,
-    /// λ's least value per row: 0, or for a constrained row whose G row is zero (a dependent
-    /// column) a weight 1e-14 × G's largest squared entry, which keeps GᵀG + Λ definite.
+    /// λ's least value per row: 0, or where G's diagonal is zero (a dependent column, or the
+    /// row of the next pivot in R's staircase) 1e-8 × G's largest squared entry, which keeps
+    /// GᵀG + Λ definite and the Newton system along G's null space within what f64 resolves
+    /// (a smaller floor left rounding to stop Newton's method short). On an unconstrained row
+    /// (the paper's ends) it is a regularisation toward the anchor there, the free value, and
+    /// its λ stays at the floor.
     floor: Vec<Real>,
     /// ½‖E_free‖²: the error every X has beside ½‖G·X − Y‖², the tolerance's scale.
     base: Real,
+    /// The mean of G's squared nonzero diagonal entries: a multiplier's natural scale.
+    typical: Real,
 }
 
 /// The dual at one λ: the inner minimiser and what the Newton step needs of it.
@@ -769,13 +799,26 @@ impl Balls {
             .flat_map(|i| y.row(i).iter().copied().collect::<Vec<_>>())
             .collect();
         let big = g_rows.iter().fold(0.0, |a: Real, v| a.max(v.abs()));
-        let tiny = 1e-14 * big * big;
-        let mut floor = vec![0.0; k];
-        for &r in rows {
-            if g_rows[r * k..(r + 1) * k].iter().all(|&v| v == 0.0) {
-                floor[r] = if tiny > 0.0 { tiny } else { 1.0 };
-            }
-        }
+        let tiny = 1e-8 * big * big;
+        // A zero diagonal (every dependent column has one, and so may the row of the pivot
+        // after it in R's staircase) gets the floor, constrained row or not: then every
+        // triangle of [G; Λ^½] has a nonzero diagonal.
+        let floor = (0..k)
+            .map(|r| {
+                if g_rows[r * k + r] != 0.0 {
+                    0.0
+                } else if tiny > 0.0 {
+                    tiny
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let diag: Vec<Real> = (0..k)
+            .map(|r| g_rows[r * k + r].powi(2))
+            .filter(|&v| v > 0.0)
+            .collect();
+        let typical = diag.iter().sum::<Real>() / diag.len().max(1) as Real;
         Self {
             k,
             d,
@@ -784,6 +827,7 @@ impl Balls {
             rows: rows.to_vec(),
             floor,
             base,
+            typical,
         }
     }
 
@@ -821,8 +865,10 @@ impl Balls {
         let mut z = yc.to_vec();
         let mut extra = vec![0.0; k];
         let mut extra_z = vec![0.0; d];
-        // Each row √λ_r·e_rᵀ of [G; Λ^½] rotated into the triangle, columns r … k−1.
-        for &r in &self.rows {
+        // Each row √λ_r·e_rᵀ of [G; Λ^½] rotated into the triangle, columns r … k−1; what is
+        // left of its right-hand side is its part of the residual.
+        let mut residual = 0.0;
+        for r in 0..k {
             if lambda[r] <= 0.0 {
                 continue;
             }
@@ -851,6 +897,7 @@ impl Balls {
                     *ev = cs * ee - sn * zz;
                 }
             }
+            residual += extra_z.iter().map(|v| v * v).sum::<Real>();
         }
         // Δ = T⁻¹z; a zero diagonal (a dependent, unconstrained column) gives a zero row.
         let mut delta = vec![0.0; k * d];
@@ -864,20 +911,26 @@ impl Balls {
                 delta[c * d + i] = if diag == 0.0 { 0.0 } else { acc / diag };
             }
         }
+        for c in 0..k {
+            if t[c * k + c] == 0.0 {
+                residual += z[c * d..(c + 1) * d].iter().map(|v| v * v).sum::<Real>();
+            }
+        }
+        // φ = ½‖[G; Λ^½]·Δ − [Y′; 0]‖² − ½ρ²Σλ_r over the constrained rows.
         let mut norm = vec![0.0; k];
         let mut feasible = delta.clone();
-        let mut penalty = 0.0;
+        let mut weight = 0.0;
         for &r in &self.rows {
             let row = &mut feasible[r * d..(r + 1) * d];
             let nr = row.iter().map(|v| v * v).sum::<Real>().sqrt();
             norm[r] = nr;
-            penalty += lambda[r] * (nr * nr - radius * radius);
+            weight += lambda[r];
             if nr > radius {
                 let s = if nr.is_finite() { radius / nr } else { 0.0 };
                 row.iter_mut().for_each(|v| *v *= s);
             }
         }
-        let phi = self.shifted_objective(&delta, yc) + 0.5 * penalty;
+        let phi = 0.5 * (residual - weight * radius * radius);
         let objective = self.shifted_objective(&feasible, yc);
         DualPoint {
             lambda,
@@ -898,8 +951,9 @@ impl Balls {
         anchors: &DMatrix<Real>,
         radius: Real,
         lambda: &mut Vec<Real>,
+        beat: Real,
         opts: &NearOptions,
-    ) -> DMatrix<Real> {
+    ) -> Option<DMatrix<Real>> {
         let (k, d) = (self.k, self.d);
         let c: Vec<Real> = (0..k * d).map(|e| anchors[(e / d, e % d)]).collect();
         let mut yc = self.y.clone();
@@ -912,24 +966,27 @@ impl Balls {
         }
         let to_x = |delta: &[Real]| DMatrix::from_fn(k, d, |r, i| c[r * d + i] + delta[r * d + i]);
         if radius <= 0.0 {
-            return self.pinned_to_anchors(anchors, &yc);
+            return Some(self.pinned_to_anchors(anchors, &yc));
         }
         let start: Vec<Real> = (0..k)
             .map(|r| {
                 let l = lambda.get(r).copied().unwrap_or(0.0);
-                if self.floor[r] > 0.0 || self.rows.binary_search(&r).is_ok() {
-                    if l.is_finite() {
-                        l.max(self.floor[r])
-                    } else {
-                        self.floor[r]
-                    }
+                let constrained = self.rows.binary_search(&r).is_ok();
+                if constrained && l.is_finite() && l > self.floor[r] {
+                    l
+                } else if constrained && self.floor[r] > 0.0 {
+                    // A dependent column's row at its floor would sit on its anchor, where λ
+                    // has no first-order effect (∂Δ/∂λ_r = −M·e_r·Δ_r = 0) and Newton's step
+                    // cannot move it: it starts at the scale of G's diagonal instead.
+                    self.typical.max(self.floor[r])
                 } else {
-                    0.0
+                    self.floor[r]
                 }
             })
             .collect();
         let mut cur = self.point(&yc, radius, start);
-        // The best feasible point seen; the anchors themselves to begin with.
+        // The best feasible point seen (the anchors themselves to begin with); every step
+        // raises φ, so the gap between the two bounds how far that point is from the optimum.
         let mut best = (
             vec![0.0; k * d],
             self.shifted_objective(&vec![0.0; k * d], &yc),
@@ -937,6 +994,9 @@ impl Balls {
         for _ in 0..opts.max_iters {
             if cur.objective.is_finite() && cur.objective < best.1 {
                 best = (cur.feasible.clone(), cur.objective);
+            }
+            if cur.phi >= beat {
+                return None;
             }
             let gap = best.1 - cur.phi;
             if gap.is_nan() || gap <= opts.tol * (self.base + best.1) || !cur.phi.is_finite() {
@@ -951,7 +1011,7 @@ impl Balls {
             best = (cur.feasible.clone(), cur.objective);
         }
         *lambda = cur.lambda;
-        to_x(&best.0)
+        Some(to_x(&best.0))
     }
 
     /// ρ = 0: every constrained row is its anchor; the others (the paper's ends) their least
@@ -977,16 +1037,10 @@ impl Balls {
         x
     }
 
-    /// One safeguarded Newton step on the dual from `cur`, or None when no step raises φ.
-    ///
-    /// The rows moved are those with λ_r above its floor or Δ_r outside its ball. With
-    /// M = (GᵀG + Λ)⁻¹ (from T), ∂Δ_r/∂λ_s = −M_rs·Δ_s, so the Hessian of φ on them is
-    /// −(M ∘ ΔΔᵀ) and its gradient g_r = ½(‖Δ_r‖² − ρ²). The step first tried is Newton's on
-    /// 1/ρ − 1/‖Δ_r‖ = 0 (the secular equation of trust-region methods, nearly linear in λ
-    /// where ‖Δ_r‖ ≫ ρ): (M ∘ ΔΔᵀ)·s = ‖Δ_r‖²(‖Δ_r‖ − ρ)/ρ. If it does not raise φ, Newton's
-    /// on φ itself, (M ∘ ΔΔᵀ)·s = g, an ascent direction, is halved until φ rises (Armijo).
-    /// Each trial λ is clamped to the floors.
-    fn step(&self, cur: &DualPoint, yc: &[Real], radius: Real) -> Option<DualPoint> {
+    /// The Newton system at `cur` on the rows it moves: those with λ_r above its floor or Δ_r
+    /// outside its ball. With M = (GᵀG + Λ)⁻¹ (from T), ∂Δ_r/∂λ_s = −M_rs·Δ_s, so the
+    /// Hessian of φ there is −H with H = M ∘ ΔΔᵀ, and its gradient g_r = ½(‖Δ_r‖² − ρ²).
+    fn system(&self, cur: &DualPoint, radius: Real) -> Option<NewtonSystem> {
         let (k, d) = (self.k, self.d);
         let moved: Vec<usize> = self
             .rows
@@ -1036,41 +1090,134 @@ impl Balls {
                 h[q * a + p] = m_pq * dd;
             }
         }
-        let chol = cholesky(&mut h, a)?;
-        let grad: Vec<Real> = moved
+        let grad = moved
             .iter()
             .map(|&r| 0.5 * (cur.norm[r] * cur.norm[r] - radius * radius))
             .collect();
-        let secular: Vec<Real> = moved
+        let secular = moved
             .iter()
             .map(|&r| cur.norm[r] * cur.norm[r] * (cur.norm[r] - radius) / radius)
             .collect();
-        let trial = |dir: &[Real], alpha: Real| -> (DualPoint, Real) {
-            let mut lambda = cur.lambda.clone();
-            let mut rise = 0.0;
-            for (j, &r) in moved.iter().enumerate() {
-                let l = (cur.lambda[r] + alpha * dir[j]).max(self.floor[r]);
-                rise += grad[j] * (l - cur.lambda[r]);
-                lambda[r] = l;
+        Some(NewtonSystem {
+            moved,
+            h,
+            grad,
+            secular,
+        })
+    }
+
+    /// Newton's step on the secular equations 1/ρ − 1/‖Δ_r‖ = 0 of the moved rows (as in
+    /// trust-region methods: nearly linear in λ where ‖Δ_r‖ ≫ ρ), H·s = ‖Δ_r‖²(‖Δ_r‖ − ρ)/ρ,
+    /// projected: a row the step would take below its floor is fixed there and the system
+    /// re-solved for the others (the fixed rows' steps on the right).
+    fn secular_direction(
+        &self,
+        cur: &DualPoint,
+        sys: &NewtonSystem,
+        q: &[Real],
+    ) -> Option<Vec<Real>> {
+        let (moved, h) = (&sys.moved, &sys.h);
+        let a = moved.len();
+        let floor_step = |j: usize| self.floor[moved[j]] - cur.lambda[moved[j]];
+        let mut fixed = vec![false; a];
+        let mut dir = vec![0.0; a];
+        loop {
+            let free: Vec<usize> = (0..a).filter(|&j| !fixed[j]).collect();
+            if free.is_empty() {
+                return Some(dir);
             }
-            (self.point(yc, radius, lambda), rise)
-        };
-        let dir = chol.solve(&secular);
-        let (next, _) = trial(&dir, 1.0);
-        if next.phi >= cur.phi {
-            return Some(next);
+            let f = free.len();
+            let mut sub = vec![0.0; f * f];
+            let mut rhs = vec![0.0; f];
+            for (p, &jp) in free.iter().enumerate() {
+                for (r, &jq) in free.iter().enumerate() {
+                    sub[p * f + r] = h[jp * a + jq];
+                }
+                rhs[p] = q[jp]
+                    - (0..a)
+                        .filter(|&j| fixed[j])
+                        .map(|j| h[jp * a + j] * dir[j])
+                        .sum::<Real>();
+            }
+            let s = cholesky(&mut sub, f)?.solve(&rhs);
+            let mut newly = false;
+            for (p, &j) in free.iter().enumerate() {
+                dir[j] = s[p];
+                if s[p] < floor_step(j) {
+                    fixed[j] = true;
+                    dir[j] = floor_step(j);
+                    newly = true;
+                }
+            }
+            if !newly {
+                return Some(dir);
+            }
         }
-        let dir = chol.solve(&grad);
-        let mut alpha = 1.0;
-        for _ in 0..40 {
-            let (next, rise) = trial(&dir, alpha);
-            if next.phi >= cur.phi + 1e-4 * rise && next.phi > cur.phi {
-                return Some(next);
+    }
+
+    /// The dual at λ + α·dir on the moved rows (clamped to the floors), and gᵀ of the move.
+    fn trial(
+        &self,
+        cur: &DualPoint,
+        sys: &NewtonSystem,
+        dir: &[Real],
+        alpha: Real,
+        yc: &[Real],
+        radius: Real,
+    ) -> (DualPoint, Real) {
+        let mut lambda = cur.lambda.clone();
+        let mut rise = 0.0;
+        for (j, &r) in sys.moved.iter().enumerate() {
+            let l = (cur.lambda[r] + alpha * dir[j]).max(self.floor[r]);
+            rise += sys.grad[j] * (l - cur.lambda[r]);
+            lambda[r] = l;
+        }
+        (self.point(yc, radius, lambda), rise)
+    }
+
+    /// A step that raises φ, or None when none does: the projected secular step or half of
+    /// it if either raises φ, else Newton's step on φ (H·s = g, an ascent direction) halved
+    /// until φ rises by at least 1e-4 of its first-order estimate (Armijo).
+    fn step(&self, cur: &DualPoint, yc: &[Real], radius: Real) -> Option<DualPoint> {
+        let sys = self.system(cur, radius)?;
+        if let Some(dir) = self.secular_direction(cur, &sys, &sys.secular) {
+            for alpha in [1.0, 0.5] {
+                let (next, _) = self.trial(cur, &sys, &dir, alpha, yc, radius);
+                if next.phi > cur.phi {
+                    return Some(next);
+                }
             }
-            alpha *= 0.5;
+        }
+        let a = sys.moved.len();
+        let mut h = sys.h.clone();
+        let newton = cholesky(&mut h, a).map(|c| c.solve(&sys.grad));
+        // Where rounding spoils Newton's direction (H near singular, as along the null
+        // space of a rank-deficient G), the gradient scaled by H's diagonal still rises.
+        let scaled: Vec<Real> = (0..a).map(|j| sys.grad[j] / sys.h[j * a + j]).collect();
+        for dir in newton.iter().chain(std::iter::once(&scaled)) {
+            let mut alpha = 1.0;
+            for _ in 0..30 {
+                let (next, rise) = self.trial(cur, &sys, dir, alpha, yc, radius);
+                if next.phi >= cur.phi + 1e-4 * rise && next.phi > cur.phi {
+                    return Some(next);
+                }
+                alpha *= 0.5;
+            }
         }
         None
     }
+}
+
+/// The Newton system of the dual at one point (see [`Balls::system`]).
+struct NewtonSystem {
+    /// The rows moved, ascending.
+    moved: Vec<usize>,
+    /// H = M ∘ ΔΔᵀ on them (row-major, symmetric positive definite when every Δ_r ≠ 0).
+    h: Vec<Real>,
+    /// g_r = ½(‖Δ_r‖² − ρ²) on them.
+    grad: Vec<Real>,
+    /// ‖Δ_r‖²(‖Δ_r‖ − ρ)/ρ on them (see [`Balls::secular_direction`]).
+    secular: Vec<Real>,
 }
 
 /// The Cholesky factor L (lower, row-major a × a) of a symmetric positive definite matrix.
@@ -1133,4 +1280,210 @@ fn factor_in_place(h: &mut [Real], a: usize) -> bool {
         }
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A deterministic stream of numbers in [−1, 1).
+    fn stream(seed: u64) -> impl FnMut() -> Real {
+        let mut state = seed | 1;
+        move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as Real / (1u64 << 52) as Real - 1.0
+        }
+    }
+
+    /// Vertex 0, then every segment in order, keeping the first least distance.
+    fn scan(f: &DMatrix<Real>, p: &[Real]) -> (Vec<Real>, Real) {
+        let (d, m) = f.shape();
+        let dist_sq = |j: usize| -> Real { (0..d).map(|i| (f[(i, j)] - p[i]).powi(2)).sum() };
+        let (mut best_j, mut best_u, mut best) = (0, 0.0, dist_sq(0));
+        for j in 0..m.saturating_sub(1) {
+            let (mut ab2, mut apab) = (0.0, 0.0);
+            for i in 0..d {
+                let ab = f[(i, j + 1)] - f[(i, j)];
+                ab2 += ab * ab;
+                apab += (p[i] - f[(i, j)]) * ab;
+            }
+            let u = if ab2 > 0.0 {
+                (apab / ab2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let dd: Real = (0..d)
+                .map(|i| (f[(i, j)] + u * (f[(i, j + 1)] - f[(i, j)]) - p[i]).powi(2))
+                .sum();
+            if dd < best {
+                (best_j, best_u, best) = (j, u, dd);
+            }
+        }
+        let q = (0..d)
+            .map(|i| {
+                if best_j + 1 < m {
+                    f[(i, best_j)] + best_u * (f[(i, best_j + 1)] - f[(i, best_j)])
+                } else {
+                    f[(i, best_j)]
+                }
+            })
+            .collect();
+        (q, best)
+    }
+
+    /// How far a round's result X is from the optimum, certified: X in the balls, and
+    /// ½‖G·X − Y‖² minus the dual value φ(λ̂) at the multipliers its gradient implies
+    /// (λ̂_r = max(0, −g_r·(x_r − c_r))/ρ² on the rows on their sphere, 0 elsewhere), over
+    /// ½‖E_free‖² + ½‖G·X − Y‖². φ comes from an SVD of [G; Λ̂^½], independent of the solver.
+    fn certified_gap(
+        g: &DMatrix<Real>,
+        y: &DMatrix<Real>,
+        x: &DMatrix<Real>,
+        anchors: &DMatrix<Real>,
+        rows: &[usize],
+        radius: Real,
+        base: Real,
+    ) -> std::result::Result<Real, String> {
+        let (k, d) = x.shape();
+        let grad = g.transpose() * (g * x - y);
+        let mut lambda = vec![0.0; k];
+        for &r in rows {
+            let dr: Vec<Real> = (0..d).map(|i| x[(r, i)] - anchors[(r, i)]).collect();
+            let n = dr.iter().map(|v| v * v).sum::<Real>().sqrt();
+            if n > radius * (1.0 + 1e-12) {
+                return Err(format!("row {r}: {n} outside the radius {radius}"));
+            }
+            if n >= radius * (1.0 - 1e-6) && n > 0.0 {
+                let gd: Real = (0..d).map(|i| grad[(r, i)] * dr[i]).sum();
+                lambda[r] = (-gd).max(0.0) / (n * n);
+            }
+        }
+        let stacked = DMatrix::from_fn(2 * k, k, |i, j| {
+            if i < k {
+                g[(i, j)]
+            } else if i - k == j {
+                lambda[j].sqrt()
+            } else {
+                0.0
+            }
+        });
+        let rhs = DMatrix::from_fn(2 * k, d, |i, c| {
+            if i < k {
+                y[(i, c)]
+            } else {
+                lambda[i - k].sqrt() * anchors[(i - k, c)]
+            }
+        });
+        let inner = stacked
+            .clone()
+            .svd(true, true)
+            .solve(&rhs, 1e-14)
+            .map_err(str::to_string)?;
+        let phi = 0.5 * (&stacked * inner - rhs).norm_squared()
+            - 0.5 * radius * radius * lambda.iter().sum::<Real>();
+        let objective = 0.5 * (g * x - y).norm_squared();
+        Ok((objective - phi) / (base + objective).max(Real::MIN_POSITIVE))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn the_nearest_point_is_the_scan_of_every_segment(
+            m in 1usize..150, d in 1usize..4, seed in any::<u64>(), repeat in 0usize..4,
+        ) {
+            let mut next = stream(seed);
+            // A random walk; every `repeat`-th vertex repeated (zero-length segments).
+            let mut f = DMatrix::zeros(d, m);
+            for j in 1..m {
+                let same = repeat > 0 && j % (repeat + 1) == 0;
+                for i in 0..d {
+                    f[(i, j)] = f[(i, j - 1)] + if same { 0.0 } else { next() };
+                }
+            }
+            let path = Polyline::new(f.clone());
+            for _ in 0..20 {
+                let p: Vec<Real> = (0..d).map(|_| 4.0 * next()).collect();
+                let (q, dd) = path.nearest(&p);
+                let (q0, dd0) = scan(&f, &p);
+                prop_assert_eq!(dd.to_bits(), dd0.to_bits(), "m {} d {} p {:?}", m, d, p);
+                prop_assert_eq!(q, q0);
+            }
+        }
+
+        #[test]
+        fn a_round_meets_the_optimality_conditions(
+            k in 2usize..14, d in 1usize..4, seed in any::<u64>(), dependent in any::<bool>(),
+            free_ends in any::<bool>(), radius in 0.01f64..2.0,
+        ) {
+            let mut next = stream(seed);
+            // The triangle of a random design (a duplicated column: rank deficient).
+            let m = 3 * k + 5;
+            let mut w = DMatrix::from_fn(m, k + d, |_, _| next());
+            if dependent {
+                let c = w.column(0).into_owned();
+                w.column_mut(k / 2).copy_from(&c);
+            }
+            let mut ws = LsWorkspace::default();
+            let sol = solve_least_squares_combined(&mut w, k, &mut ws);
+            let (g, y) = least_squares_triangle(&w, k, &ws);
+            let rows: Vec<usize> = if free_ends && k > 2 { (1..k - 1).collect() } else { (0..k).collect() };
+            let balls = Balls::new(&g, &y, &rows, 0.5 * sol.residual_sq);
+            let mut anchors = sol.x.clone();
+            for &r in &rows {
+                for i in 0..d {
+                    anchors[(r, i)] = 0.3 * next();
+                }
+            }
+            let opts = NearOptions { tol: 1e-14, max_iters: 200, ..NearOptions::default() };
+            let mut lambda = vec![0.0; k];
+            let x = balls.solve(&anchors, radius, &mut lambda, Real::INFINITY, &opts).unwrap();
+            prop_assert!(x.iter().all(|v| v.is_finite()));
+            // Exactly dependent columns leave a null space along which only the floors' tiny
+            // multipliers act, and there rounding stops Newton's method earlier.
+            let tol = if dependent { 1e-4 } else { 1e-7 };
+            match certified_gap(&g, &y, &x, &anchors, &rows, radius, 0.5 * sol.residual_sq) {
+                Ok(gap) => prop_assert!(
+                    gap <= tol,
+                    "gap {} (k {}, d {}, dependent {}, ends free {})", gap, k, d, dependent, free_ends
+                ),
+                Err(why) => prop_assert!(false, "{}", why),
+            }
+            // Never worse than the anchors themselves (feasible).
+            prop_assert!(balls.objective(&x) <= balls.objective(&anchors) * (1.0 + 1e-12));
+        }
+    }
+
+    #[test]
+    fn a_zero_radius_puts_every_constrained_row_on_its_anchor() {
+        let mut next = stream(7);
+        let (k, d) = (6, 2);
+        let mut w = DMatrix::from_fn(20, k + d, |_, _| next());
+        let mut ws = LsWorkspace::default();
+        solve_least_squares_combined(&mut w, k, &mut ws);
+        let (g, y) = least_squares_triangle(&w, k, &ws);
+        let rows: Vec<usize> = (1..k - 1).collect();
+        let balls = Balls::new(&g, &y, &rows, 0.0);
+        let anchors = DMatrix::from_fn(k, d, |r, i| (r + i) as Real);
+        let mut lambda = vec![0.0; k];
+        let opts = NearOptions::default();
+        let x = balls
+            .solve(&anchors, 0.0, &mut lambda, Real::INFINITY, &opts)
+            .unwrap();
+        for &r in &rows {
+            for i in 0..d {
+                assert_eq!(x[(r, i)].to_bits(), anchors[(r, i)].to_bits());
+            }
+        }
+        // The free rows are the least squares given the others: zero gradient there.
+        let grad = g.transpose() * (&g * &x - &y);
+        for r in [0, k - 1] {
+            for i in 0..d {
+                assert!(grad[(r, i)].abs() < 1e-10, "row {r}: {}", grad[(r, i)]);
+            }
+        }
+    }
 }
