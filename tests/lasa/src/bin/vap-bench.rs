@@ -264,9 +264,18 @@ fn krylov(demos: &[Demonstration]) {
 /// The default δ search against SPEC §3's reference (a 41-point log-grid on all samples plus
 /// bounded Brent refinement of the best cell) on every LASA demo at n = 10, 20, 30: misses
 /// (default worse by more than 1e-6 relative) and the evaluations each needed, on all cores.
+/// The CPU time this thread has run, in seconds (Linux's schedstat; 0 elsewhere): on a machine
+/// shared with other jobs it counts this work alone, where the wall clock also counts waits.
+fn thread_cpu_secs() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(0.0, |ns| ns * 1e-9)
+}
+
 /// The near fit against the free fit on every demonstration at n = 10, 20, 30: demonstrations
 /// whose every VAP lies within 0.1 × extent of the path, the worst reach, the error ratio
-/// near / free (median and worst) and the time of each (one thread).
+/// near / free (median and worst) and the time of each (one thread; wall clock and CPU).
 fn near_table(
     demos: &[Demonstration],
     paper: bool,
@@ -284,14 +293,17 @@ fn near_table(
         let (mut free_worst, mut near_worst): (Real, Real) = (0.0, 0.0);
         let mut ratios = Vec::new();
         let (mut free_s, mut near_s, mut evals) = (0.0, 0.0, 0);
+        let (mut free_cpu, mut near_cpu) = (0.0, 0.0);
         for demo in demos {
             let f = demo.positions();
-            let start = Instant::now();
+            let (start, cpu) = (Instant::now(), thread_cpu_secs());
             let (free, _) = encode_auto(demo, order, endpoints).expect("encodes");
             free_s += start.elapsed().as_secs_f64();
-            let start = Instant::now();
+            free_cpu += thread_cpu_secs() - cpu;
+            let (start, cpu) = (Instant::now(), thread_cpu_secs());
             let (near, report) = encode_near_auto(demo, order, endpoints, opts).expect("near");
             near_s += start.elapsed().as_secs_f64();
+            near_cpu += thread_cpu_secs() - cpu;
             evals += report.evaluations;
             let (rf, rn) = (reach(free.points(), f), reach(near.points(), f));
             free_ok += usize::from(rf <= 0.1);
@@ -307,11 +319,14 @@ fn near_table(
             "{{\"task\": \"near n={order}\", \"endpoints\": \"{}\", \"demos\": {}, \
              \"free_near\": {free_ok}, \"near_near\": {near_ok}, \"free_worst_reach\": {free_worst}, \
              \"near_worst_reach\": {near_worst}, \"median_ratio\": {median}, \"worst_ratio\": {worst}, \
-             \"free_ms_per_demo\": {}, \"near_ms_per_demo\": {}, \"near_evals_per_demo\": {}}}",
+             \"free_ms_per_demo\": {}, \"near_ms_per_demo\": {}, \"free_cpu_ms_per_demo\": {}, \
+             \"near_cpu_ms_per_demo\": {}, \"near_evals_per_demo\": {}}}",
             endpoints.name(),
             demos.len(),
             1e3 * free_s / demos.len() as f64,
             1e3 * near_s / demos.len() as f64,
+            1e3 * free_cpu / demos.len() as f64,
+            1e3 * near_cpu / demos.len() as f64,
             evals as f64 / demos.len() as f64,
         );
     }
