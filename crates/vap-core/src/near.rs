@@ -16,24 +16,33 @@
 //! - **Anchors.** Round one anchors VAP k at the sample where its basis function peaks (the
 //!   path point it attends to). Each later round re-anchors every VAP at its nearest point on
 //!   the path; the previous solution is feasible for the new balls, and a round is kept only
-//!   when it lowers the error, so rounds never make the fit worse.
+//!   when it lowers the error, so rounds never make the fit worse. A round whose dual bound
+//!   reaches the best error so far is stopped there (it cannot be kept). Nearest points are
+//!   exact: the polyline keeps the bounding box of every 16 segments, and a query reads only
+//!   the boxes that can hold its nearest point.
 //! - **One round on k rows.** The free fit's Householder QR of the design (m × k) leaves R and
 //!   Qᵀb; ‖F − P·A‖² = ‖E_free‖² + ‖R·X − Qᵀb‖² for the inner points X (k × d), so the
 //!   constrained problem has k rows, not m, and never forms AᵀA. It is solved on its dual, one
-//!   multiplier λ_r ≥ 0 per ball: at given λ the minimiser is a regularised least-squares
-//!   solution (Givens rotations of R's triangle with the rows √λ_r·e_r), the dual value is a
-//!   lower bound on the optimum, and Newton's method on λ (the secular equation
-//!   1/ρ − 1/‖x_r − c_r‖ = 0, safeguarded by Newton's step on the dual with backtracking)
-//!   runs until the minimiser pulled into the balls is within a relative duality gap of
-//!   `tol`. The returned points are always inside the balls. Rounds and δ evaluations start
-//!   from the multipliers of the last round or the nearest δ.
+//!   multiplier λ_r ≥ 0 per ball. At given λ the Lagrangian's minimiser is a regularised
+//!   least-squares solution (Givens rotations of R's triangle with the rows √λ_r·e_r), and its
+//!   value φ(λ) is a lower bound on the optimum. Newton's method raises φ: its step solves the
+//!   secular equations 1/ρ − 1/‖x_r − c_r‖ = 0 of the rows that are active or outside their
+//!   ball (nearly linear in λ where the point is far out), a row the step would take below
+//!   zero is fixed at zero and the system re-solved; a step that does not raise φ is halved
+//!   once and then replaced by Newton's step on φ itself (an ascent direction) with Armijo
+//!   backtracking. It stops when the minimiser pulled into the balls (always feasible: that is
+//!   the point returned) is within a relative duality gap of `tol` of φ. Round one starts
+//!   from the multipliers of round one at the nearest δ already evaluated, the later rounds
+//!   from the round before.
 //! - **δ jointly** ([`encode_near_auto`]). The near error at δ is at least the free error at
 //!   δ (a constrained minimum), so the free search's evaluations are lower bounds: the near fit
 //!   is evaluated at them in ascending order of the free error, on the search's subsample,
 //!   until the next bound is no better than the best near error found. Brent's method then
-//!   refines log₁₀ δ within a grid cell of the best, and the result is the near fit on all
-//!   samples there (or at the free δ* when the free fit already keeps its VAPs near: then the
-//!   near fit is the free fit, bit for bit).
+//!   refines log₁₀ δ within a grid cell of the best, seeded with the candidates evaluated there
+//!   (they cluster around the free δ*, so its first steps are parabolic and its bracket
+//!   starts narrow), and the result is the near fit on all samples there (or at the free δ*
+//!   when the free fit already keeps its VAPs near: then the near fit is the free fit, bit for
+//!   bit).
 //!
 //! **Endpoints.** Pinned: σ and ζ are the end samples and only the inner points move. Paper:
 //! all n+1 points are fitted with the inner ones constrained, then σ and ζ are overwritten by
