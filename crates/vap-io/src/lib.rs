@@ -13,6 +13,7 @@ so the same code runs natively and in the browser.
 | LASA handwriting `.mat` (`demos`, 1 × 7 cell of structs) | [`lasa`] | [`read_lasa`] |
 | JIGSAWS kinematics `.txt` (76 columns, 30 Hz) | [`jigsaws`] | [`read_jigsaws`] |
 | VAP document JSON (versioned) | [`document`] | [`read_document`], [`to_json`] |
+| the document of an encoding, and back | [`encoded`] | [`encoded::document_of`], [`encoded::encoding_of`] |
 | share links (URL fragment `#v1.…`, versioned) | [`share`] | [`share::encode`], [`share::decode`] |
 | any of these, chosen by name and content | here | [`load_any`] |
 
@@ -44,6 +45,7 @@ assert_eq!(demos[0].dims(), ["x"]);
 #![warn(missing_docs)]
 
 pub mod document;
+pub mod encoded;
 mod error;
 pub mod jigsaws;
 pub mod lasa;
