@@ -9,7 +9,8 @@
 #
 # Runs from any working directory. Needs the toolchain of rust-toolchain.toml (rustup installs
 # it on first use) with the wasm32-unknown-unknown target, a C compiler, and python3 + pip for
-# the LASA tests; scripts/prerequisites.sh adds what is missing where it can, or says how.
+# the LASA tests (+ venv for the Python package's tests, which fetch maturin, pytest and numpy
+# from PyPI); scripts/prerequisites.sh adds what is missing where it can, or says how.
 set -euo pipefail
 
 script_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd -P)"
@@ -35,6 +36,7 @@ vap_require_cargo
 vap_require_cc
 if [[ $quick -eq 0 ]]; then
     vap_require_pip
+    vap_require_venv
     vap_require_wasm_target
     vap_require_npm
     vap_require_chromium
@@ -75,6 +77,7 @@ check_deps() {
 check_deps vap-core "${ui_crates}|vap-io|vap-cli|vap-app"
 check_deps vap-io "${ui_crates}|vap-cli|vap-app"
 check_deps vap-editor "${ui_crates}|js-sys|vap-cli|vap-app"
+check_deps vap-py "${ui_crates}|vap-cli|vap-app|vap-editor"
 set -x
 
 cargo clippy --workspace --all-targets -- -D warnings
@@ -105,6 +108,10 @@ cargo check -p vap-core --target wasm32-unknown-unknown
 
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+# ----- the Python package (crates/vap-py): its bindings' clippy, the wheel, pytest -----
+cargo clippy -p vap-py --features python --all-targets -- -D warnings
+scripts/python-check.sh
 
 # ----- the web build in a real browser -----
 cargo clippy -p vap-app --target wasm32-unknown-unknown -- -D warnings

@@ -1,0 +1,1102 @@
+//! The PyO3 bindings: the module `vap`.
+//!
+//! Every function converts its arguments (numpy's `asarray` to float64, so lists, float32 and
+//! non-contiguous views all work), releases the GIL around the numerics (`Python::detach`),
+//! and turns every [`ApiError`] into `ValueError` with its one-line message. Arrays come back
+//! as new float64 numpy arrays, one row per sample or point.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use nalgebra::DMatrix;
+use numpy::ndarray::{Array1, Array2, Ix1, Ix2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyInt, PyString, PyTuple};
+use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
+use vap_core::{Demonstration, Encoding, ErrorMeasures, Real};
+use vap_io::VapDocument;
+use vap_io::encoded::encoding_of;
+
+use crate::error::ApiError;
+use crate::fit::{self, CloneOutcome, Fitted};
+use crate::load as loader;
+use crate::options::{DeltaChoice, Settings};
+
+/// `ValueError` with the one-line message.
+fn value_error(e: &ApiError) -> PyErr {
+    PyValueError::new_err(e.one_line())
+}
+
+/// `Result` of the bindings: a message already turned into `ValueError`.
+type PyRes<T> = PyResult<T>;
+
+trait OrRaise<T> {
+    fn or_raise(self) -> PyRes<T>;
+}
+
+impl<T> OrRaise<T> for crate::Result<T> {
+    fn or_raise(self) -> PyRes<T> {
+        self.map_err(|e| value_error(&e))
+    }
+}
+
+fn argument(msg: impl Into<String>) -> PyErr {
+    value_error(&ApiError::Argument(msg.into()))
+}
+
+// ----- arguments -----
+
+/// `obj` as a float64 numpy array (numpy.asarray), or `ValueError` naming `what`.
+fn float_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyRes<Bound<'py, PyArrayDyn<f64>>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    let arr = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| {
+            value_error(&ApiError::other(
+                what,
+                format!("must be an array of numbers: {e}"),
+            ))
+        })?;
+    arr.cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| value_error(&ApiError::other(what, "must be an array of numbers")))
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Samples as the core's d × m matrix from an (m, d) array (or (m,) for one dim).
+fn samples_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyRes<DMatrix<Real>> {
+    let arr = float_array(obj, what)?;
+    let ro = arr.readonly();
+    let view = ro.as_array();
+    match view.ndim() {
+        1 => {
+            let v = view
+                .into_dimensionality::<Ix1>()
+                .map_err(|e| argument(format!("{what}: {e}")))?;
+            Ok(DMatrix::from_fn(1, v.len(), |_, j| v[j]))
+        }
+        2 => {
+            let v = view
+                .into_dimensionality::<Ix2>()
+                .map_err(|e| argument(format!("{what}: {e}")))?;
+            let (m, d) = v.dim();
+            Ok(DMatrix::from_fn(d, m, |c, j| v[[j, c]]))
+        }
+        _ => Err(value_error(&ApiError::other(
+            what,
+            format!(
+                "must be a 2-D array (m samples × d dims), got shape {}",
+                shape_text(arr.shape())
+            ),
+        ))),
+    }
+}
+
+/// A 1-D array of numbers (times, a point).
+fn vector_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyRes<Vec<Real>> {
+    let arr = float_array(obj, what)?;
+    if arr.ndim() != 1 {
+        return Err(value_error(&ApiError::other(
+            what,
+            format!("must be a 1-D array, got shape {}", shape_text(arr.shape())),
+        )));
+    }
+    let ro = arr.readonly();
+    Ok(ro.as_array().iter().copied().collect())
+}
+
+/// A whole number argument; the messages are the command line's (`order must be a whole
+/// number from 1 to 1000: …`, `… got 0`), `max` the largest allowed.
+fn whole_arg(obj: &Bound<'_, PyAny>, what: &str, max: usize) -> PyRes<i64> {
+    let text = obj.str().map(|s| s.to_string()).unwrap_or_default();
+    if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
+        // numpy integers are not `int` but convert losslessly; anything else is refused.
+        if let (false, Ok(v)) = (obj.is_instance_of::<PyBool>(), obj.extract::<i64>())
+            && obj.hasattr("__index__").unwrap_or(false)
+        {
+            return Ok(v);
+        }
+        return Err(argument(format!(
+            "{what} must be a whole number from 1 to {max}: {text}"
+        )));
+    }
+    obj.extract::<i64>()
+        .map_err(|_| argument(format!("{what} must be from 1 to {max}, got {text}")))
+}
+
+/// `delta=`: `"auto"`, a number, or a number written as text.
+fn delta_arg(obj: &Bound<'_, PyAny>) -> PyRes<DeltaChoice> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return DeltaChoice::parse(&s.to_string()).or_raise();
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Err(argument(format!(
+            "delta must be `auto` or a positive number: {obj}"
+        )));
+    }
+    match obj.extract::<f64>() {
+        Ok(d) => DeltaChoice::fixed(d).or_raise(),
+        Err(_) => Err(argument(format!(
+            "delta must be `auto` or a positive number: {}",
+            obj.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))),
+    }
+}
+
+/// Default dim names: x, y, z for up to three dims, else x1 … xd.
+fn default_dims(d: usize) -> Vec<String> {
+    if d <= 3 {
+        ["x", "y", "z"][..d]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect()
+    } else {
+        (1..=d).map(|k| format!("x{k}")).collect()
+    }
+}
+
+/// A demonstration from arrays: X (m, d), the times (given, at a rate, or uniform on
+/// [0, 1] s), dim names and a name.
+fn demo_from_arrays(
+    x: &Bound<'_, PyAny>,
+    t: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    dims: Option<Vec<String>>,
+    name: Option<String>,
+) -> PyRes<Demonstration> {
+    let f = samples_arg(x, "X")?;
+    let m = f.ncols();
+    let times = match (t, rate) {
+        (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
+        (Some(t), None) => {
+            let times = vector_arg(t, "t")?;
+            if times.len() != m {
+                return Err(value_error(&ApiError::other(
+                    "t",
+                    format!("has {} times but X has {m} samples (rows)", times.len()),
+                )));
+            }
+            times
+        }
+        (None, Some(r)) => {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(argument(format!(
+                    "sample rate must be a positive number of Hz: {r}"
+                )));
+            }
+            (0..m).map(|j| j as Real / r).collect()
+        }
+        (None, None) => vap_core::demo::uniform_grid(m),
+    };
+    if let (Some(&first), Some(&last)) = (times.first(), times.last())
+        && !(last - first).is_finite()
+    {
+        return Err(value_error(&ApiError::other(
+            "t",
+            format!("the duration must be finite: {first} s to {last} s"),
+        )));
+    }
+    let dims = match dims {
+        Some(d) if d.len() != f.nrows() => {
+            return Err(value_error(&ApiError::other(
+                "dims",
+                format!(
+                    "has {} names but X has {} dims (columns)",
+                    d.len(),
+                    f.nrows()
+                ),
+            )));
+        }
+        Some(d) => d,
+        None => default_dims(f.nrows()),
+    };
+    let what = if t.is_some() { "t" } else { "X" };
+    Demonstration::new(
+        name.unwrap_or_else(|| "demonstration".to_owned()),
+        dims,
+        times,
+        f,
+    )
+    .map_err(|e| {
+        // Times are the problem only for time errors; everything else is about X.
+        let about = match e {
+            vap_core::CoreError::TimeNotIncreasing { .. }
+            | vap_core::CoreError::NonFinite { what: "time", .. } => what,
+            _ => "X",
+        };
+        value_error(&ApiError::core(about, e))
+    })
+}
+
+/// The demonstration (and what names it in messages) of `X`: a `Demonstration`, or arrays.
+fn demo_arg(
+    x: &Bound<'_, PyAny>,
+    t: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    dims: Option<Vec<String>>,
+    name: Option<String>,
+) -> PyRes<(String, Demonstration)> {
+    if let Ok(d) = x.cast::<PyDemonstration>() {
+        if t.is_some() || rate.is_some() || dims.is_some() {
+            return Err(argument(
+                "X is a Demonstration: it has its own times and dims (give t, rate and dims with arrays only)",
+            ));
+        }
+        let d = d.get();
+        let mut demo = d.demo.clone();
+        if let Some(n) = name {
+            demo.set_name(n);
+        }
+        return Ok((d.label(), demo));
+    }
+    Ok(("X".to_owned(), demo_from_arrays(x, t, rate, dims, name)?))
+}
+
+// ----- arrays out -----
+
+/// A d × k matrix as a (k, d) array: one row per column (sample or point).
+fn rows_array<'py>(py: Python<'py>, m: &DMatrix<Real>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((m.ncols(), m.nrows()), |(k, c)| m[(c, k)]).into_pyarray(py)
+}
+
+fn vector_array<'py>(py: Python<'py>, v: &[Real]) -> Bound<'py, PyArray1<f64>> {
+    Array1::from(v.to_vec()).into_pyarray(py)
+}
+
+fn error_dict<'py>(py: Python<'py>, e: ErrorMeasures) -> PyRes<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("l2", e.l2)?;
+    d.set_item("rmse", e.rmse)?;
+    d.set_item("max", e.max)?;
+    Ok(d)
+}
+
+/// Positions, or (positions, velocities[, accelerations]).
+fn trajectory_out<'py>(py: Python<'py>, tr: &fit::Trajectory) -> PyRes<Bound<'py, PyAny>> {
+    let p = rows_array(py, &tr.positions).into_any();
+    let Some(v) = &tr.velocity else { return Ok(p) };
+    let mut items = vec![p, rows_array(py, v).into_any()];
+    if let Some(a) = &tr.acceleration {
+        items.push(rows_array(py, a).into_any());
+    }
+    Ok(PyTuple::new(py, items)?.into_any())
+}
+
+// ----- Demonstration -----
+
+/// One demonstration: times `t` (m,) in seconds, positions `X` (m, d), `dims` and `name`;
+/// `file` and `index` (1-based) say where `vap.load` found it.
+#[pyclass(name = "Demonstration", module = "vap", frozen)]
+#[derive(Debug)]
+struct PyDemonstration {
+    demo: Demonstration,
+    file: Option<String>,
+    index: usize,
+}
+
+impl PyDemonstration {
+    /// What names it in messages: its file, or `X`.
+    fn label(&self) -> String {
+        self.file.clone().unwrap_or_else(|| "X".to_owned())
+    }
+}
+
+#[pymethods]
+impl PyDemonstration {
+    /// Demonstration(X, t=None, rate=None, dims=None, name=None)
+    #[new]
+    #[pyo3(signature = (X, t=None, rate=None, dims=None, name=None))]
+    #[allow(non_snake_case)]
+    fn new(
+        X: &Bound<'_, PyAny>,
+        t: Option<&Bound<'_, PyAny>>,
+        rate: Option<f64>,
+        dims: Option<Vec<String>>,
+        name: Option<String>,
+    ) -> PyRes<Self> {
+        Ok(Self {
+            demo: demo_from_arrays(X, t, rate, dims, name)?,
+            file: None,
+            index: 1,
+        })
+    }
+
+    /// The m times in seconds, strictly increasing.
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector_array(py, self.demo.times_secs())
+    }
+
+    /// The positions, (m, d): one row per sample.
+    #[getter(X)]
+    fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.demo.positions())
+    }
+
+    #[getter]
+    fn dims(&self) -> Vec<String> {
+        self.demo.dims().to_vec()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.demo.name().to_owned()
+    }
+
+    /// The file it was read from (as given to `vap.load`), or None.
+    #[getter]
+    fn file(&self) -> Option<String> {
+        self.file.clone()
+    }
+
+    /// Its 1-based place in the file.
+    #[getter]
+    fn index(&self) -> usize {
+        self.index
+    }
+
+    /// t_m − t_1 in seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.demo.duration_secs()
+    }
+
+    fn __len__(&self) -> usize {
+        self.demo.sample_count()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Demonstration(name={:?}, samples={}, dims={:?}, duration={} s)",
+            self.demo.name(),
+            self.demo.sample_count(),
+            self.demo.dims(),
+            self.demo.duration_secs()
+        )
+    }
+}
+
+// ----- Encoding -----
+
+/// An encoding: the n+1 points (source, VAPs, sink) of a basis, and how they were found.
+#[pyclass(name = "Encoding", module = "vap", frozen)]
+#[derive(Debug)]
+struct PyEncoding {
+    fitted: Fitted,
+    /// What it was fitted to; `None` for a document without samples.
+    demo: Option<Demonstration>,
+    dims: Vec<String>,
+    name: String,
+    start_secs: Real,
+    duration_secs: Real,
+    /// Whether `fitted.encoding.error()` was measured (a document without samples: not).
+    measured: bool,
+    clone: Option<CloneOutcome>,
+    /// The document it was read from: written back as it was.
+    document: Option<VapDocument>,
+    /// μ, computed on first use (it depends on the basis only).
+    manipulability: OnceLock<Result<Real, String>>,
+}
+
+impl PyEncoding {
+    fn new(fitted: Fitted, demo: Demonstration) -> Self {
+        Self {
+            dims: demo.dims().to_vec(),
+            name: demo.name().to_owned(),
+            start_secs: demo.times_secs().first().copied().unwrap_or(0.0),
+            duration_secs: demo.duration_secs(),
+            demo: Some(demo),
+            fitted,
+            measured: true,
+            clone: None,
+            document: None,
+            manipulability: OnceLock::new(),
+        }
+    }
+
+    fn encoding(&self) -> &Encoding {
+        &self.fitted.encoding
+    }
+
+    /// The document of this encoding.
+    fn vap_document(&self) -> crate::Result<VapDocument> {
+        if let Some(doc) = &self.document {
+            return Ok(doc.clone());
+        }
+        let Some(demo) = &self.demo else {
+            return Err(ApiError::other(
+                &self.name,
+                "has no samples to write a document with",
+            ));
+        };
+        fit::document(
+            demo,
+            self.encoding(),
+            &self.fitted.record,
+            self.clone.as_ref(),
+        )
+    }
+}
+
+#[pymethods]
+impl PyEncoding {
+    /// The points P, (n+1, d): the source first, the VAPs, the sink last.
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.encoding().points())
+    }
+
+    /// δ of the N-Bernstein basis; None for the others.
+    #[getter]
+    fn delta(&self) -> Option<f64> {
+        self.encoding().basis().kind().delta()
+    }
+
+    /// Whether δ was searched.
+    #[getter]
+    fn delta_auto(&self) -> bool {
+        self.fitted.record.delta_auto
+    }
+
+    #[getter]
+    fn basis(&self) -> &'static str {
+        self.encoding().basis().kind().name()
+    }
+
+    #[getter]
+    fn order(&self) -> usize {
+        self.encoding().basis().order()
+    }
+
+    #[getter]
+    fn endpoints(&self) -> &'static str {
+        self.encoding().endpoints().name()
+    }
+
+    /// "free" or "near".
+    #[getter]
+    fn fit(&self) -> &'static str {
+        self.fitted.record.fit.name()
+    }
+
+    /// The farthest inner VAP's distance from the path over the path's extent.
+    #[getter]
+    fn reach(&self) -> Option<f64> {
+        self.fitted.record.reach
+    }
+
+    /// The near fit's limit on `reach`; None for the free fit.
+    #[getter]
+    fn reach_limit(&self) -> Option<f64> {
+        self.fitted.record.reach_limit
+    }
+
+    /// {"l2", "rmse", "max"} of F − P·A on the samples; None when there are none.
+    #[getter]
+    fn error<'py>(&self, py: Python<'py>) -> PyRes<Option<Bound<'py, PyDict>>> {
+        if !self.measured {
+            return Ok(None);
+        }
+        error_dict(py, self.encoding().error()).map(Some)
+    }
+
+    /// μ = s_max/s_min of the basis on max(1000, n+1) uniform samples (inf if singular).
+    #[getter]
+    fn manipulability(&self, py: Python<'_>) -> PyRes<f64> {
+        let mu = self.manipulability.get_or_init(|| {
+            let basis = self.encoding().basis().clone();
+            py.detach(|| fit::encoding_manipulability(&basis).map_err(|e| e.one_line()))
+        });
+        mu.clone().map_err(PyValueError::new_err)
+    }
+
+    #[getter]
+    fn dims(&self) -> Vec<String> {
+        self.dims.clone()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    /// When the movement starts, in seconds (its first sample's time).
+    #[getter]
+    fn start(&self) -> f64 {
+        self.start_secs
+    }
+
+    /// How long the movement lasts, in seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.duration_secs
+    }
+
+    /// For a clone, {"method", "original_sink", "original_source", "loss", "fallback_dims"};
+    /// None otherwise.
+    #[getter]
+    fn clone_info<'py>(&self, py: Python<'py>) -> PyRes<Option<Bound<'py, PyDict>>> {
+        let Some(c) = &self.clone else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("method", c.method.name())?;
+        d.set_item("original_sink", c.original_sink.clone())?;
+        d.set_item("original_source", c.original_source.clone())?;
+        d.set_item("loss", c.loss)?;
+        d.set_item("fallback_dims", c.fallback_dims.clone())?;
+        Ok(Some(d))
+    }
+
+    /// The demonstration it was fitted to (None for a document without samples).
+    #[getter]
+    fn demonstration(&self) -> Option<PyDemonstration> {
+        self.demo.as_ref().map(|d| PyDemonstration {
+            demo: d.clone(),
+            file: None,
+            index: 1,
+        })
+    }
+
+    /// decode(t=None, derivatives=0, rate=None)
+    ///
+    /// The curve at times t in seconds (default: the demonstration's own times; or from the
+    /// start to the end at `rate` Hz): positions (m, d), or with derivatives=1 or 2 a tuple
+    /// (positions, velocities[, accelerations]) in units per second (per second²).
+    #[pyo3(signature = (t=None, derivatives=0, rate=None))]
+    fn decode<'py>(
+        &self,
+        py: Python<'py>,
+        t: Option<&Bound<'py, PyAny>>,
+        derivatives: i64,
+        rate: Option<f64>,
+    ) -> PyRes<Bound<'py, PyAny>> {
+        let k = derivatives;
+        let derivatives = u8::try_from(k)
+            .ok()
+            .filter(|k| *k <= 2)
+            .ok_or_else(|| argument(format!("derivatives must be 0, 1 or 2, got {k}")))?;
+        let order = self.encoding().basis().order();
+        let (times, what) = match (t, rate) {
+            (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
+            (Some(t), None) => (vector_arg(t, "t")?, "t"),
+            (None, Some(r)) => (
+                fit::times_at_rate(self.start_secs, self.duration_secs, r, order).or_raise()?,
+                "rate",
+            ),
+            (None, None) => match &self.demo {
+                Some(d) => (d.times_secs().to_vec(), "t"),
+                None => return Err(argument("give t or rate: the encoding has no samples")),
+            },
+        };
+        let (start, duration) = (self.start_secs, self.duration_secs);
+        let encoding = self.encoding();
+        let tr = py
+            .detach(|| fit::decode(encoding, start, duration, &times, derivatives, what))
+            .or_raise()?;
+        trajectory_out(py, &tr)
+    }
+
+    /// The VAP document (JSON text) the editor reads and exports.
+    fn to_document(&self, py: Python<'_>) -> PyRes<String> {
+        py.detach(|| {
+            let doc = self.vap_document()?;
+            vap_io::to_json(&doc).map_err(ApiError::from)
+        })
+        .or_raise()
+    }
+
+    /// Encoding.from_document(text, name="document")
+    ///
+    /// The encoding a VAP document holds (points, basis and endpoints as written; the error
+    /// measured on the samples it carries). `name` names it in messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, name="document"))]
+    fn from_document(py: Python<'_>, text: &Bound<'_, PyAny>, name: &str) -> PyRes<Self> {
+        let bytes: Vec<u8> = if let Ok(s) = text.extract::<String>() {
+            s.into_bytes()
+        } else if let Ok(b) = text.extract::<Vec<u8>>() {
+            b
+        } else {
+            return Err(argument(format!(
+                "{name}: a document is JSON text (str or bytes)"
+            )));
+        };
+        py.detach(|| -> crate::Result<Self> {
+            let doc = vap_io::read_document(name, &bytes)?;
+            let read = encoding_of(name, &doc)?;
+            Ok(Self {
+                dims: doc.dims.clone(),
+                name: doc.name.clone(),
+                start_secs: read.start_secs,
+                duration_secs: read.duration_secs,
+                measured: read.samples.is_some(),
+                demo: read.samples,
+                fitted: Fitted {
+                    encoding: read.encoding,
+                    record: read.record,
+                },
+                clone: None,
+                document: Some(doc),
+                manipulability: OnceLock::new(),
+            })
+        })
+        .or_raise()
+    }
+
+    fn __repr__(&self) -> String {
+        let delta = self
+            .delta()
+            .map_or_else(String::new, |d| format!(", delta={d}"));
+        let error = if self.measured {
+            format!(", rmse={}", self.encoding().error().rmse)
+        } else {
+            String::new()
+        };
+        format!(
+            "Encoding(basis={:?}, order={}{delta}, dims={:?}{error})",
+            self.basis(),
+            self.order(),
+            self.dims
+        )
+    }
+}
+
+// ----- DMP -----
+
+/// A DMP fitted to one demonstration (the baseline of `vap dmp`).
+#[pyclass(name = "Dmp", module = "vap", frozen)]
+#[derive(Debug)]
+struct PyDmp {
+    dmp: Dmp,
+    demo: Demonstration,
+    error: ErrorMeasures,
+}
+
+#[pymethods]
+impl PyDmp {
+    /// The weights, (d, K): row c holds dim c's.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let w = self.dmp.weights();
+        Array2::from_shape_fn((w.nrows(), w.ncols()), |(c, k)| w[(c, k)]).into_pyarray(py)
+    }
+
+    /// {"l2", "rmse", "max"} of the rollout against the demonstration.
+    #[getter]
+    fn error<'py>(&self, py: Python<'py>) -> PyRes<Bound<'py, PyDict>> {
+        error_dict(py, self.error)
+    }
+
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector_array(py, self.dmp.start())
+    }
+
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector_array(py, self.dmp.goal())
+    }
+
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.dmp.duration_secs()
+    }
+
+    /// 0-based dims whose forcing term is not scaled by g − y₀ (closed movements).
+    #[getter]
+    fn unscaled_dims(&self) -> Vec<usize> {
+        self.dmp.unscaled_dims().to_vec()
+    }
+
+    #[getter]
+    fn dims(&self) -> Vec<String> {
+        self.demo.dims().to_vec()
+    }
+
+    /// rollout(t=None, goal=None, start=None, duration=None, derivatives=0)
+    ///
+    /// The rollout at times t in seconds from the start (default: the demonstration's own),
+    /// towards `goal` from `start`, lasting `duration` seconds: positions (m, d), or with
+    /// derivatives=1 or 2 a tuple (positions, velocities[, accelerations]).
+    #[pyo3(signature = (t=None, goal=None, start=None, duration=None, derivatives=0))]
+    fn rollout<'py>(
+        &self,
+        py: Python<'py>,
+        t: Option<&Bound<'py, PyAny>>,
+        goal: Option<&Bound<'py, PyAny>>,
+        start: Option<&Bound<'py, PyAny>>,
+        duration: Option<f64>,
+        derivatives: u8,
+    ) -> PyRes<Bound<'py, PyAny>> {
+        if derivatives > 2 {
+            return Err(argument(format!(
+                "derivatives must be 0, 1 or 2, got {derivatives}"
+            )));
+        }
+        let total = duration.unwrap_or(self.dmp.duration_secs());
+        if !(total.is_finite() && total > 0.0) {
+            return Err(argument(format!(
+                "duration must be positive and finite, got {total}"
+            )));
+        }
+        let t_norm: Vec<Real> = match t {
+            Some(t) => vector_arg(t, "t")?.iter().map(|&s| s / total).collect(),
+            None => self.demo.t_norm(),
+        };
+        let opts = RolloutOptions {
+            goal: goal.map(|g| vector_arg(g, "goal")).transpose()?,
+            start: start.map(|s| vector_arg(s, "start")).transpose()?,
+            start_velocity: None,
+            duration_secs: duration,
+            substeps: 0,
+        };
+        let dmp = &self.dmp;
+        let out = py
+            .detach(|| dmp.rollout(&t_norm, &opts))
+            .map_err(|e| value_error(&ApiError::core("rollout", e)))?;
+        let tr = fit::Trajectory {
+            positions: out.positions,
+            velocity: (derivatives >= 1).then_some(out.velocity),
+            acceleration: (derivatives == 2).then_some(out.acceleration),
+        };
+        trajectory_out(py, &tr)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Dmp(weights={}, dims={:?}, rmse={})",
+            self.dmp.params().weights,
+            self.demo.dims(),
+            self.error.rmse
+        )
+    }
+}
+
+// ----- functions -----
+
+/// encode(X, t=None, rate=None, order=20, basis="nbernstein", delta="auto",
+///        endpoints="pinned", fit="free", reach=0.1, dims=None, name=None)
+///
+/// Encodes a demonstration as n+1 points, as `vap encode` does. X: an (m, d) array (or a
+/// Demonstration from vap.load); t: the m times in seconds, or `rate` in Hz; neither: uniform
+/// on [0, 1] s.
+#[pyfunction]
+#[pyo3(signature = (X, t=None, rate=None, order=None, basis="nbernstein", delta=None,
+                    endpoints="pinned", fit="free", reach=vap_core::near::DEFAULT_REACH,
+                    dims=None, name=None),
+       text_signature = "(X, t=None, rate=None, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1, dims=None, name=None)")]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn encode(
+    py: Python<'_>,
+    X: &Bound<'_, PyAny>,
+    t: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    order: Option<&Bound<'_, PyAny>>,
+    basis: &str,
+    delta: Option<&Bound<'_, PyAny>>,
+    endpoints: &str,
+    fit: &str,
+    reach: f64,
+    dims: Option<Vec<String>>,
+    name: Option<String>,
+) -> PyRes<PyEncoding> {
+    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?;
+    let (what, demo) = demo_arg(X, t, rate, dims, name)?;
+    let fitted = py
+        .detach(|| fit::encode(&what, &demo, &settings))
+        .or_raise()?;
+    Ok(PyEncoding::new(fitted, demo))
+}
+
+fn settings_arg(
+    order: Option<&Bound<'_, PyAny>>,
+    basis: &str,
+    delta: Option<&Bound<'_, PyAny>>,
+    endpoints: &str,
+    fit: &str,
+    reach: f64,
+) -> PyRes<Settings> {
+    let order = match order {
+        Some(o) => whole_arg(o, "order", vap_core::basis::MAX_ORDER)?,
+        None => 20,
+    };
+    let delta = match delta {
+        Some(d) => delta_arg(d)?,
+        None => DeltaChoice::Auto,
+    };
+    Settings::new(basis, order, delta, endpoints, fit, reach).or_raise()
+}
+
+/// encode_all(demos, order=20, basis="nbernstein", delta="auto", endpoints="pinned",
+///            fit="free", reach=0.1)
+///
+/// Encodes a list of demonstrations (Demonstration objects or (m, d) arrays on [0, 1] s), in
+/// order, as `vap encode` encodes a batch: from six on one time grid, the δ search shares its
+/// grid fits (results equal one-by-one encoding to rounding). One thread, GIL released.
+#[pyfunction]
+#[pyo3(signature = (demos, order=None, basis="nbernstein", delta=None, endpoints="pinned",
+                    fit="free", reach=vap_core::near::DEFAULT_REACH),
+       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1)")]
+#[allow(clippy::too_many_arguments)]
+fn encode_all(
+    py: Python<'_>,
+    demos: &Bound<'_, PyAny>,
+    order: Option<&Bound<'_, PyAny>>,
+    basis: &str,
+    delta: Option<&Bound<'_, PyAny>>,
+    endpoints: &str,
+    fit: &str,
+    reach: f64,
+) -> PyRes<Vec<PyEncoding>> {
+    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?;
+    let mut items = Vec::new();
+    for (k, item) in demos.try_iter()?.enumerate() {
+        let item = item?;
+        let (what, demo) = demo_arg(&item, None, None, None, None)
+            .map_err(|e| PyValueError::new_err(format!("demos[{k}]: {}", e.value(item.py()))))?;
+        items.push((what, demo));
+    }
+    let results = py.detach(|| fit::encode_all(&items, &settings));
+    items
+        .into_iter()
+        .zip(results)
+        .map(|((_, demo), r)| r.map(|f| PyEncoding::new(f, demo)).or_raise())
+        .collect()
+}
+
+/// load(path, rate=None, arm="slave_right", group="position")
+///
+/// Every demonstration in a file: CSV/TSV (with a time column, or `rate` in Hz), LASA .mat
+/// (7), JIGSAWS kinematics .txt (`arm`, `group`), a VAP document .json (its samples).
+#[pyfunction]
+#[pyo3(signature = (path, rate=None, arm="slave_right", group="position"))]
+// PyO3 extracts arguments as owned values (str or os.PathLike → PathBuf).
+#[allow(clippy::needless_pass_by_value)]
+fn load(
+    py: Python<'_>,
+    path: PathBuf,
+    rate: Option<f64>,
+    arm: &str,
+    group: &str,
+) -> PyRes<Vec<PyDemonstration>> {
+    let hints = loader::hints(
+        rate,
+        loader::parse_arm(arm).or_raise()?,
+        loader::parse_group(group).or_raise()?,
+    )
+    .or_raise()?;
+    let file = path.display().to_string();
+    let demos = py
+        .detach(|| loader::read_demos(&path, &file, &hints))
+        .or_raise()?;
+    Ok(demos
+        .into_iter()
+        .enumerate()
+        .map(|(i, demo)| PyDemonstration {
+            demo,
+            file: Some(file.clone()),
+            index: i + 1,
+        })
+        .collect())
+}
+
+/// clone(encoding, sink, source=None, method="shape")
+///
+/// Moves the sink of an encoding to `sink` (first translating the source to `source`, if
+/// given) and keeps its shape, as `vap clone` does: method "shape", "cosine" (the paper's) or
+/// "ramp". Returns the clone, an Encoding with `clone_info`.
+#[pyfunction]
+#[pyo3(signature = (encoding, sink, source=None, method="shape"))]
+fn clone(
+    py: Python<'_>,
+    encoding: &Bound<'_, PyEncoding>,
+    sink: &Bound<'_, PyAny>,
+    source: Option<&Bound<'_, PyAny>>,
+    method: &str,
+) -> PyRes<PyEncoding> {
+    let method = fit::clone_method(method).or_raise()?;
+    let sink = vector_arg(sink, "sink")?;
+    let source = source.map(|s| vector_arg(s, "source")).transpose()?;
+    let original = encoding.get();
+    let extent = original
+        .demo
+        .as_ref()
+        .map(|d| vap_core::near::extent(d.positions()));
+    let outcome = py
+        .detach(|| {
+            fit::clone(
+                original.encoding(),
+                &original.dims,
+                &sink,
+                source.as_deref(),
+                method,
+                extent,
+            )
+        })
+        .or_raise()?;
+    Ok(PyEncoding {
+        fitted: Fitted {
+            encoding: outcome.encoding.clone(),
+            record: original.fitted.record,
+        },
+        demo: original.demo.clone(),
+        dims: original.dims.clone(),
+        name: format!("{} (clone)", original.name),
+        start_secs: original.start_secs,
+        duration_secs: original.duration_secs,
+        measured: original.measured,
+        clone: Some(outcome),
+        document: None,
+        manipulability: OnceLock::new(),
+    })
+}
+
+/// manipulability(basis, order, delta=None, samples=1000)
+///
+/// μ = s_max/s_min of the basis matrix on `samples` uniform points of [0, 1], as
+/// `vap manipulability` computes it: basis "nbernstein" (needs delta), "bernstein", "power",
+/// or "dmp" (the DMP forcing basis; order = the number of weights K). inf if singular.
+#[pyfunction]
+#[pyo3(signature = (basis, order, delta=None, samples=1000))]
+fn manipulability(
+    py: Python<'_>,
+    basis: &str,
+    order: &Bound<'_, PyAny>,
+    delta: Option<f64>,
+    samples: i64,
+) -> PyRes<f64> {
+    let max_samples = 1_000_000;
+    let m = samples;
+    let samples = usize::try_from(m)
+        .ok()
+        .filter(|m| (2..=max_samples).contains(m))
+        .ok_or_else(|| {
+            argument(format!(
+                "samples must be a whole number from 2 to {max_samples}: {m}"
+            ))
+        })?;
+    let is_dmp = basis.trim().eq_ignore_ascii_case("dmp");
+    let max = if is_dmp {
+        vap_core::dmp::MAX_WEIGHTS
+    } else {
+        vap_core::basis::MAX_ORDER
+    };
+    let n = whole_arg(order, "order", max)?;
+    let order = match usize::try_from(n) {
+        Ok(n) if (1..=max).contains(&n) => n,
+        _ => {
+            let what = if is_dmp { "weights" } else { "order" };
+            return Err(argument(format!("{what} must be from 1 to {max}, got {n}")));
+        }
+    };
+    let what = format!("order {order}");
+    if is_dmp {
+        if delta.is_some() {
+            return Err(argument("delta applies only to basis=\"nbernstein\""));
+        }
+        crate::options::check_basis_size(samples, order.saturating_sub(1))
+            .map_err(|e| value_error(&ApiError::other(&what, e)))?;
+        return py
+            .detach(|| {
+                vap_core::manipulability::dmp_manipulability(&DmpParams::new(order), samples)
+            })
+            .map_err(|e| value_error(&ApiError::core(&what, e)));
+    }
+    let name = crate::options::BasisName::parse(basis).or_raise()?;
+    let delta = match (name, delta) {
+        (crate::options::BasisName::NBernstein, Some(d)) => {
+            match DeltaChoice::fixed(d).or_raise()? {
+                DeltaChoice::Fixed(d) => d,
+                DeltaChoice::Auto => 0.0,
+            }
+        }
+        (crate::options::BasisName::NBernstein, None) => {
+            return Err(argument(
+                "basis=\"nbernstein\" needs delta (a positive number)",
+            ));
+        }
+        (_, Some(_)) => return Err(argument("delta applies only to basis=\"nbernstein\"")),
+        (_, None) => 0.0,
+    };
+    crate::options::check_basis_size(samples, order)
+        .map_err(|e| value_error(&ApiError::other(&what, e)))?;
+    py.detach(|| {
+        let basis = vap_core::Basis::new(name.kind(delta), order)?;
+        vap_core::manipulability::manipulability(&basis, samples)
+    })
+    .map_err(|e| value_error(&ApiError::core(&what, e)))
+}
+
+/// dmp(X, weights=20, t=None, rate=None, dims=None, name=None)
+///
+/// Fits the DMP baseline (K weights per dim, the default gains) to a demonstration, as
+/// `vap dmp` does; its `error` is the rollout's against the demonstration.
+#[pyfunction]
+#[pyo3(signature = (X, weights=None, t=None, rate=None, dims=None, name=None),
+       text_signature = "(X, weights=20, t=None, rate=None, dims=None, name=None)")]
+#[allow(non_snake_case)]
+fn dmp(
+    py: Python<'_>,
+    X: &Bound<'_, PyAny>,
+    weights: Option<&Bound<'_, PyAny>>,
+    t: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    dims: Option<Vec<String>>,
+    name: Option<String>,
+) -> PyRes<PyDmp> {
+    let max = vap_core::dmp::MAX_WEIGHTS;
+    let k = match weights {
+        Some(w) => whole_arg(w, "weights", max)?,
+        None => 20,
+    };
+    let k = usize::try_from(k)
+        .ok()
+        .filter(|k| (1..=max).contains(k))
+        .ok_or_else(|| argument(format!("weights must be from 1 to {max}, got {k}")))?;
+    let (what, demo) = demo_arg(X, t, rate, dims, name)?;
+    crate::options::check_basis_size(demo.sample_count(), k.saturating_sub(1))
+        .map_err(|e| value_error(&ApiError::other(&what, e)))?;
+    let (dmp, error) = py
+        .detach(|| -> vap_core::Result<(Dmp, ErrorMeasures)> {
+            let dmp = Dmp::fit(&demo, &DmpParams::new(k))?;
+            let error = dmp.error_against(&demo.t_norm(), demo.positions())?;
+            Ok((dmp, error))
+        })
+        .map_err(|e| value_error(&ApiError::core(&what, e)))?;
+    Ok(PyDmp { dmp, demo, error })
+}
+
+/// Virtual Attention Points: encode demonstrated trajectories as the n+1 points of an
+/// N-Bernstein basis (VAP Studio's Rust core).
+#[pymodule(name = "vap")]
+fn vap_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyDemonstration>()?;
+    m.add_class::<PyEncoding>()?;
+    m.add_class::<PyDmp>()?;
+    m.add_function(wrap_pyfunction!(encode, m)?)?;
+    m.add_function(wrap_pyfunction!(encode_all, m)?)?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(clone, m)?)?;
+    m.add_function(wrap_pyfunction!(manipulability, m)?)?;
+    m.add_function(wrap_pyfunction!(dmp, m)?)?;
+    Ok(())
+}
