@@ -53,6 +53,9 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Skill features of demonstrations (SPEC §10), and a 2-D embedding of the set.
     Features(FeaturesArgs),
+    /// The trajectory a VAP document decodes to: t, each dim, then <dim>_vel and <dim>_acc
+    /// (per second, per second²), at the document's times, at --rate HZ or at --times FILE.
+    Decode(crate::decode::DecodeArgs),
 }
 
 /// The basis names of the command line.
@@ -265,6 +268,11 @@ pub struct EncodeArgs {
     /// Print JSON (SPEC §13) instead of a readable summary.
     #[arg(long)]
     pub json: bool,
+    /// Print the VAP document instead (what the editor exports: the points, the trajectory
+    /// they decode to, the fit and the samples; `vap decode` reads it); several
+    /// demonstrations give a JSON array of documents.
+    #[arg(long, conflicts_with = "json")]
+    pub document: bool,
 }
 
 #[derive(Debug, Clone, Args)]

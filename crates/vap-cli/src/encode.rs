@@ -275,6 +275,9 @@ pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
         .collect();
     let outcomes = collect_all(results)?;
     let as_array = args.files.len() > 1 || args.all_demos;
+    if args.document {
+        return crate::decode::documents(&jobs, &outcomes, as_array);
+    }
     let text = if args.json {
         let objects: Vec<EncodeJson> = jobs
             .iter()

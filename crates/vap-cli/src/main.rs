@@ -8,6 +8,7 @@ mod args;
 mod cli;
 mod clone;
 mod curvature;
+mod decode;
 mod dmp;
 mod encode;
 mod error;
@@ -41,6 +42,7 @@ fn main() -> ExitCode {
         Command::Optimize(a) => optimize::run(a),
         Command::Reproduce(a) => reproduce::run(a).map_err(|e| vec![e]),
         Command::Features(a) => features::run(a),
+        Command::Decode(a) => decode::run(a).map_err(|e| vec![e]),
         Command::Example(a) => example::run(a)
             .map(Option::unwrap_or_default)
             .map_err(|e| vec![e]),
@@ -104,7 +106,11 @@ fn check_combinations(command: &Command) -> Result<(), clap::Error> {
             a.delta.is_some(),
             BasisName::from(a.basis) == BasisName::Nbernstein,
         ),
-        Command::Compare(_) | Command::Dmp(_) | Command::Example(_) | Command::Reproduce(_) => {
+        Command::Compare(_)
+        | Command::Dmp(_)
+        | Command::Example(_)
+        | Command::Reproduce(_)
+        | Command::Decode(_) => {
             return Ok(());
         }
     };

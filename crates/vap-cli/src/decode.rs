@@ -1,0 +1,318 @@
+//! `vap decode`: the trajectory a VAP document's points decode to, at the times asked for, with
+//! velocities and accelerations; and `vap encode --document`, which writes such documents.
+//!
+//! The columns are `t` (seconds, on the movement's own clock: from its first sample's time to
+//! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
+//! (units per second²). The times are the document's trajectory times by default, or from the
+//! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
+//! read from `--times FILE`.
+
+use std::fmt::Write as _;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use nalgebra::DMatrix;
+use serde::Serialize;
+use vap_core::Real;
+use vap_io::encoded::{DocumentEncoding, FitRecord, document_of, encoding_of};
+
+use crate::args::{self, check_basis_size};
+use crate::encode::Outcome;
+use crate::error::{CliError, Result};
+use crate::input::{Job, MAX_INPUT_BYTES};
+use crate::output::to_json;
+
+/// How `vap decode` writes the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TrajectoryFormat {
+    /// A header (`t,x,y,x_vel,…`) and one row per time; numbers in shortest round-trip form.
+    Csv,
+    /// {"name", "dims", "columns", "t", "positions", "velocities"?, "accelerations"?}, one
+    /// array of d numbers per time.
+    Json,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct DecodeArgs {
+    /// A VAP document (`vap encode --document`, `vap clone --json`, or the editor's export).
+    #[arg(value_name = "DOC.json")]
+    pub file: PathBuf,
+    /// Samples per second, from the movement's start to its end [default: the document's
+    /// trajectory times].
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true, value_parser = args::parse_rate,
+          conflicts_with = "times")]
+    pub rate: Option<f64>,
+    /// Times in seconds on the movement's clock, one per line (blank lines, `#` comments and a
+    /// header line such as `t` are skipped).
+    #[arg(long, value_name = "FILE")]
+    pub times: Option<PathBuf>,
+    /// 0: positions; 1: and velocities (`<dim>_vel`, per second); 2: and accelerations
+    /// (`<dim>_acc`, per second²).
+    #[arg(long, value_name = "0|1|2", default_value_t = 0,
+          value_parser = clap::value_parser!(u8).range(0..=2))]
+    pub derivatives: u8,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = TrajectoryFormat::Csv)]
+    pub format: TrajectoryFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long, short, value_name = "PATH")]
+    pub output: Option<PathBuf>,
+}
+
+/// How far past either end of the movement a time may lie and still count as that end (a
+/// fraction of the duration): times built as start + k/rate overshoot the end by rounding.
+const END_SLACK: Real = 1e-9;
+
+/// `vap encode --document`: one VAP document per encoding; an array for several files or
+/// `--all-demos`, as `--json` does.
+pub fn documents(
+    jobs: &[Job],
+    outcomes: &[Outcome],
+    as_array: bool,
+) -> std::result::Result<String, Vec<CliError>> {
+    let docs = jobs
+        .iter()
+        .zip(outcomes)
+        .map(|(job, out)| {
+            let record = FitRecord {
+                fit: out.fit,
+                reach: Some(out.reach),
+                reach_limit: out.reach_limit,
+                delta_auto: out.delta_auto,
+            };
+            document_of(&job.demo, &out.encoding, &record).map_err(CliError::from)
+        })
+        .collect::<Result<Vec<_>>>()
+        .map_err(|e| vec![e])?;
+    match docs.as_slice() {
+        [one] if !as_array => to_json(one),
+        all => to_json(&all),
+    }
+    .map_err(|e| vec![e])
+}
+
+/// The JSON output of `vap decode --format json`.
+#[derive(Debug, Serialize)]
+struct TrajectoryJson<'a> {
+    name: &'a str,
+    dims: &'a [String],
+    columns: Vec<String>,
+    t: &'a [Real],
+    positions: Vec<Vec<Real>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    velocities: Option<Vec<Vec<Real>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    accelerations: Option<Vec<Vec<Real>>>,
+}
+
+/// `vap decode`: the text to print (empty when written to `--output`).
+pub fn run(args: &DecodeArgs) -> Result<String> {
+    let file = args.file.display().to_string();
+    let bytes = read_bounded(&args.file, &file)?;
+    let doc = vap_io::read_document(&file, &bytes)?;
+    let read = encoding_of(&file, &doc)?;
+    let order = read.encoding.basis().order();
+    let (times, what) = match (&args.times, args.rate) {
+        (Some(path), _) => {
+            let name = path.display().to_string();
+            (read_times(path, &name)?, name)
+        }
+        (None, Some(rate)) => (times_at_rate(&read, rate)?, "--rate".to_owned()),
+        (None, None) => (doc.trajectory.t.clone(), file.clone()),
+    };
+    check_basis_size(times.len(), order).map_err(|e| CliError::other(&what, e))?;
+    let (positions, velocities, accelerations) = decode(&read, &times, args.derivatives, &what)?;
+    let dims = &doc.dims;
+    let mut columns = vec!["t".to_owned()];
+    columns.extend(dims.iter().cloned());
+    if velocities.is_some() {
+        columns.extend(dims.iter().map(|d| format!("{d}_vel")));
+    }
+    if accelerations.is_some() {
+        columns.extend(dims.iter().map(|d| format!("{d}_acc")));
+    }
+    let text = match args.format {
+        TrajectoryFormat::Json => to_json(&TrajectoryJson {
+            name: &doc.name,
+            dims,
+            columns,
+            t: &times,
+            positions: rows(&positions),
+            velocities: velocities.as_ref().map(rows),
+            accelerations: accelerations.as_ref().map(rows),
+        })?,
+        TrajectoryFormat::Csv => {
+            let mut out = String::new();
+            out.push_str(
+                &columns
+                    .iter()
+                    .map(|c| csv_field(c))
+                    .collect::<Vec<_>>()
+                    .join(","),
+            );
+            out.push('\n');
+            for (j, t) in times.iter().enumerate() {
+                let _ = write!(out, "{t}");
+                for m in std::iter::once(&positions)
+                    .chain(velocities.as_ref())
+                    .chain(accelerations.as_ref())
+                {
+                    for v in m.column(j).iter() {
+                        let _ = write!(out, ",{v}");
+                    }
+                }
+                out.push('\n');
+            }
+            out
+        }
+    };
+    match &args.output {
+        Some(path) => {
+            std::fs::write(path, text).map_err(|source| CliError::File {
+                file: path.display().to_string(),
+                action: "write",
+                source,
+            })?;
+            Ok(String::new())
+        }
+        None => Ok(text),
+    }
+}
+
+/// A CSV header field, quoted where it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// Columns of a d × m matrix as m rows of d numbers.
+fn rows(m: &DMatrix<Real>) -> Vec<Vec<Real>> {
+    m.column_iter()
+        .map(|c| c.iter().copied().collect())
+        .collect()
+}
+
+type Curves = (DMatrix<Real>, Option<DMatrix<Real>>, Option<DMatrix<Real>>);
+
+/// Positions and the derivatives asked for at `times` (seconds on the movement's clock); each
+/// time must lie within the movement, up to [`END_SLACK`] of its duration.
+fn decode(read: &DocumentEncoding, times: &[Real], derivatives: u8, what: &str) -> Result<Curves> {
+    let (start, duration) = (read.start_secs, read.duration_secs);
+    let end = start + duration;
+    let t_norm = times
+        .iter()
+        .enumerate()
+        .map(|(j, &t)| {
+            let u = (t - start) / duration;
+            if u.is_finite() && (-END_SLACK..=1.0 + END_SLACK).contains(&u) {
+                Ok(u.clamp(0.0, 1.0))
+            } else {
+                Err(CliError::other(
+                    what,
+                    format!(
+                        "time {} is {t} s, outside the movement's {start} s to {end} s",
+                        j + 1
+                    ),
+                ))
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let core = |e| CliError::core(what, e);
+    if derivatives == 0 {
+        return Ok((read.encoding.decode(&t_norm).map_err(core)?, None, None));
+    }
+    let d = read
+        .encoding
+        .decode_with_derivatives(&t_norm, duration)
+        .map_err(core)?;
+    Ok((
+        d.positions,
+        Some(d.velocity),
+        (derivatives == 2).then_some(d.acceleration),
+    ))
+}
+
+/// start + k/rate for every k with k/rate ≤ the duration (up to [`END_SLACK`]).
+fn times_at_rate(read: &DocumentEncoding, rate: Real) -> Result<Vec<Real>> {
+    let steps = (read.duration_secs * rate * (1.0 + END_SLACK)).floor();
+    // Finite and ≥ 0 (rate and duration are positive and finite), maybe huge: the size check
+    // bounds it before anything is allocated.
+    let count = if steps < 1e12 {
+        steps as usize + 1
+    } else {
+        usize::MAX
+    };
+    check_basis_size(count, read.encoding.basis().order())
+        .map_err(|e| CliError::other("--rate", e))?;
+    Ok((0..count)
+        .map(|k| read.start_secs + k as Real / rate)
+        .collect())
+}
+
+/// The times of a `--times` file: one number per line; blank lines, `#` comments and a first
+/// line that is not a number (a header) are skipped.
+fn read_times(path: &Path, file: &str) -> Result<Vec<Real>> {
+    let bytes = read_bounded(path, file)?;
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|e| CliError::other(file, format!("not UTF-8 text: {e}")))?;
+    let mut times = Vec::new();
+    let mut seen_line = false;
+    for (i, line) in text.lines().enumerate() {
+        let field = line.split('#').next().unwrap_or("").trim();
+        if field.is_empty() {
+            continue;
+        }
+        match field.parse::<Real>() {
+            Ok(t) if t.is_finite() => times.push(t),
+            Ok(_) => {
+                return Err(CliError::other(
+                    file,
+                    format!("line {}: time must be finite: {field:?}", i + 1),
+                ));
+            }
+            Err(_) if !seen_line => {}
+            Err(_) => {
+                return Err(CliError::other(
+                    file,
+                    format!("line {}: not a number: {field:?}", i + 1),
+                ));
+            }
+        }
+        seen_line = true;
+    }
+    if times.is_empty() {
+        return Err(CliError::other(file, "holds no times"));
+    }
+    Ok(times)
+}
+
+/// The bytes of a file, refusing one over the input limit before reading it all.
+fn read_bounded(path: &Path, file: &str) -> Result<Vec<u8>> {
+    let err = |source| CliError::File {
+        file: file.to_owned(),
+        action: "read",
+        source,
+    };
+    let f = std::fs::File::open(path).map_err(err)?;
+    let meta = f.metadata().map_err(err)?;
+    if meta.is_dir() {
+        return Err(CliError::other(file, "is a directory, not a file"));
+    }
+    let mut bytes = Vec::new();
+    // `take` bounds what is read even if the file grows meanwhile (or is a pipe).
+    f.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(err)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(CliError::TooLarge {
+            file: file.to_owned(),
+            bytes: meta.len().max(bytes.len() as u64),
+            limit: MAX_INPUT_BYTES,
+        });
+    }
+    Ok(bytes)
+}
