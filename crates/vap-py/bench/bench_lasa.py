@@ -10,7 +10,7 @@ the same or lower errors; both sums of l2 are printed.
 
 Both sides run on one thread (OMP/OpenBLAS/MKL threads set to 1 before numpy loads; `vap`
 encodes on the calling thread). Times are compute only (the .mat files are read once, by
-vap.load, before timing), best of --rounds.
+vap.load, before timing), best of --rounds, the three run in turn in each round.
 
     python crates/vap-py/bench/bench_lasa.py [--order 20] [--rounds 3] [--data DIR]
 """
@@ -72,13 +72,17 @@ def encode_reference(n, t, x, grid=22):
     return 10.0**best, l2, points
 
 
-def best_of(rounds, work):
-    times, out = [], None
+def alternating(rounds, works):
+    """Best time and last result of each work, the works run in turn in every round so that
+    a busy machine slows all of them alike."""
+    best = [float("inf")] * len(works)
+    outs = [None] * len(works)
     for _ in range(rounds):
-        start = time.perf_counter()
-        out = work()
-        times.append(time.perf_counter() - start)
-    return min(times), out
+        for k, work in enumerate(works):
+            start = time.perf_counter()
+            outs[k] = work()
+            best[k] = min(best[k], time.perf_counter() - start)
+    return best, outs
 
 
 def main():
@@ -95,10 +99,11 @@ def main():
     n = args.order
     prepared = [((d.t - d.t[0]) / (d.t[-1] - d.t[0]), d.X) for d in demos]
 
-    t_ref, ref = best_of(args.rounds,
-                         lambda: [encode_reference(n, t, x) for t, x in prepared])
-    t_one, one = best_of(args.rounds, lambda: [vap.encode(d, order=n) for d in demos])
-    t_all, batch = best_of(args.rounds, lambda: vap.encode_all(demos, order=n))
+    (t_ref, t_one, t_all), (ref, one, batch) = alternating(args.rounds, [
+        lambda: [encode_reference(n, t, x) for t, x in prepared],
+        lambda: [vap.encode(d, order=n) for d in demos],
+        lambda: vap.encode_all(demos, order=n),
+    ])
 
     sum_ref = sum(r[1] for r in ref)
     sum_one = sum(e.error["l2"] for e in one)

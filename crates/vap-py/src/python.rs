@@ -299,6 +299,22 @@ fn trajectory_out<'py>(py: Python<'py>, tr: &fit::Trajectory) -> PyRes<Bound<'py
     Ok(PyTuple::new(py, items)?.into_any())
 }
 
+/// A Python-style repr of a string list: ['x', 'y'].
+fn py_list(items: &[String]) -> String {
+    let quoted: Vec<String> = items.iter().map(|s| py_str(s)).collect();
+    format!("[{}]", quoted.join(", "))
+}
+
+/// A Python-style repr of a string: 'x' (Rust's escapes inside, enough for a repr).
+fn py_str(s: &str) -> String {
+    let debug = format!("{s:?}");
+    let inner = debug
+        .strip_prefix('"')
+        .and_then(|d| d.strip_suffix('"'))
+        .unwrap_or(&debug);
+    format!("'{}'", inner.replace("\\\"", "\"").replace('\'', "\\'"))
+}
+
 // ----- Demonstration -----
 
 /// One demonstration: times `t` (m,) in seconds, positions `X` (m, d), `dims` and `name`;
@@ -384,10 +400,10 @@ impl PyDemonstration {
 
     fn __repr__(&self) -> String {
         format!(
-            "Demonstration(name={:?}, samples={}, dims={:?}, duration={} s)",
-            self.demo.name(),
+            "Demonstration(name={}, samples={}, dims={}, duration={} s)",
+            py_str(self.demo.name()),
             self.demo.sample_count(),
-            self.demo.dims(),
+            py_list(self.demo.dims()),
             self.demo.duration_secs()
         )
     }
@@ -671,10 +687,10 @@ impl PyEncoding {
             String::new()
         };
         format!(
-            "Encoding(basis={:?}, order={}{delta}, dims={:?}{error})",
-            self.basis(),
+            "Encoding(basis={}, order={}{delta}, dims={}{error})",
+            py_str(self.basis()),
             self.order(),
-            self.dims
+            py_list(&self.dims)
         )
     }
 }
@@ -782,9 +798,9 @@ impl PyDmp {
 
     fn __repr__(&self) -> String {
         format!(
-            "Dmp(weights={}, dims={:?}, rmse={})",
+            "Dmp(weights={}, dims={}, rmse={})",
             self.dmp.params().weights,
-            self.demo.dims(),
+            py_list(self.demo.dims()),
             self.error.rmse
         )
     }

@@ -335,3 +335,21 @@ def test_the_package_ships_its_type_stubs():
     assert (root / "py.typed").is_file()
     assert any((root / n).is_file() for n in ("__init__.pyi", "vap.pyi"))
     assert vap.encode.__doc__ and "vap encode" in vap.encode.__doc__
+
+
+@pytest.mark.parametrize("path", EXAMPLES[:2], ids=lambda p: p.name)
+def test_to_document_is_what_vap_encode_document_prints(path):
+    want = cli_document("encode", path, "--order", 12)
+    got = json.loads(vap.encode(vap.load(path)[0], order=12).to_document())
+    assert got == want
+    decoded = vap.Encoding.from_document(json.dumps(want)).decode(rate=50.0, derivatives=1)
+    assert decoded[0].shape == decoded[1].shape
+
+
+def cli_document(*args):
+    """The VAP document that `vap ARGS --document` prints."""
+    base = shlex.split(os.environ["VAP_CLI"]) if "VAP_CLI" in os.environ else [
+        "cargo", "run", "-q", "-p", "vap-cli", "--"]
+    out = subprocess.run(base + [str(a) for a in args] + ["--document"], cwd=ROOT,
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
