@@ -145,6 +145,29 @@ class Dmp:
         derivatives: int = 0,
     ) -> Union[Array, Tuple[Array, Array], Tuple[Array, Array, Array]]: ...
 
+class Features:
+    """The skill features of a set: one row per demonstration."""
+
+    @property
+    def names(self) -> List[str]:
+        """The p column names (dev_<dim>_<k>, log_kappa_min, log_kappa_max, log_kappa_fft_<k>)."""
+    @property
+    def values(self) -> Array:
+        """(N, p)."""
+    @property
+    def groups(self) -> List[str]:
+        """Each column's group: "deviation", "kappa-range" or "kappa-spectrum"."""
+    def embed(
+        self,
+        method: str = "pca",
+        scale: str = "groups",
+        perplexity: float = 30.0,
+        seed: int = 1,
+        iterations: int = 1000,
+    ) -> Array:
+        """(N, 2) coordinates, as `vap features --embed`: "pca" or "tsne" (exact, seeded)."""
+    def __len__(self) -> int: ...
+
 def encode(
     X: Union[ArrayLike, Demonstration],
     t: Optional[ArrayLike] = None,
@@ -211,3 +234,23 @@ def dmp(
     name: Optional[str] = None,
 ) -> Dmp:
     """Fits the DMP baseline (K weights per dim, default gains), as `vap dmp` does."""
+
+def features(
+    demos: Sequence[Union[ArrayLike, Demonstration]],
+    order: int = 20,
+    basis: str = "nbernstein",
+    delta: Union[str, float] = "auto",
+    endpoints: str = "pinned",
+    fit: str = "free",
+    reach: float = 0.1,
+    deviation_len: int = 32,
+    curvature_grid: int = 64,
+    fft_bins: int = 8,
+    curvature_from: str = "encoding",
+    curvature_along: str = "arc_length",
+    curvature_planes: bool = False,
+    feature_groups: Optional[Sequence[str]] = None,
+) -> Features:
+    """The skill features of a set of demonstrations (all with the same dims), as
+    `vap features` computes them; `feature_groups` from "deviation", "kappa_range",
+    "kappa_spectrum" (default: all)."""

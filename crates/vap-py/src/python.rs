@@ -1100,6 +1100,167 @@ fn dmp(
     Ok(PyDmp { dmp, demo, error })
 }
 
+// ----- features -----
+
+/// The skill features of a set: `names` (p), `values` (N, p), `groups` (each column's group).
+#[pyclass(name = "Features", module = "vap", frozen)]
+#[derive(Debug)]
+struct PyFeatures {
+    rows: Vec<vap_core::FeatureVector>,
+}
+
+#[pymethods]
+impl PyFeatures {
+    /// The p column names (dev_<dim>_<k>, log_kappa_min, …).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.rows
+            .first()
+            .map(|r| r.names().to_vec())
+            .unwrap_or_default()
+    }
+
+    /// (N, p): one row per demonstration.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p = self.rows.first().map_or(0, vap_core::FeatureVector::len);
+        Array2::from_shape_fn((self.rows.len(), p), |(i, c)| {
+            self.rows[i].values().get(c).copied().unwrap_or(0.0)
+        })
+        .into_pyarray(py)
+    }
+
+    /// Each column's group: "deviation", "kappa-range" or "kappa-spectrum".
+    #[getter]
+    fn groups(&self) -> Vec<&'static str> {
+        self.rows
+            .first()
+            .map(|r| r.groups().iter().map(|g| g.name()).collect())
+            .unwrap_or_default()
+    }
+
+    /// embed(method="pca", scale="groups", perplexity=30.0, seed=1, iterations=1000)
+    ///
+    /// The rows' 2-D coordinates (N, 2), as `vap features --embed` computes them: "pca", or
+    /// "tsne" (exact, seeded: equal seeds give equal output). `scale`: "none", "columns" or
+    /// "groups" (each feature group to unit total variance).
+    #[pyo3(signature = (method="pca", scale="groups", perplexity=30.0, seed=1, iterations=1000))]
+    fn embed<'py>(
+        &self,
+        py: Python<'py>,
+        method: &str,
+        scale: &str,
+        perplexity: f64,
+        seed: u64,
+        iterations: usize,
+    ) -> PyRes<Bound<'py, PyArray2<f64>>> {
+        let tsne = match method.trim().to_ascii_lowercase().as_str() {
+            "pca" => false,
+            "tsne" | "t-sne" => true,
+            _ => {
+                return Err(value_error(&ApiError::other(
+                    "method",
+                    format!("must be \"pca\" or \"tsne\", got {method:?}"),
+                )));
+            }
+        };
+        let settings = crate::features::EmbedSettings {
+            tsne,
+            scale: scale.to_owned(),
+            perplexity,
+            seed,
+            iterations,
+        };
+        let rows = &self.rows;
+        let coords = py
+            .detach(|| crate::features::embed(rows, &settings))
+            .or_raise()?;
+        Ok(rows_array(py, &coords.transpose()))
+    }
+
+    fn __len__(&self) -> usize {
+        self.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Features(rows={}, columns={})",
+            self.rows.len(),
+            self.rows.first().map_or(0, vap_core::FeatureVector::len)
+        )
+    }
+}
+
+/// features(demos, order=20, basis="nbernstein", delta="auto", endpoints="pinned",
+///          fit="free", reach=0.1, deviation_len=32, curvature_grid=64, fft_bins=8,
+///          curvature_from="encoding", curvature_along="arc_length", curvature_planes=False,
+///          feature_groups=None)
+///
+/// The skill features of a set of demonstrations (Demonstration objects or (m, d) arrays, all
+/// with the same dims), one row each, as `vap features` computes them.
+#[pyfunction]
+#[pyo3(signature = (demos, order=None, basis="nbernstein", delta=None, endpoints="pinned",
+                    fit="free", reach=vap_core::near::DEFAULT_REACH,
+                    deviation_len=vap_core::features::DEFAULT_DEVIATION_LEN,
+                    curvature_grid=vap_core::features::DEFAULT_CURVATURE_LEN,
+                    fft_bins=vap_core::features::DEFAULT_FFT_BINS,
+                    curvature_from="encoding", curvature_along="arc_length",
+                    curvature_planes=false, feature_groups=None),
+       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1, deviation_len=32, curvature_grid=64, fft_bins=8, curvature_from='encoding', curvature_along='arc_length', curvature_planes=False, feature_groups=None)")]
+// PyO3 extracts arguments as owned values.
+#[allow(clippy::too_many_arguments, clippy::needless_pass_by_value)]
+fn features(
+    py: Python<'_>,
+    demos: &Bound<'_, PyAny>,
+    order: Option<&Bound<'_, PyAny>>,
+    basis: &str,
+    delta: Option<&Bound<'_, PyAny>>,
+    endpoints: &str,
+    fit: &str,
+    reach: f64,
+    deviation_len: usize,
+    curvature_grid: usize,
+    fft_bins: usize,
+    curvature_from: &str,
+    curvature_along: &str,
+    curvature_planes: bool,
+    feature_groups: Option<Vec<String>>,
+) -> PyRes<PyFeatures> {
+    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?;
+    let opts = crate::features::feature_options(
+        &settings,
+        deviation_len,
+        curvature_grid,
+        fft_bins,
+        curvature_from,
+        curvature_along,
+        curvature_planes,
+        feature_groups.as_deref(),
+    )
+    .or_raise()?;
+    let items = demo_list(demos)?;
+    let rows = py
+        .detach(|| crate::features::features(&items, &settings, &opts))
+        .map_err(|errors| {
+            let lines: Vec<String> = errors.iter().map(ApiError::one_line).collect();
+            PyValueError::new_err(lines.join("\n"))
+        })?;
+    Ok(PyFeatures { rows })
+}
+
+/// Every item of a sequence of demonstrations (Demonstration objects or arrays), with what
+/// names it in messages; an item that is neither is named by its index.
+fn demo_list(demos: &Bound<'_, PyAny>) -> PyRes<Vec<(String, Demonstration)>> {
+    let mut items = Vec::new();
+    for (k, item) in demos.try_iter()?.enumerate() {
+        let item = item?;
+        let (what, demo) = demo_arg(&item, None, None, None, None)
+            .map_err(|e| PyValueError::new_err(format!("demos[{k}]: {}", e.value(item.py()))))?;
+        items.push((what, demo));
+    }
+    Ok(items)
+}
+
 /// Virtual Attention Points: encode demonstrated trajectories as the n+1 points of an
 /// N-Bernstein basis (VAP Studio's Rust core).
 #[pymodule(name = "vap")]
@@ -1108,11 +1269,13 @@ fn vap_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDemonstration>()?;
     m.add_class::<PyEncoding>()?;
     m.add_class::<PyDmp>()?;
+    m.add_class::<PyFeatures>()?;
     m.add_function(wrap_pyfunction!(encode, m)?)?;
     m.add_function(wrap_pyfunction!(encode_all, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(clone, m)?)?;
     m.add_function(wrap_pyfunction!(manipulability, m)?)?;
     m.add_function(wrap_pyfunction!(dmp, m)?)?;
+    m.add_function(wrap_pyfunction!(features, m)?)?;
     Ok(())
 }

@@ -124,6 +124,29 @@ def test_manipulability_and_dmp_match_the_cli():
     close(fitted.rollout()[-1], fitted.goal, rel=0.05, what="rollout end")
 
 
+def test_features_and_embeddings_match_the_cli():
+    files = [p for p in EXAMPLES if p.name != "loop-3d.csv"]
+    demos = [vap.load(p)[0] for p in files]
+    want = cli("features", *files, "--order", 12)
+    got = vap.features(demos, order=12)
+    assert got.names == want["names"] and len(got) == len(files)
+    assert got.values.shape == (len(files), len(want["names"]))
+    assert set(got.groups) == {"deviation", "kappa-range", "kappa-spectrum"}
+    for row, w in zip(got.values, want["rows"]):
+        close(row, w["values"], what=f"features of {w['file']}")
+    for method, flags in (("pca", []), ("tsne", ["--seed", 7, "--iterations", 300])):
+        pts = cli("features", *files, "--order", 12, "--embed", method, *flags)
+        kwargs = dict(seed=7, iterations=300) if method == "tsne" else {}
+        coords = got.embed(method, **kwargs)
+        close(coords, [[p["x"], p["y"]] for p in pts], rel=1e-9, what=method)
+    only = vap.features(demos, order=12, feature_groups=["kappa_spectrum"])
+    assert all(n.startswith("log_kappa_fft_") for n in only.names)
+    with pytest.raises(ValueError, match=r"^demos\[1\]|dims"):
+        vap.features([demos[0], np.zeros((50, 3))], order=5)
+    with pytest.raises(ValueError, match=r"Fourier bins"):
+        vap.features(demos, fft_bins=40)
+
+
 # ----- arrays in and out -----
 
 
