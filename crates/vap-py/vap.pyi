@@ -254,3 +254,20 @@ def features(
     """The skill features of a set of demonstrations (all with the same dims), as
     `vap features` computes them; `feature_groups` from "deviation", "kappa_range",
     "kappa_spectrum" (default: all)."""
+
+def optimize(
+    demos: Sequence[Union[ArrayLike, Demonstration]],
+    order: int = 20,
+    basis: str = "nbernstein",
+    delta: Union[str, float] = "auto",
+    alpha: float = 5e-4,
+    beta: float = 50.0,
+    method: str = "cosine",
+    samples: Optional[int] = None,
+    min_speed: float = 0.0,
+    max_iterations: int = 1000,
+) -> Dict[str, Any]:
+    """One encoding for a set (every member cloned to the common source and sink, then
+    min L_Recons + α·max κ + β·L_Energy), as `vap optimize` computes it: a dict of the command's
+    JSON fields ("max_curvature", "energy", "recons", "points", "delta", "source", "sink",
+    "start", "optimum", "iterations", "converged", "stop", …) and "encoding" (an Encoding)."""

@@ -1,14 +1,16 @@
 //! # vap-py
 //!
 //! The Python package `vap` over vap-core and vap-io: `vap.encode`, `Encoding.decode`,
-//! `vap.load`, `vap.clone`, `vap.manipulability`, `vap.dmp`, `vap.features`, VAP documents.
+//! `vap.load`, `vap.clone`, `vap.manipulability`, `vap.dmp`, `vap.features`, `vap.optimize`,
+//! VAP documents.
 //!
 //! Two layers:
 //!
 //! - the Rust layer (this crate without features): options checked with the command line's
 //!   messages ([`options`]), encoding, decoding and cloning dispatched to vap-core as `vap`
-//!   does it ([`fit`]), features and embeddings as `vap features` ([`features`]), reading
-//!   files ([`load`]), one error type ([`error`]). `cargo test`
+//!   does it ([`fit`]), features and embeddings as `vap features` ([`features`]), a set's
+//!   optimum as `vap optimize` ([`set`]), reading files ([`load`]), one error type
+//!   ([`error`]). `cargo test`
 //!   runs it with no Python around.
 //! - the bindings (feature `python`, which maturin turns on): PyO3 classes and functions that
 //!   convert numpy arrays in and out, release the GIL around the numerics and raise
@@ -22,6 +24,7 @@ pub mod features;
 pub mod fit;
 pub mod load;
 pub mod options;
+pub mod set;
 
 #[cfg(feature = "python")]
 mod python;

@@ -1248,6 +1248,145 @@ fn features(
     Ok(PyFeatures { rows })
 }
 
+fn comparison_dict<'py>(
+    py: Python<'py>,
+    c: vap_core::optimize::Comparison,
+) -> PyRes<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("demos_mean", c.demos_mean)?;
+    d.set_item("optimized", c.optimized)?;
+    d.set_item("reduction_pct", c.reduction_pct)?;
+    Ok(d)
+}
+
+fn terms_dict<'py>(py: Python<'py>, t: vap_core::optimize::Terms) -> PyRes<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("recons", t.recons)?;
+    d.set_item("energy", t.energy)?;
+    d.set_item("max_curvature", t.max_curvature)?;
+    d.set_item("objective", t.objective)?;
+    Ok(d)
+}
+
+/// optimize(demos, order=20, basis="nbernstein", delta="auto", alpha=5e-4, beta=50.0,
+///          method="cosine", samples=None, min_speed=0.0, max_iterations=1000)
+///
+/// One encoding for a set of demonstrations, as `vap optimize` computes it: every member is
+/// cloned to the common source and sink, then min L_Recons + α·max κ + β·L_Energy. Returns a
+/// dict with the command's JSON fields ("max_curvature", "energy", "recons", "points",
+/// "delta", "source", "sink", "start", "optimum", "iterations", "converged", "stop", …) and
+/// "encoding", the optimum as an Encoding.
+#[pyfunction]
+#[pyo3(signature = (demos, order=None, basis="nbernstein", delta=None,
+                    alpha=vap_core::optimize::PAPER_ALPHA, beta=vap_core::optimize::PAPER_BETA,
+                    method="cosine", samples=None, min_speed=0.0, max_iterations=1000),
+       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', alpha=0.0005, beta=50.0, method='cosine', samples=None, min_speed=0.0, max_iterations=1000)")]
+#[allow(clippy::too_many_arguments)]
+fn optimize<'py>(
+    py: Python<'py>,
+    demos: &Bound<'py, PyAny>,
+    order: Option<&Bound<'py, PyAny>>,
+    basis: &str,
+    delta: Option<&Bound<'py, PyAny>>,
+    alpha: f64,
+    beta: f64,
+    method: &str,
+    samples: Option<usize>,
+    min_speed: f64,
+    max_iterations: usize,
+) -> PyRes<Bound<'py, PyDict>> {
+    let order = match order {
+        Some(o) => whole_arg(o, "order", vap_core::basis::MAX_ORDER)?,
+        None => 20,
+    };
+    let delta = match delta {
+        Some(d) => delta_arg(d)?,
+        None => DeltaChoice::Auto,
+    };
+    let settings = crate::set::SetSettings::new(
+        order,
+        basis,
+        delta,
+        alpha,
+        beta,
+        method,
+        samples,
+        min_speed,
+        max_iterations,
+    )
+    .or_raise()?;
+    let items = demo_list(demos)?;
+    let mut labels: Vec<&str> = Vec::new();
+    for (what, _) in &items {
+        if !labels.contains(&what.as_str()) {
+            labels.push(what);
+        }
+    }
+    let label = labels.join(", ");
+    let got = py
+        .detach(|| crate::set::optimize(&items, &label, &settings))
+        .or_raise()?;
+    let (problem, out) = (&got.problem, &got.out);
+    let enc = &out.encoding;
+    let dims = items
+        .first()
+        .map(|(_, d)| d.dims().to_vec())
+        .unwrap_or_default();
+    let mean_duration =
+        items.iter().map(|(_, d)| d.duration_secs()).sum::<Real>() / items.len().max(1) as Real;
+    let d = PyDict::new(py);
+    d.set_item(
+        "max_curvature",
+        out.max_curvature
+            .map(|c| comparison_dict(py, c))
+            .transpose()?,
+    )?;
+    d.set_item("energy", comparison_dict(py, out.energy)?)?;
+    d.set_item("recons", out.recons)?;
+    d.set_item("points", rows_array(py, enc.points()))?;
+    d.set_item("alpha", alpha)?;
+    d.set_item("beta", beta)?;
+    d.set_item("min_speed", min_speed)?;
+    d.set_item("basis", enc.basis().kind().name())?;
+    d.set_item("order", enc.basis().order())?;
+    d.set_item("delta", enc.basis().kind().delta())?;
+    d.set_item("delta_auto", problem.delta_searched())?;
+    d.set_item("clone_method", settings.options.clone_method.name())?;
+    d.set_item("demos", items.len())?;
+    d.set_item("dims", dims.clone())?;
+    d.set_item("samples", problem.grid().len())?;
+    d.set_item("source", problem.source().to_vec())?;
+    d.set_item("sink", problem.sink().to_vec())?;
+    d.set_item("start", terms_dict(py, out.start)?)?;
+    d.set_item("optimum", terms_dict(py, out.terms)?)?;
+    d.set_item("iterations", out.iterations)?;
+    d.set_item("evaluations", out.evaluations)?;
+    d.set_item("converged", out.converged)?;
+    d.set_item("stop", out.stop.name())?;
+    let encoding = PyEncoding {
+        fitted: Fitted {
+            encoding: enc.clone(),
+            record: vap_io::encoded::FitRecord {
+                fit: vap_core::near::Fit::Free,
+                reach: None,
+                reach_limit: None,
+                delta_auto: problem.delta_searched(),
+            },
+        },
+        demo: None,
+        dims,
+        name: "optimum".to_owned(),
+        start_secs: 0.0,
+        duration_secs: mean_duration,
+        measured: true,
+        clone: None,
+        document: None,
+        manipulability: OnceLock::new(),
+    };
+    d.set_item("encoding", Bound::new(py, encoding)?)?;
+    Ok(d)
+}
+
 /// Every item of a sequence of demonstrations (Demonstration objects or arrays), with what
 /// names it in messages; an item that is neither is named by its index.
 fn demo_list(demos: &Bound<'_, PyAny>) -> PyRes<Vec<(String, Demonstration)>> {
@@ -1277,5 +1416,6 @@ fn vap_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(manipulability, m)?)?;
     m.add_function(wrap_pyfunction!(dmp, m)?)?;
     m.add_function(wrap_pyfunction!(features, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
     Ok(())
 }

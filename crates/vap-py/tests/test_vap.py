@@ -147,6 +147,22 @@ def test_features_and_embeddings_match_the_cli():
         vap.features(demos, fft_bins=40)
 
 
+def test_optimize_matches_the_cli():
+    files = [ROOT / "assets" / "examples" / n for n in ("passage.csv", "reach.csv", "sharp-turn.csv")]
+    want = cli("optimize", *files, "--order", 10, "--max-iterations", 40)
+    got = vap.optimize([vap.load(p)[0] for p in files], order=10, max_iterations=40)
+    close(got["points"], want["points"], what="optimum points")
+    close(got["encoding"].points, want["points"], what="optimum encoding")
+    for k in ("recons", "iterations", "evaluations", "samples", "delta"):
+        close(got[k], want[k], what=k)
+    for k in ("demos_mean", "optimized", "reduction_pct"):
+        close(got["energy"][k], want["energy"][k], what=f"energy {k}")
+        close(got["max_curvature"][k], want["max_curvature"][k], what=f"max κ {k}")
+    assert got["stop"] == want["stop"] and got["converged"] == want["converged"]
+    with pytest.raises(ValueError, match=r"power"):
+        vap.optimize([vap.load(files[0])[0]], basis="power")
+
+
 # ----- arrays in and out -----
 
 
