@@ -13,7 +13,7 @@ use numpy::ndarray::{Array1, Array2, Ix1, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::{Demonstration, Encoding, ErrorMeasures, Real};
 use vap_io::VapDocument;
@@ -126,17 +126,15 @@ fn vector_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyRes<Vec<Real>> {
 /// number from 1 to 1000: …`, `… got 0`), `max` the largest allowed.
 fn whole_arg(obj: &Bound<'_, PyAny>, what: &str, max: usize) -> PyRes<i64> {
     let text = obj.str().map(|s| s.to_string()).unwrap_or_default();
-    if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
-        // numpy integers are not `int` but convert losslessly; anything else is refused.
-        if let (false, Ok(v)) = (obj.is_instance_of::<PyBool>(), obj.extract::<i64>())
-            && obj.hasattr("__index__").unwrap_or(false)
-        {
-            return Ok(v);
-        }
+    // Integers are what has `__index__` (int, numpy's integers); bool has it too, but
+    // `order=True` is a mistake rather than 1.
+    let integral = !obj.is_instance_of::<PyBool>() && obj.hasattr("__index__").unwrap_or(false);
+    if !integral {
         return Err(argument(format!(
             "{what} must be a whole number from 1 to {max}: {text}"
         )));
     }
+    // An integer beyond i64 is out of range whatever the range.
     obj.extract::<i64>()
         .map_err(|_| argument(format!("{what} must be from 1 to {max}, got {text}")))
 }

@@ -180,6 +180,7 @@ def test_shapes_and_dtypes():
     p, v, a = enc.decode([0.0, 1.0, 2.0], derivatives=2)
     assert a.shape == (3, 3)
     assert vap.encode(X[:, 0], order=5).points.shape == (6, 1)
+    assert vap.encode(X, order=np.int64(7)).order == 7
     demo = vap.Demonstration(X, t=t, dims=["a", "b", "c"], name="w")
     assert demo.X.shape == (150, 3) and demo.t.shape == (150,) and demo.name == "w"
     assert vap.encode(demo).dims == ["a", "b", "c"]
@@ -296,6 +297,7 @@ def test_bad_input_raises_value_error_with_the_message():
         (lambda: vap.encode(X, order=0), r"^order must be from 1 to 1000, got 0$"),
         (lambda: vap.encode(X, order=10**30), r"^order must be from 1 to 1000, got 10{30}$"),
         (lambda: vap.encode(X, order=2.5), r"^order must be a whole number from 1 to 1000: 2.5$"),
+        (lambda: vap.encode(X, order=True), r"^order must be a whole number from 1 to 1000: True$"),
         (lambda: vap.encode(X, basis="spline"), r"^basis: must be .*got \"spline\"$"),
         (lambda: vap.encode(X, delta=-1.0), r"^delta must be positive and finite, got -1$"),
         (lambda: vap.encode(X, delta="wide"), r"^delta must be `auto` or a positive number"),
