@@ -17,11 +17,11 @@ use serde::Serialize;
 use vap_core::Real;
 use vap_io::encoded::{DocumentEncoding, FitRecord, document_of, encoding_of};
 
-use crate::args::{self, check_basis_size};
+use crate::args::{self, MAX_BASIS_VALUES, check_basis_size};
 use crate::encode::Outcome;
 use crate::error::{CliError, Result};
 use crate::input::{Job, MAX_INPUT_BYTES};
-use crate::output::to_json;
+use crate::output::{fmt_num, to_json};
 
 /// How `vap decode` writes the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -229,6 +229,15 @@ fn decode(read: &DocumentEncoding, times: &[Real], derivatives: u8, what: &str) 
         .encoding
         .decode_with_derivatives(&t_norm, duration)
         .map_err(core)?;
+    // A very short movement divides by T and T²: refuse what overflows rather than print inf.
+    let overflow = d.velocity.iter().any(|v| !v.is_finite())
+        || (derivatives == 2 && d.acceleration.iter().any(|v| !v.is_finite()));
+    if overflow {
+        return Err(CliError::other(
+            what,
+            format!("the derivatives overflow f64 over a movement of {duration} s"),
+        ));
+    }
     Ok((
         d.positions,
         Some(d.velocity),
@@ -239,13 +248,21 @@ fn decode(read: &DocumentEncoding, times: &[Real], derivatives: u8, what: &str) 
 /// start + k/rate for every k with k/rate ≤ the duration (up to [`END_SLACK`]).
 fn times_at_rate(read: &DocumentEncoding, rate: Real) -> Result<Vec<Real>> {
     let steps = (read.duration_secs * rate * (1.0 + END_SLACK)).floor();
-    // Finite and ≥ 0 (rate and duration are positive and finite), maybe huge: the size check
-    // bounds it before anything is allocated.
-    let count = if steps < 1e12 {
-        steps as usize + 1
-    } else {
-        usize::MAX
-    };
+    // ≥ 0, maybe +∞; from 1e12 samples on no order fits the basis size limit, so the count is
+    // reported without converting it.
+    if steps >= 1e12 {
+        return Err(CliError::other(
+            "--rate",
+            format!(
+                "{} Hz over {} s gives {:.3e} samples, over the limit of {MAX_BASIS_VALUES} \
+                 basis values: lower the rate",
+                fmt_num(rate),
+                fmt_num(read.duration_secs),
+                steps + 1.0
+            ),
+        ));
+    }
+    let count = steps as usize + 1;
     check_basis_size(count, read.encoding.basis().order())
         .map_err(|e| CliError::other("--rate", e))?;
     Ok((0..count)

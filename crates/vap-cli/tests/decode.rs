@@ -238,8 +238,13 @@ fn decode_errors_name_the_file_and_the_problem() {
         e.starts_with(&format!("vap: {file}: ")),
         "a CSV is not a document: {e}"
     );
-    let e = fails(&["decode", &path, "--rate", "1e12"]);
+    let e = fails(&["decode", &path, "--rate", "1e7"]);
     assert!(e.starts_with("vap: --rate: order 20 on "), "{e}");
+    let e = fails(&["decode", &path, "--rate", "1e300"]);
+    assert!(
+        e.starts_with("vap: --rate: 1.00000e300 Hz over 3.2 s gives 3.200e300 samples"),
+        "{e}"
+    );
     let e = fails(&["decode", &dir.join("missing.json").to_string_lossy()]);
     assert!(e.contains("missing.json: cannot read"), "{e}");
     let out = vap(&["decode", &path, "--derivatives", "3"]);

@@ -14,8 +14,8 @@ use vap_io::VapDocument;
 use vap_io::document::CloneBlock;
 use vap_io::encoded::{FitRecord, document_of};
 
-use crate::error::{ApiError, Result};
-use crate::options::{BasisName, DeltaChoice, Settings, check_basis_size};
+use crate::error::{ApiError, Result, num};
+use crate::options::{BasisName, DeltaChoice, MAX_BASIS_VALUES, Settings, check_basis_size};
 
 /// One encoding, with what the command line reports besides the points.
 #[derive(Debug, Clone, PartialEq)]
@@ -167,7 +167,10 @@ pub fn decode(
             return Err(ApiError::other(
                 what,
                 format!(
-                    "sample {j} is {t} s, outside the movement's {start_secs} s to {end_secs} s"
+                    "sample {j} is {} s, outside the movement's {} s to {} s",
+                    num(t),
+                    num(start_secs),
+                    num(end_secs)
                 ),
             ));
         }
@@ -184,6 +187,18 @@ pub fn decode(
     let d = encoding
         .decode_with_derivatives(&t_norm, duration_secs)
         .map_err(core)?;
+    // A very short movement divides by T and T²: refuse what overflows rather than return ∞.
+    let overflow = d.velocity.iter().any(|v| !v.is_finite())
+        || (derivatives == 2 && d.acceleration.iter().any(|v| !v.is_finite()));
+    if overflow {
+        return Err(ApiError::other(
+            what,
+            format!(
+                "the derivatives overflow f64 over a movement of {} s",
+                num(duration_secs)
+            ),
+        ));
+    }
     Ok(Trajectory {
         positions: d.positions,
         velocity: Some(d.velocity),
@@ -202,17 +217,26 @@ pub fn times_at_rate(
 ) -> Result<Vec<Real>> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(ApiError::Argument(format!(
-            "sample rate must be a positive number of Hz: {rate_hz}"
+            "sample rate must be a positive number of Hz: {}",
+            num(rate_hz)
         )));
     }
     let steps = (duration_secs * rate_hz * (1.0 + END_SLACK)).floor();
-    // `steps` is finite and ≥ 0 here, but may be huge; the size check bounds it before any
-    // allocation.
-    let count = if steps < 1e12 {
-        steps as usize + 1
-    } else {
-        usize::MAX
-    };
+    // ≥ 0, maybe +∞; from 1e12 samples on no order fits the basis size limit, so the count is
+    // reported without converting it.
+    if steps >= 1e12 {
+        return Err(ApiError::other(
+            "rate",
+            format!(
+                "{} Hz over {} s gives {:.3e} samples, over the limit of {MAX_BASIS_VALUES} \
+                 basis values: lower the rate",
+                num(rate_hz),
+                num(duration_secs),
+                steps + 1.0
+            ),
+        ));
+    }
+    let count = steps as usize + 1;
     check_basis_size(count, order).map_err(|e| ApiError::other("rate", e))?;
     Ok((0..count)
         .map(|k| start_secs + k as Real / rate_hz)
@@ -432,7 +456,13 @@ mod tests {
         let times = times_at_rate(0.0, dur, 100.0, 8).unwrap();
         assert_eq!(times.len(), 200, "1.99 s at 100 Hz: 0 to 1.99 s");
         assert!(times_at_rate(0.0, dur, 0.0, 8).is_err());
-        assert!(times_at_rate(0.0, 1e300, 1e300, 8).is_err());
+        let e = times_at_rate(0.0, 1e300, 1e300, 8).unwrap_err().one_line();
+        assert!(
+            e.starts_with("rate: 1e300 Hz over 1e300 s gives inf samples"),
+            "{e}"
+        );
+        let tiny = decode(&f.encoding, 0.0, 1e-300, &[0.5e-300], 2, "t");
+        assert!(tiny.unwrap_err().one_line().contains("overflow"));
     }
 
     #[test]

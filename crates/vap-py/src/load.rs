@@ -57,7 +57,8 @@ pub fn hints(rate_hz: Option<f64>, arm: Arm, group: Group) -> Result<LoadHints> 
         && !(r.is_finite() && r > 0.0)
     {
         return Err(ApiError::Argument(format!(
-            "sample rate must be a positive number of Hz: {r}"
+            "sample rate must be a positive number of Hz: {}",
+            crate::error::num(r)
         )));
     }
     Ok(LoadHints {

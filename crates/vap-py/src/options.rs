@@ -69,7 +69,8 @@ impl DeltaChoice {
             Ok(Self::Fixed(d))
         } else {
             Err(ApiError::Argument(format!(
-                "delta must be positive and finite, got {d}"
+                "delta must be positive and finite, got {}",
+                crate::error::num(d)
             )))
         }
     }

@@ -52,10 +52,27 @@ fn argument(msg: impl Into<String>) -> PyErr {
 fn float_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyRes<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
     let np = py.import("numpy")?;
+    let not_numbers = |e: PyErr| {
+        value_error(&ApiError::other(
+            what,
+            format!("must be an array of numbers: {e}"),
+        ))
+    };
+    // Real numbers only: numpy would drop an imaginary part (with a warning) and turn text
+    // into numbers where it can.
+    let as_is = np.call_method1("asarray", (obj,)).map_err(not_numbers)?;
+    let kind: String = as_is.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+        let dtype = as_is.getattr("dtype")?.str()?.to_string();
+        return Err(value_error(&ApiError::other(
+            what,
+            format!("must be an array of real numbers, got dtype {dtype}"),
+        )));
+    }
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", np.getattr("float64")?)?;
     let arr = np
-        .call_method("asarray", (obj,), Some(&kwargs))
+        .call_method("asarray", (&as_is,), Some(&kwargs))
         .map_err(|e| {
             value_error(&ApiError::other(
                 what,
@@ -196,19 +213,29 @@ fn demo_from_arrays(
         (None, Some(r)) => {
             if !(r.is_finite() && r > 0.0) {
                 return Err(argument(format!(
-                    "sample rate must be a positive number of Hz: {r}"
+                    "sample rate must be a positive number of Hz: {}",
+                    crate::error::num(r)
                 )));
             }
             (0..m).map(|j| j as Real / r).collect()
         }
         (None, None) => vap_core::demo::uniform_grid(m),
     };
+    // NaN and unsorted times first, with the core's message; then a span beyond f64.
+    vap_core::demo::check_times(&times).map_err(|e| {
+        let about = if t.is_some() { "t" } else { "rate" };
+        value_error(&ApiError::core(about, e))
+    })?;
     if let (Some(&first), Some(&last)) = (times.first(), times.last())
         && !(last - first).is_finite()
     {
         return Err(value_error(&ApiError::other(
             "t",
-            format!("the duration must be finite: {first} s to {last} s"),
+            format!(
+                "the duration must be finite: {} s to {} s",
+                crate::error::num(first),
+                crate::error::num(last)
+            ),
         )));
     }
     let dims = match dims {
