@@ -33,6 +33,7 @@ vap_require_cc
 vap_require_venv
 
 target_dir="${CARGO_TARGET_DIR:-target}"
+[[ "$target_dir" == /* ]] || target_dir="$(pwd -P)/$target_dir"
 venv="$target_dir/python-venv"
 if [[ $fresh -eq 1 ]]; then
     rm -rf "$venv"
@@ -51,4 +52,4 @@ set -x
 
 # The tests compare with the command line.
 cargo build -p vap-cli
-VAP_CLI="$(pwd -P)/$target_dir/debug/vap" "$py" -m pytest -q crates/vap-py/tests
+VAP_CLI="$target_dir/debug/vap" "$py" -m pytest -q crates/vap-py/tests
