@@ -1,5 +1,6 @@
 //! `vap decode`: the trajectory a VAP document's points decode to, at the times asked for, with
-//! velocities and accelerations; and `vap encode --document`, which writes such documents.
+//! velocities and accelerations, as CSV, JSON or NumPy's .npy; and `vap encode --document`,
+//! which writes such documents.
 //!
 //! The columns are `t` (seconds, on the movement's own clock: from its first sample's time to
 //! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
@@ -31,6 +32,9 @@ pub enum TrajectoryFormat {
     /// {"name", "dims", "columns", "t", "positions", "velocities"?, "accelerations"?}, one
     /// array of d numbers per time.
     Json,
+    /// NumPy's .npy: one float64 row per time, the CSV's columns in its order (needs
+    /// --output: it is binary).
+    Npy,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -108,6 +112,12 @@ struct TrajectoryJson<'a> {
 
 /// `vap decode`: the text to print (empty when written to `--output`).
 pub fn run(args: &DecodeArgs) -> Result<String> {
+    if args.format == TrajectoryFormat::Npy && args.output.is_none() {
+        return Err(CliError::other(
+            "--format npy",
+            "writes a binary file: give --output PATH",
+        ));
+    }
     let file = args.file.display().to_string();
     let bytes = read_bounded(&args.file, &file)?;
     let doc = vap_io::read_document(&file, &bytes)?;
@@ -132,7 +142,12 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
     if accelerations.is_some() {
         columns.extend(dims.iter().map(|d| format!("{d}_acc")));
     }
-    let text = match args.format {
+    let curves: Vec<&DMatrix<Real>> = std::iter::once(&positions)
+        .chain(velocities.as_ref())
+        .chain(accelerations.as_ref())
+        .collect();
+    let bytes = match args.format {
+        TrajectoryFormat::Npy => npy(&times, &curves),
         TrajectoryFormat::Json => to_json(&TrajectoryJson {
             name: &doc.name,
             dims,
@@ -141,7 +156,8 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
             positions: rows(&positions),
             velocities: velocities.as_ref().map(rows),
             accelerations: accelerations.as_ref().map(rows),
-        })?,
+        })?
+        .into_bytes(),
         TrajectoryFormat::Csv => {
             let mut out = String::new();
             out.push_str(
@@ -154,30 +170,57 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
             out.push('\n');
             for (j, t) in times.iter().enumerate() {
                 let _ = write!(out, "{t}");
-                for m in std::iter::once(&positions)
-                    .chain(velocities.as_ref())
-                    .chain(accelerations.as_ref())
-                {
+                for m in &curves {
                     for v in m.column(j).iter() {
                         let _ = write!(out, ",{v}");
                     }
                 }
                 out.push('\n');
             }
-            out
+            out.into_bytes()
         }
     };
     match &args.output {
         Some(path) => {
-            std::fs::write(path, text).map_err(|source| CliError::File {
+            std::fs::write(path, bytes).map_err(|source| CliError::File {
                 file: path.display().to_string(),
                 action: "write",
                 source,
             })?;
             Ok(String::new())
         }
-        None => Ok(text),
+        // CSV and JSON are text (npy without --output was refused above).
+        None => String::from_utf8(bytes).map_err(|e| CliError::other("stdout", e.to_string())),
     }
+}
+
+/// NumPy's .npy format, version 1.0: the magic, a header dict padded so the data starts at a
+/// multiple of 64 bytes, then the m × (1 + Σ rows) float64 values in C order, little-endian.
+fn npy(times: &[Real], curves: &[&DMatrix<Real>]) -> Vec<u8> {
+    let cols = 1 + curves.iter().map(|m| m.nrows()).sum::<usize>();
+    let mut header = format!(
+        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {cols}), }}",
+        times.len()
+    );
+    // magic (6) + version (2) + header length (2) + header, ending in '\n'.
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+    header.push('\n');
+    // A header of a few dozen characters always fits the u16 length field.
+    let len = u16::try_from(header.len()).unwrap_or(u16::MAX);
+    let mut out = Vec::with_capacity(10 + header.len() + 8 * cols * times.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for (j, t) in times.iter().enumerate() {
+        out.extend_from_slice(&t.to_le_bytes());
+        for m in curves {
+            for v in m.column(j).iter() {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+    out
 }
 
 /// A CSV header field, quoted where it holds a comma, a quote or a line break.

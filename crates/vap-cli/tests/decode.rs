@@ -191,6 +191,29 @@ fn decode_reads_times_from_a_file_and_writes_json_or_a_file() {
     assert!(printed.is_empty());
     let (header, rows) = csv(&std::fs::read_to_string(&out).unwrap());
     assert_eq!((header.len(), rows.len()), (3, 3));
+    // The same rows as .npy: the header dict, data from a multiple of 64 bytes, C order.
+    let npy_path = dir.join("out.npy");
+    let npy_path = npy_path.to_str().unwrap();
+    vap_ok(&[
+        "decode", &path, "--times", &times, "--format", "npy", "-o", npy_path,
+    ]);
+    let bytes = std::fs::read(npy_path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    assert!(
+        header.contains("'shape': (3, 3)") && header.ends_with('\n'),
+        "{header}"
+    );
+    assert_eq!((10 + len) % 64, 0);
+    let values: Vec<f64> = bytes[10 + len..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(values, rows.concat());
+    let out = vap(&["decode", &path, "--format", "npy"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).starts_with("vap: --format npy: writes a binary file"));
 }
 
 #[test]

@@ -398,3 +398,19 @@ def cli_document(*args):
     out = subprocess.run(base + [str(a) for a in args] + ["--document"], cwd=ROOT,
                          check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
+
+
+def test_vap_decode_npy_is_what_encoding_decode_gives(tmp_path):
+    path = ROOT / "assets" / "examples" / "reach.csv"
+    enc = vap.encode(vap.load(path)[0], order=14)
+    doc = tmp_path / "reach.json"
+    doc.write_text(enc.to_document())
+    out = tmp_path / "reach.npy"
+    base = shlex.split(os.environ["VAP_CLI"]) if "VAP_CLI" in os.environ else [
+        "cargo", "run", "-q", "-p", "vap-cli", "--"]
+    subprocess.run(base + ["decode", str(doc), "--rate", "40", "--derivatives", "2",
+                           "--format", "npy", "--output", str(out)], cwd=ROOT, check=True)
+    table = np.load(out)
+    p, v, a = enc.decode(rate=40.0, derivatives=2)
+    np.testing.assert_array_equal(table[:, 0], enc.start + np.arange(len(p)) / 40.0)
+    np.testing.assert_allclose(table[:, 1:], np.hstack([p, v, a]), rtol=1e-12, atol=1e-12)
