@@ -54,6 +54,9 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Skill features of demonstrations (SPEC §10), and a 2-D embedding of the set.
     Features(FeaturesArgs),
+    /// The trajectory a VAP document decodes to: t, each dim, then <dim>_vel and <dim>_acc
+    /// (per second, per second²), at the document's times, at --rate HZ or at --times FILE.
+    Decode(crate::decode::DecodeArgs),
 }
 
 /// The basis names of the command line.
@@ -268,6 +271,11 @@ pub struct EncodeArgs {
     pub json: bool,
     #[command(flatten)]
     pub progress: ProgressArgs,
+    /// Print the VAP document instead (what the editor exports: the points, the trajectory
+    /// they decode to, the fit and the samples; `vap decode` reads it); several
+    /// demonstrations give a JSON array of documents.
+    #[arg(long, conflicts_with = "json")]
+    pub document: bool,
 }
 
 #[derive(Debug, Clone, Args)]
