@@ -262,7 +262,7 @@ def optimize(
     delta: Union[str, float] = "auto",
     alpha: float = 5e-4,
     beta: float = 50.0,
-    method: str = "cosine",
+    method: str = "shape",
     samples: Optional[int] = None,
     min_speed: float = 0.0,
     max_iterations: int = 1000,

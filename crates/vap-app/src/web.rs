@@ -427,7 +427,7 @@ impl WebHandle {
     }
 }
 
-// ----- analysis (issue 6): test and scripting hooks -----
+// ----- analysis: test and scripting hooks -----
 
 #[wasm_bindgen]
 impl WebHandle {

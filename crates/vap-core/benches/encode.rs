@@ -1,4 +1,4 @@
-//! Encoding speed (issue 2 targets): m = 1000, n = 30, d = 2 at fixed δ and automatic δ;
+//! Encoding speed at the target size: m = 1000, n = 30, d = 2 at fixed δ and automatic δ;
 //! fixed δ = 5660 and 1e5 (banded designs); m = 5000, d = 76, n = 30 (a JIGSAWS trial); and
 //! a sweep over m = 10³…10⁶.
 

@@ -272,8 +272,8 @@ pub struct Encoder {
 
 /// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
 /// ratios over so many decades that Lanczos loses orthogonality and its checks nearly always
-/// decline (on LASA, in session 7's count, it served 19 931 fits up to δ = 1000 and only 210
-/// more with no limit), so Householder is used at once.
+/// decline (on LASA it serves nearly every fit up to δ = 1000 and few beyond), so Householder
+/// is used at once.
 pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 
 /// The Krylov solver is tried for data of at most this many dims. Each dim adds two passes

@@ -1294,7 +1294,7 @@ fn terms_dict<'py>(py: Python<'py>, t: vap_core::optimize::Terms) -> PyRes<Bound
 }
 
 /// optimize(demos, order=20, basis="nbernstein", delta="auto", alpha=5e-4, beta=50.0,
-///          method="cosine", samples=None, min_speed=0.0, max_iterations=1000)
+///          method="shape", samples=None, min_speed=0.0, max_iterations=1000)
 ///
 /// One encoding for a set of demonstrations, as `vap optimize` computes it: every member is
 /// cloned to the common source and sink, then min L_Recons + α·max κ + β·L_Energy. Returns a
@@ -1304,8 +1304,8 @@ fn terms_dict<'py>(py: Python<'py>, t: vap_core::optimize::Terms) -> PyRes<Bound
 #[pyfunction]
 #[pyo3(signature = (demos, order=None, basis="nbernstein", delta=None,
                     alpha=vap_core::optimize::PAPER_ALPHA, beta=vap_core::optimize::PAPER_BETA,
-                    method="cosine", samples=None, min_speed=0.0, max_iterations=1000),
-       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', alpha=0.0005, beta=50.0, method='cosine', samples=None, min_speed=0.0, max_iterations=1000)")]
+                    method="shape", samples=None, min_speed=0.0, max_iterations=1000),
+       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', alpha=0.0005, beta=50.0, method='shape', samples=None, min_speed=0.0, max_iterations=1000)")]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,

@@ -20,7 +20,8 @@ pub struct SetSettings {
 }
 
 impl SetSettings {
-    /// `basis` "nbernstein" or "bernstein", `method` "cosine" or "ramp" (the set's clone methods).
+    /// `basis` "nbernstein" or "bernstein", `method` "shape", "cosine" or "ramp" (the set's clone
+    /// methods; "shape", the shape-keeping clone, is `vap optimize`'s default).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         order: i64,
@@ -78,12 +79,13 @@ impl SetSettings {
             )));
         }
         let clone_method = match method.trim().to_ascii_lowercase().as_str() {
+            "shape" => CloneMethod::Shape,
             "cosine" => CloneMethod::Cosine,
             "ramp" => CloneMethod::Ramp,
             _ => {
                 return Err(ApiError::other(
                     "method",
-                    format!("must be \"cosine\" or \"ramp\", got {method:?}"),
+                    format!("must be \"shape\", \"cosine\" or \"ramp\", got {method:?}"),
                 ));
             }
         };

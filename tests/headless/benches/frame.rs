@@ -1,7 +1,7 @@
 //! Per-frame cost of the editor without a GPU: run the whole UI and tessellate, while a VAP is
-//! being dragged: on a 10 000-sample demonstration with n = 30 (issue 5: ≤ 4 ms per frame), on
-//! 100 000 samples (issue 8), and on JIGSAWS-size data, 76 dims × 5000 frames, with the small
-//! multiples and the 3-D view open (issue 6).
+//! being dragged: on a 10 000-sample demonstration with n = 30 (target: ≤ 4 ms per frame), on
+//! 100 000 samples, and on JIGSAWS-size data, 76 dims × 5000 frames, with the small
+//! multiples and the 3-D view open.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a bench: setup failures are bugs
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -120,7 +120,7 @@ fn benches(c: &mut Criterion) {
         300.0,
         |_| {},
     );
-    // Issue 8: a 100 000-sample demonstration stays interactive (decimated for drawing only).
+    // A 100 000-sample demonstration stays interactive (decimated for drawing only).
     drag_bench(
         c,
         "editor frame while dragging a VAP (m=100000, n=30)",
@@ -129,7 +129,7 @@ fn benches(c: &mut Criterion) {
         300.0,
         |_| {},
     );
-    // Issue 6: JIGSAWS-size data with the small multiples and the 3-D view open.
+    // JIGSAWS-size data with the small multiples and the 3-D view open.
     drag_bench(
         c,
         "editor frame while dragging a VAP (76 dims x 5000, n=20, all dims + 3-D view open)",

@@ -1,4 +1,4 @@
-//! The analysis windows (issue 6), driven headless: each panel's main path, with the numbers it
+//! The analysis windows, driven headless: each panel's main path, with the numbers it
 //! reports checked against vap-core called directly.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)] // tests: exact equality is the claim
 

@@ -1,4 +1,4 @@
-//! Export → import is bit-exact (issue 7), as a property: random editor documents — awkward
+//! Export → import is bit-exact, as a property: random editor documents — awkward
 //! magnitudes (1e9 offsets, 1e-9 scales, −0.0, subnormals), uneven times, both bases, both
 //! endpoint rules, near and free fits, edited points and clones — exported as VAP documents and opened again give
 //! the same document, and export the same bytes again.

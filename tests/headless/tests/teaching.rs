@@ -1,4 +1,4 @@
-//! The teaching and sharing features (issue 9), driven headless: draw mode with simulated
+//! The teaching and sharing features, driven headless: draw mode with simulated
 //! pointer events, the gallery, the labels overlay, the theme, share links, figures.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)] // tests: exact on purpose
 

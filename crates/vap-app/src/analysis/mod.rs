@@ -1,4 +1,4 @@
-//! Analysis in the editor (issue 6): what the CLI computes, live, in floating windows.
+//! Analysis in the editor: what the CLI computes, live, in floating windows.
 //!
 //! - [`compare`]: N-Bernstein, Bernstein and DMP reconstructions at the same n (K = n + 1
 //!   weights), their errors, the δ-error curve (drag it to set δ) and manipulability against n;

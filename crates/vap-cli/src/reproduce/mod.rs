@@ -1,5 +1,5 @@
 //! `vap reproduce`: the paper's comparisons re-run on the LASA handwriting data set, written as
-//! `REPORT.md`, `results.json` and SVG figures (issue 3; SPEC §3, §5, §6).
+//! `REPORT.md`, `results.json` and SVG figures.
 //!
 //! What is compared, all with pinned endpoints and the rmse over all samples and dims:
 //! - **Bernstein vs N-Bernstein** (automatic δ) at n = 10, 20, 30 on every demonstration;
