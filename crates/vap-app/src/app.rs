@@ -954,7 +954,7 @@ impl VapApp {
         }
     }
 
-    /// The current encoding (or clone) as a VAP document (SPEC §12), pretty JSON.
+    /// The current encoding (or clone) as a VAP document (docs/method.md §12), pretty JSON.
     pub fn export_json(&self) -> Result<String, String> {
         let derived = self
             .derived()

@@ -1,7 +1,7 @@
 //! The canvas: the demonstration, its encoding, the attention polygon and the VAP handles.
 //!
 //! World coordinates are data units of the two shown dims (y up); the view keeps an equal
-//! aspect ratio. Dragging a VAP moves it; dragging the sink clones the trajectory (SPEC §7);
+//! aspect ratio. Dragging a VAP moves it; dragging the sink clones the trajectory (docs/method.md §7);
 //! dragging the source shifts everything. Dragging the background pans, the wheel zooms. In
 //! draw mode a press-move-release on the canvas records a new demonstration (`draw`).
 //!

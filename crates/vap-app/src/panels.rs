@@ -613,7 +613,7 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
     if let Some(c) = &app.editor.doc().clone {
         ui.label(format!("clone: cosine loss {}", short_num(c.loss)))
-            .on_hover_text("How much the clone bent the movement's shape: 0 when every VAP kept its direction from the source (SPEC §7)");
+            .on_hover_text("How much the clone bent the movement's shape: 0 when every VAP kept its direction from the source (docs/method.md §7)");
     }
     if let Some(a) = &d.auto {
         ui.weak(format!(

@@ -89,7 +89,7 @@ pub const MAX_ORDERS: usize = 1000;
 /// `--delta auto|X`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DeltaArg {
-    /// Search δ (SPEC §3, eq. 7).
+    /// Search δ (docs/method.md §3, eq. 7).
     Auto,
     /// A δ given by the user (positive, finite).
     Fixed(f64),

@@ -34,25 +34,25 @@ pub enum Command {
     Encode(EncodeArgs),
     /// Compare the bases (Bernstein, N-Bernstein with automatic δ, power) on one file.
     Compare(CompareArgs),
-    /// Fit the DMP baseline (SPEC §6) to trajectory files and report how well it reproduces
+    /// Fit the DMP baseline (docs/method.md §6) to trajectory files and report how well it reproduces
     /// them (several files or weight counts run in parallel).
     Dmp(DmpArgs),
-    /// Encoding manipulability μ = s_max/s_min of a basis matrix (SPEC §5, eq. 20).
+    /// Encoding manipulability μ = s_max/s_min of a basis matrix (docs/method.md §5, eq. 20).
     Manipulability(ManipulabilityArgs),
-    /// One encoding for a set of demonstrations (SPEC §9, eq. 13): every demonstration of every
+    /// One encoding for a set of demonstrations (docs/method.md §9, eq. 13): every demonstration of every
     /// FILE is cloned to a common source and sink, then min L_Recons + α·max κ + β·L_Energy.
     Optimize(OptimizeArgs),
     /// Write a bundled synthetic example trajectory as CSV (`t,x,y[,z]`).
     Example(ExampleArgs),
-    /// Clone demonstrations to a new sink, keeping their local shape (SPEC §7): a VAP document.
+    /// Clone demonstrations to a new sink, keeping their local shape (docs/method.md §7): a VAP document.
     Clone(CloneArgs),
     /// Curvature κ along demonstrations, raw (finite differences) and encoded (analytic), with
-    /// max κ, energy and path length (SPEC §8).
+    /// max κ, energy and path length (docs/method.md §8).
     Curvature(CurvatureArgs),
     /// Re-run the paper's comparisons on the LASA data set (fetched into a cache): writes
     /// REPORT.md, results.json and SVG figures.
     Reproduce(ReproduceArgs),
-    /// Skill features of demonstrations (SPEC §10), and a 2-D embedding of the set.
+    /// Skill features of demonstrations (docs/method.md §10), and a 2-D embedding of the set.
     Features(FeaturesArgs),
     /// The trajectory a VAP document decodes to: t, each dim, then <dim>_vel and <dim>_acc
     /// (per second, per second²), at the document's times, at --rate HZ or at --times FILE.
@@ -90,7 +90,7 @@ pub enum ManipulabilityBasis {
     Bernstein,
     /// Monomials tⁱ (for comparison).
     Power,
-    /// The DMP forcing basis x·ψ_k(x)/Σψ(x) (SPEC §2, §6, default gains); --order is the
+    /// The DMP forcing basis x·ψ_k(x)/Σψ(x) (docs/method.md §2, §6, default gains); --order is the
     /// number of weights K.
     Dmp,
 }
@@ -112,7 +112,7 @@ impl ManipulabilityBasis {
     }
 }
 
-/// How the end points are chosen (SPEC §3).
+/// How the end points are chosen (docs/method.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum EndpointsName {
     /// Source and sink are the first and last samples; the VAPs are fitted around them.
@@ -266,7 +266,7 @@ pub struct EncodeArgs {
     pub all_demos: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print JSON (SPEC §13) instead of a readable summary.
+    /// Print JSON (docs/method.md §13) instead of a readable summary.
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
@@ -341,7 +341,7 @@ pub struct DmpArgs {
     pub all_demos: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print JSON (SPEC §13: {"weights", "error": {"l2", "rmse", "max"}, …}) instead of a
+    /// Print JSON (docs/method.md §13: {"weights", "error": {"l2", "rmse", "max"}, …}) instead of a
     /// readable summary.
     #[arg(long)]
     pub json: bool,
@@ -421,7 +421,7 @@ pub struct CloneArgs {
     pub all_demos: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print the VAP document (SPEC §12) as JSON instead of a readable summary; several
+    /// Print the VAP document (docs/method.md §12) as JSON instead of a readable summary; several
     /// demonstrations give a JSON array of documents.
     #[arg(long)]
     pub json: bool,
@@ -601,7 +601,7 @@ pub struct OptimizeArgs {
     pub samples: Option<usize>,
     /// Leave samples slower than R × the curve's median speed out of max κ (0 to 1): where a
     /// movement starts or ends at rest, κ there measures a negligible hook. 0 keeps every
-    /// sample (SPEC §8).
+    /// sample (docs/method.md §8).
     #[arg(long, value_name = "R", default_value_t = 0.0, allow_negative_numbers = true, value_parser = args::parse_fraction)]
     pub min_speed: f64,
     /// Most L-BFGS iterations per optimisation.
@@ -612,7 +612,7 @@ pub struct OptimizeArgs {
     pub progress: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print JSON (SPEC §13): one object, or an array of three with --ablation.
+    /// Print JSON (docs/method.md §13): one object, or an array of three with --ablation.
     #[arg(long)]
     pub json: bool,
 }

@@ -1,10 +1,10 @@
-//! `vap clone`: move the sink of encoded demonstrations and keep their local shape (SPEC §7).
+//! `vap clone`: move the sink of encoded demonstrations and keep their local shape (docs/method.md §7).
 //!
 //! Each demonstration is encoded (the same options as `vap encode`), translated to the source
 //! (`--source`, or for several demonstrations the mean of their sources, so a set starts at one
 //! common point), then cloned to `--sink` with vap-core's shape-keeping clone (default), the paper's cosine
 //! warp or the ramp. The output is a
-//! VAP document (SPEC §12) per clone: the cloned points, the trajectory they decode to at the
+//! VAP document (docs/method.md §12) per clone: the cloned points, the trajectory they decode to at the
 //! demonstration's own sample times, the `clone` block (method, original sink, loss) and the
 //! original samples as `demonstration`, so the editor re-opens the clone over its data.
 

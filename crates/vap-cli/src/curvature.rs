@@ -1,4 +1,4 @@
-//! `vap curvature`: κ along a demonstration, raw and encoded (SPEC §8, eq. 10).
+//! `vap curvature`: κ along a demonstration, raw and encoded (docs/method.md §8, eq. 10).
 //!
 //! Raw κ comes from second-order finite differences on the samples' real timestamps
 //! ([`vap_core::geometry::finite_differences`]), encoded κ from the encoding's analytic

@@ -1,7 +1,7 @@
-//! `vap dmp`: fit the DMP baseline (SPEC §6) to demonstrations and report its reproduction
+//! `vap dmp`: fit the DMP baseline (docs/method.md §6) to demonstrations and report its reproduction
 //! error, for comparison with the VAP encoding at equal parameters per dimension.
 //!
-//! The JSON names of SPEC §13 are fixed: `weights` (K) and `error` {`l2`, `rmse`, `max`}, the
+//! The JSON names of docs/method.md §13 are fixed: `weights` (K) and `error` {`l2`, `rmse`, `max`}, the
 //! error of the rollout from the demonstration's own start position and velocity at its own
 //! sample times. Added: `dims`, `samples`, `duration_secs`, `unscaled_dims` (0-based indices
 //! into `dims` of the closed dimensions, whose forcing term is not scaled by g − y₀), the gains
@@ -34,7 +34,7 @@ struct Outcome {
     error: ErrorMeasures,
 }
 
-/// One `vap dmp --json` object (SPEC §13, extended). Non-finite numbers become `null`.
+/// One `vap dmp --json` object (docs/method.md §13, extended). Non-finite numbers become `null`.
 #[derive(Debug, Clone, Serialize)]
 struct DmpJson {
     #[serde(skip_serializing_if = "Option::is_none")]

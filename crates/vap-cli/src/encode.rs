@@ -1,6 +1,6 @@
 //! `vap encode` and `vap compare`: encode demonstrations and report the points and errors.
 //!
-//! The JSON names are SPEC §13's and must not change: `basis`, `order`, `delta` (null for bases
+//! The JSON names are docs/method.md §13's and must not change: `basis`, `order`, `delta` (null for bases
 //! without one), `dims`, `samples`, `points` (n+1 arrays of d numbers, source first),
 //! `error` {`l2`, `rmse`, `max`} and `manipulability` (μ of the basis at m = 1000 uniform
 //! samples). With several files each object also has `file` and `demo` (1-based).
@@ -63,7 +63,7 @@ pub struct Outcome {
     pub reach: Real,
 }
 
-/// The SPEC §13 error object.
+/// The docs/method.md §13 error object.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ErrorJson {
     pub l2: Real,
@@ -81,7 +81,7 @@ impl From<ErrorMeasures> for ErrorJson {
     }
 }
 
-/// One `vap encode --json` object (SPEC §13). Non-finite numbers (an infinite μ) become `null`.
+/// One `vap encode --json` object (docs/method.md §13). Non-finite numbers (an infinite μ) become `null`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EncodeJson {
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -138,7 +138,7 @@ fn points_rows(enc: &Encoding) -> Vec<Vec<Real>> {
         .collect()
 }
 
-/// The samples μ is measured on: SPEC §5's 1000, or n+1 for the (only) order that needs more.
+/// The samples μ is measured on: docs/method.md §5's 1000, or n+1 for the (only) order that needs more.
 pub fn manip_samples(basis: &Basis) -> usize {
     DEFAULT_SAMPLES.max(basis.len())
 }

@@ -1,10 +1,10 @@
-//! `vap features`: skill features of demonstrations (SPEC §10) and a 2-D embedding of the set.
+//! `vap features`: skill features of demonstrations (docs/method.md §10) and a 2-D embedding of the set.
 //!
 //! Every picked demonstration is encoded (as `vap encode` would: default N-Bernstein, order 20,
 //! automatic δ, pinned) and turned into one row of [`vap_core::features`]' named columns; the
 //! rows are computed in parallel and printed in input order (files, then demonstrations).
 //!
-//! What is printed (these names are a contract, like SPEC §13's: extend, rename nothing):
+//! What is printed (these names are a contract, like docs/method.md §13's: extend, rename nothing):
 //!
 //! - `--json`: `{"names": [p column names], "rows": [{"file", "demo", "label"?, "values":
 //!   [p numbers]}]}` — the names once, since every row has the same columns.

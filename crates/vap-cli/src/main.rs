@@ -1,4 +1,4 @@
-//! `vap`: the VAP Studio command line (SPEC §13).
+//! `vap`: the VAP Studio command line (docs/method.md §13).
 //!
 //! Parses the arguments (clap; usage errors exit with 2), runs one command, prints its output on
 //! stdout and, on failure, one line per failed file on stderr, `vap: <file>: <problem>`, and

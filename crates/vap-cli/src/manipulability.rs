@@ -1,4 +1,4 @@
-//! `vap manipulability`: μ_A = s_max/s_min of a basis matrix on uniform samples (SPEC §5), for
+//! `vap manipulability`: μ_A = s_max/s_min of a basis matrix on uniform samples (docs/method.md §5), for
 //! the VAP bases and the DMP forcing basis (`--basis dmp`, `--order` = K weights).
 
 use std::fmt::Write as _;
@@ -12,7 +12,7 @@ use crate::error::{CliError, Result};
 use crate::output::{fmt_mu, fmt_num, mu_note, to_json};
 use crate::progress::Progress;
 
-/// `{"mu"}` (SPEC §13); an unbounded μ is `null` with `mu_note` saying why.
+/// `{"mu"}` (docs/method.md §13); an unbounded μ is `null` with `mu_note` saying why.
 #[derive(Debug, Clone, Copy, Serialize)]
 struct MuJson {
     mu: Real,

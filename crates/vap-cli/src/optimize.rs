@@ -1,8 +1,8 @@
-//! `vap optimize`: one encoding for a set of demonstrations (SPEC §9, eq. 13), and Table I's
+//! `vap optimize`: one encoding for a set of demonstrations (docs/method.md §9, eq. 13), and Table I's
 //! ablation.
 //!
 //! Every demonstration of every file forms one set (a LASA `.mat` holds 7). The JSON names of
-//! SPEC §13 are fixed: `max_curvature` and `energy` ({`demos_mean`, `optimized`,
+//! docs/method.md §13 are fixed: `max_curvature` and `energy` ({`demos_mean`, `optimized`,
 //! `reduction_pct`}), `recons` and `points` (n+1 arrays of d numbers, source first); the other
 //! fields are extensions. `max_curvature` is `null` for one-dimensional data (run with
 //! `--alpha 0`; curvature needs two dims). With `--ablation` the output is an array of three such
@@ -33,7 +33,7 @@ use crate::output::{fmt_num, shown, shown_list, to_json};
 /// Iterations between two progress lines.
 pub const PROGRESS_EVERY: usize = 25;
 
-/// {`demos_mean`, `optimized`, `reduction_pct`} (SPEC §13).
+/// {`demos_mean`, `optimized`, `reduction_pct`} (docs/method.md §13).
 #[derive(Debug, Clone, Copy, Serialize)]
 struct ComparisonJson {
     demos_mean: Real,
@@ -71,7 +71,7 @@ impl From<Terms> for TermsJson {
     }
 }
 
-/// One `vap optimize --json` object. The first four fields are SPEC §13's.
+/// One `vap optimize --json` object. The first four fields are docs/method.md §13's.
 #[derive(Debug, Clone, Serialize)]
 struct OptimizeJson {
     max_curvature: Option<ComparisonJson>,

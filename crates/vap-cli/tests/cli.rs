@@ -1,4 +1,4 @@
-//! The `vap` binary end to end: SPEC §13's JSON contract, the error contract (exit status, one
+//! The `vap` binary end to end: docs/method.md §13's JSON contract, the error contract (exit status, one
 //! line on stderr naming the file and the problem, never a panic) and the input edge cases.
 //!
 //! Every test writes its inputs under its own folder of `CARGO_TARGET_TMPDIR` and runs the
@@ -42,7 +42,7 @@ fn curve(c: usize, t: f64) -> f64 {
     (t * (1.0 + c as f64)).sin() * 10.0 + c as f64
 }
 
-/// Asserts the SPEC §13 object for one encoding: exactly these keys (plus `extra`), the types,
+/// Asserts the docs/method.md §13 object for one encoding: exactly these keys (plus `extra`), the types,
 /// n+1 points of d numbers, and returns the points.
 fn check_encoding(v: &Value, order: usize, dims: &[&str], samples: usize, extra: &[&str]) {
     let obj = v

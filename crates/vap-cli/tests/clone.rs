@@ -1,4 +1,4 @@
-//! `vap clone` end to end (SPEC §7, §12, §13): the VAP document it prints, exact endpoints,
+//! `vap clone` end to end (docs/method.md §7, §12, §13): the VAP document it prints, exact endpoints,
 //! the identity clone, the ramp formula, a set cloned to one common source and sink, and the
 //! error contract.
 

@@ -1,4 +1,4 @@
-//! `vap dmp` and `vap manipulability --basis dmp` end to end: SPEC §13's JSON (`weights`,
+//! `vap dmp` and `vap manipulability --basis dmp` end to end: docs/method.md §13's JSON (`weights`,
 //! `error` {`l2`, `rmse`, `max`} plus the documented extensions), the array forms, the text
 //! summary, and the error contract (status 1 and one stderr line `vap: <file>: <problem>` for
 //! bad data, status 2 for bad arguments, never a panic).

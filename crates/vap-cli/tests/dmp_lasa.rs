@@ -1,6 +1,6 @@
 //! `vap dmp` on the real LASA handwriting data set: on curved shapes the DMP baseline's error
 //! falls as the number of weights grows (K = 5, 10, 20, 50), for the median over the 7
-//! demonstrations and for every demonstration alone, and reaches SPEC §6's accuracy range.
+//! demonstrations and for every demonstration alone, and reaches docs/method.md §6's accuracy range.
 //!
 //! Measured medians of the rmse (mm) for K = 5, 10, 20, 50: Sharpc 1.99, 0.320, 0.082, 0.0107;
 //! Angle 1.26, 0.254, 0.083, 0.0140; GShape 2.18, 0.466, 0.115, 0.0159; Snake 4.06, 0.704,

@@ -9,7 +9,7 @@
 //!
 //! | columns                  | feature space | PCA   | t-SNE |
 //! |--------------------------|---------------|-------|-------|
-//! | all (SPEC §10)           | 19/28 (68 %)  | 14/28 | 20/28 |
+//! | all (docs/method.md §10)           | 19/28 (68 %)  | 14/28 | 20/28 |
 //! | spectrum of log κ        | 28/28         | 28/28 | 28/28 |
 //!
 //! (feature space and embeddings with the default group scaling.) The deviation and the range

@@ -1,5 +1,5 @@
 //! `vap` on the real LASA handwriting data set, end to end: every demonstration of a `.mat`,
-//! N-Bernstein no worse than Bernstein at equal order, and at order 20 δ* inside SPEC §3's
+//! N-Bernstein no worse than Bernstein at equal order, and at order 20 δ* inside docs/method.md §3's
 //! "roughly 40–1100" (at order 10 some demonstrations find δ* ≈ 9, at 30 up to ≈ 1400).
 //!
 //! The data set may not be redistributed: vap-io's `lasa-download` fetches it once into

@@ -1,4 +1,4 @@
-//! `vap optimize` end to end (SPEC §9 and §13): the JSON contract, the ablation, the text
+//! `vap optimize` end to end (docs/method.md §9 and §13): the JSON contract, the ablation, the text
 //! output, progress on stderr only when asked, and the error contract (one stderr line naming
 //! the file, exit 1; usage errors exit 2). Small CSV sets keep it fast.
 
@@ -53,7 +53,7 @@ fn args<'a>(files: &'a [String], rest: &[&'a str]) -> Vec<&'a str> {
     a
 }
 
-/// The SPEC §13 object: `max_curvature` and `energy` with their three fields, `recons`,
+/// The docs/method.md §13 object: `max_curvature` and `energy` with their three fields, `recons`,
 /// `points` (n+1 × d); returns nothing, asserts the numbers are consistent.
 fn check_object(v: &Value, order: usize, d: usize) {
     for key in ["max_curvature", "energy"] {

@@ -1,4 +1,4 @@
-//! `vap optimize` on the real LASA handwriting data set (SPEC §9): on all 7 demonstrations of
+//! `vap optimize` on the real LASA handwriting data set (docs/method.md §9): on all 7 demonstrations of
 //! a shape with sharp turns, at the paper's α = 5e-4, β = 50, the optimum's max curvature and
 //! energy fall below the demonstrations' average and L_Recons stays finite.
 //!

@@ -1,4 +1,4 @@
-//! DMP baseline speed (SPEC §6): fit and rollout at m = 1000, d = 2, K = 20, apart and together.
+//! DMP baseline speed (docs/method.md §6): fit and rollout at m = 1000, d = 2, K = 20, apart and together.
 
 // Bench inputs are constants: a failure here is a bug in the bench, not user data.
 #![allow(clippy::expect_used)]

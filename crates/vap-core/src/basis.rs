@@ -1,4 +1,4 @@
-//! Bases ("attention dynamics") on normalised time t ∈ [0, 1] (SPEC §2).
+//! Bases ("attention dynamics") on normalised time t ∈ [0, 1] (docs/method.md §2).
 //!
 //! All three bases are evaluated sample by sample into an m × (n+1) matrix whose column i holds
 //! a_i(t_j) — the transpose of the paper's A. Columns are contiguous in memory, which is what

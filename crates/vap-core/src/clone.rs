@@ -1,4 +1,4 @@
-//! Trajectory cloning (SPEC §7, eqs. 8–9): move the sink, keep the local shape.
+//! Trajectory cloning (docs/method.md §7, eqs. 8–9): move the sink, keep the local shape.
 //!
 //! The incidence matrix C^P ∈ ℝ^{d×n} has column k = p_{k+1} − p_k (σ through the VAPs to ζ).
 //! Cloning to a new sink ζ̄ looks for inner points p̄ whose incidence rows point the same way:
@@ -345,7 +345,7 @@ pub fn shift_source(points: &DMatrix<Real>, new_source: &[Real]) -> Result<DMatr
     Ok(out)
 }
 
-/// The default common source and sink of a set (SPEC §7, "cloning a set"): the mean of the
+/// The default common source and sink of a set (docs/method.md §7, "cloning a set"): the mean of the
 /// sources σ_k and the mean of the sinks ζ_k of the point sets (each d × (n_k+1), n_k ≥ 1).
 ///
 /// Errors on an empty set, a set whose members differ in d, or a member with fewer than two
@@ -398,7 +398,7 @@ pub fn mean_endpoints(sets: &[DMatrix<Real>]) -> Result<(Vec<Real>, Vec<Real>)> 
     Ok((source, sink))
 }
 
-/// Clones every point set of a set to one common source and sink (SPEC §7, "cloning a set:
+/// Clones every point set of a set to one common source and sink (docs/method.md §7, "cloning a set:
 /// all demos to one common source and sink").
 ///
 /// Each P_k is first translated so its source lands on `source` ([`shift_source`]: the VAPs

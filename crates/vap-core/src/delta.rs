@@ -1,4 +1,4 @@
-//! Automatic δ (SPEC §3, eq. 7): δ* = argmin_δ ‖F − P(δ)·A(δ)‖_F.
+//! Automatic δ (docs/method.md §3, eq. 7): δ* = argmin_δ ‖F − P(δ)·A(δ)‖_F.
 //!
 //! The error curve in log δ is not convex, so a coarse log-grid over [1e-2, 1e5] finds the
 //! basins, and the cells around the best ones are refined; the two best basins are refined,
@@ -1233,7 +1233,7 @@ mod tests {
         out
     }
 
-    /// SPEC §3: the default search is no worse than a 41-point log-grid over [1e-2, 1e5] on all
+    /// docs/method.md §3: the default search is no worse than a 41-point log-grid over [1e-2, 1e5] on all
     /// samples plus Brent refinement of the best cell (up to rounding: 1e-6 relative, or
     /// 1e-12·‖F‖ where both fits are exact to rounding).
     #[test]

@@ -1,4 +1,4 @@
-//! Demonstrations: timestamps and positions (SPEC §1).
+//! Demonstrations: timestamps and positions (docs/method.md §1).
 
 use nalgebra::DMatrix;
 

@@ -1,4 +1,4 @@
-//! The DMP baseline (SPEC §6, eq. 21): a discrete Dynamic Movement Primitive for every
+//! The DMP baseline (docs/method.md §6, eq. 21): a discrete Dynamic Movement Primitive for every
 //! dimension of a demonstration, fitted to it and rolled out again.
 //!
 //! Everything runs in phase time s = t ∈ [0, 1] (′ = d/ds). A movement of T seconds has the
@@ -97,7 +97,7 @@ pub struct DmpParams {
 }
 
 impl DmpParams {
-    /// SPEC §6's defaults with K weights: α_y = 25, β_y = α_y/4, α_x = −ln 0.01, overlap 0.8,
+    /// docs/method.md §6's defaults with K weights: α_y = 25, β_y = α_y/4, α_x = −ln 0.01, overlap 0.8,
     /// closed tolerance 1 %.
     pub fn new(weights: usize) -> Self {
         let alpha_y = 25.0;
@@ -164,7 +164,7 @@ impl DmpParams {
 }
 
 /// The normalised, phase-weighted forcing basis φ_k(t) = x(t)·ψ_k(x(t))/Σ_l ψ_l(x(t)),
-/// k = 0…K−1, on normalised time t ∈ [0, 1] (SPEC §2's "DMP forcing basis").
+/// k = 0…K−1, on normalised time t ∈ [0, 1] (docs/method.md §2's "DMP forcing basis").
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForcingBasis {
     alpha_x: Real,
@@ -764,7 +764,7 @@ impl Dmp {
         })
     }
 
-    /// The error measures (SPEC §3: l2, rmse, max) of the default rollout against samples `f`
+    /// The error measures (docs/method.md §3: l2, rmse, max) of the default rollout against samples `f`
     /// (d × m) at normalised times `t_norm` — for the demonstration itself,
     /// `error_against(&demo.t_norm(), demo.positions())`.
     pub fn error_against(&self, t_norm: &[Real], f: &DMatrix<Real>) -> Result<ErrorMeasures> {

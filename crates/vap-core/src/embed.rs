@@ -1,4 +1,4 @@
-//! A set of feature vectors in two dimensions (SPEC §10): PCA, the fast default, and t-SNE.
+//! A set of feature vectors in two dimensions (docs/method.md §10): PCA, the fast default, and t-SNE.
 //!
 //! Both take the set as an N × p matrix, one row per demonstration (see
 //! [`crate::features::feature_matrix`]), and return N × 2 coordinates, row i for row i.

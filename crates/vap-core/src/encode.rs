@@ -1,4 +1,4 @@
-//! Encoding and decoding (SPEC §3–4): F ≈ P·A.
+//! Encoding and decoding (docs/method.md §3–4): F ≈ P·A.
 //!
 //! F is d × m (column j = sample j at normalised time t_j), A is the (n+1) × m basis matrix and
 //! P = [σ, p₁ … pₙ₋₁, ζ] is d × (n+1). Two ways to find P:
@@ -48,7 +48,7 @@ impl Endpoints {
     }
 }
 
-/// The three error measures of E = F − P·A (SPEC §3).
+/// The three error measures of E = F − P·A (docs/method.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ErrorMeasures {
     /// ‖E‖_F.
@@ -209,7 +209,7 @@ impl Encoding {
     }
 
     /// Curvature κ(t) of the decoded curve on a normalised grid, from the analytic derivatives
-    /// (SPEC §8): κ = sqrt(‖F′‖²‖F″‖² − (F′·F″)²)/‖F′‖³, in 1/length. Needs d ≥ 2.
+    /// (docs/method.md §8): κ = sqrt(‖F′‖²‖F″‖² − (F′·F″)²)/‖F′‖³, in 1/length. Needs d ≥ 2.
     ///
     /// κ does not depend on the time scale, so no duration is needed.
     pub fn curvature(&self, t_norm: &[Real]) -> Result<Vec<Real>> {

@@ -1,4 +1,4 @@
-//! Skill features of a demonstration (SPEC §10, the paper's section III-A).
+//! Skill features of a demonstration (docs/method.md §10, the paper's section III-A).
 //!
 //! One [`FeatureVector`] per demonstration, from its encoding F ≈ P·A (by default N-Bernstein,
 //! automatic δ, order 20, pinned ends), in three groups ([`FeatureGroup`]):
@@ -24,7 +24,7 @@
 //! projection onto it, on the same grid (columns `log_kappa_<a>_<b>_min`, …) — d(d−1)/2 sets
 //! in all, which is why it is not the default (JIGSAWS' 19-column groups would give 171).
 //!
-//! For d = 1 curvature is undefined (SPEC §8): the vector holds the deviation columns only,
+//! For d = 1 curvature is undefined (docs/method.md §8): the vector holds the deviation columns only,
 //! and its [`FeatureVector::names`] say so. This is a choice, not an error, so that 1-D
 //! signals (a gripper angle) can still be compared by their deviation; asking for curvature
 //! groups alone of a 1-D demonstration is [`CoreError::CurvatureNeedsTwoDims`].
@@ -34,7 +34,7 @@
 //! [`CurvatureSource::Encoding`] (default): the analytic first and second derivatives of the
 //! encoding — smooth, and free of the noise that second differences of raw samples amplify.
 //! [`CurvatureSource::Samples`]: second-order finite differences on the real timestamps
-//! (SPEC §8's "finite differences on raw samples"), then log κ is interpolated linearly onto
+//! (docs/method.md §8's "finite differences on raw samples"), then log κ is interpolated linearly onto
 //! the grid.
 //!
 //! The grid is uniform in arc length by default ([`CurvatureSpacing::ArcLength`]; measured
@@ -153,7 +153,7 @@ pub struct FeatureGroups {
 }
 
 impl Default for FeatureGroups {
-    /// All of them (SPEC §10).
+    /// All of them (docs/method.md §10).
     fn default() -> Self {
         Self {
             deviation: true,

@@ -1,4 +1,4 @@
-//! Curvature, energy and path length (SPEC §8, eqs. 10–12).
+//! Curvature, energy and path length (docs/method.md §8, eqs. 10–12).
 
 use nalgebra::DMatrix;
 
@@ -114,7 +114,7 @@ pub fn finite_differences(
     Ok((d1, d2))
 }
 
-/// L_Energy = ½ Σ_{j≥2} ‖F_j − F_{j−1}‖² (SPEC §8, Appendix C form).
+/// L_Energy = ½ Σ_{j≥2} ‖F_j − F_{j−1}‖² (docs/method.md §8, Appendix C form).
 pub fn energy(f: &DMatrix<Real>) -> Real {
     0.5 * steps(f).map(|s| s * s).sum::<Real>()
 }

@@ -3,7 +3,7 @@
 //! Virtual Attention Points (VAP) trajectory encoding: pure numerics, no UI, no I/O.
 //!
 //! A demonstration F (d × m) is encoded as n+1 points P = [σ, p₁ … pₙ₋₁, ζ] of a basis
-//! A ((n+1) × m), F ≈ P·A. See `SPEC.md` for the method.
+//! A ((n+1) × m), F ≈ P·A. See `docs/method.md` for the method.
 
 // Tests compare floats exactly on purpose (endpoint values, reproducibility).
 #![cfg_attr(test, allow(clippy::float_cmp))]

@@ -1,4 +1,4 @@
-//! Encoding manipulability μ_A = s_max / s_min (SPEC §5, eq. 20), for the VAP bases and the
+//! Encoding manipulability μ_A = s_max / s_min (docs/method.md §5, eq. 20), for the VAP bases and the
 //! DMP forcing basis.
 
 use nalgebra::DMatrix;
@@ -35,7 +35,7 @@ pub fn manipulability(basis: &Basis, samples: usize) -> Result<Real> {
     condition_number(basis.columns(&uniform_grid(samples))?)
 }
 
-/// μ = s_max/s_min of the DMP forcing basis Φ (K × m, Φ_kj = x_j·ψ_k(x_j)/Σ_l ψ_l(x_j), SPEC §2
+/// μ = s_max/s_min of the DMP forcing basis Φ (K × m, Φ_kj = x_j·ψ_k(x_j)/Σ_l ψ_l(x_j), docs/method.md §2
 /// and §6) on `samples` uniform points of [0, 1], for comparing with VAP bases (Fig. 9).
 ///
 /// Fewer samples than weights is [`CoreError::DmpTooFewSamples`]; a numerically singular basis

@@ -1,12 +1,12 @@
-//! Multi-demonstration optimisation (SPEC §9, eq. 13): one encoding for a set of demonstrations,
+//! Multi-demonstration optimisation (docs/method.md §9, eq. 13): one encoding for a set of demonstrations,
 //! close to all of them, with a low maximum curvature and a low energy.
 //!
 //! min over p₁ … pₙ₋₁ of  L_Recons + α·L_Curv + β·L_Energy,  σ and ζ fixed,
 //!
-//! with, on the decoded τ* = P·A sampled at m points of normalised time (SPEC §8):
+//! with, on the decoded τ* = P·A sampled at m points of normalised time (docs/method.md §8):
 //! - L_Recons = (1/N) Σᵢ ‖τ* − τᵢ‖²_F,
 //! - L_Energy = ½ Σ_{j≥2} ‖τ*_j − τ*_{j−1}‖²,
-//! - L_Curv = max_j κ_j, κ = ‖F″ − (F″·û)û‖ / ‖F′‖² (û = F′/‖F′‖; = SPEC §8's formula) from the
+//! - L_Curv = max_j κ_j, κ = ‖F″ − (F″·û)û‖ / ‖F′‖² (û = F′/‖F′‖; = docs/method.md §8's formula) from the
 //!   analytic derivatives F′ = P·A′, F″ = P·A″.
 //!
 //! # The pipeline ([`SetProblem::new`])
@@ -80,7 +80,7 @@
 //! Where a curve nearly stops, κ = ‖aₙ‖/‖v‖² measures a hook of negligible size and is
 //! dominated by it: LASA's demonstrations start and end at rest, and their encodings reach
 //! κ of 10²–10⁴ /mm within the first and last 3 % of the samples, against 0.2–1.5 /mm along the
-//! movement. SPEC §8 takes the max over every sample, and so does the default. With
+//! movement. docs/method.md §8 takes the max over every sample, and so does the default. With
 //! [`OptimizeOptions::min_speed`] = r > 0, samples slower than r × the curve's median speed are
 //! left out of max κ — for the demonstrations (each by its own speed), for the optimum (its
 //! own), and in the smooth max (the start's, fixed for the run).
@@ -97,7 +97,7 @@
 //!
 //! # Baselines
 //!
-//! The "average over the demonstrations" (SPEC §9) is computed the same way as for the optimum:
+//! The "average over the demonstrations" (docs/method.md §9) is computed the same way as for the optimum:
 //! on each demonstration's *cloned encoding* P̄ᵢ decoded on the same m-sample grid, with the same
 //! analytic κ — so the comparison is between curves of one basis, not between a smooth
 //! encoding and noisy raw samples.
@@ -167,7 +167,7 @@ pub struct OptimizeOptions {
     /// stiffer).
     pub sharpness: Real,
     /// Leave samples slower than `min_speed` × the curve's median speed out of max κ, in [0, 1]
-    /// (module docs, "Curvature at rest"); 0 (the default, SPEC §8) keeps every sample.
+    /// (module docs, "Curvature at rest"); 0 (the default, docs/method.md §8) keeps every sample.
     pub min_speed: Real,
 }
 
@@ -230,7 +230,7 @@ pub struct Evaluation {
     pub gradients: Gradients,
 }
 
-/// A figure of the demonstrations against the optimum (SPEC §9).
+/// A figure of the demonstrations against the optimum (docs/method.md §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Comparison {
     /// The average over the demonstrations' cloned encodings.

@@ -1,4 +1,4 @@
-//! Properties of the bases that every caller relies on (SPEC §2).
+//! Properties of the bases that every caller relies on (docs/method.md §2).
 #![allow(clippy::float_cmp)] // exact endpoint values are the property under test
 #![allow(clippy::unwrap_used)] // test helpers: a failure is a test failure
 

@@ -1,4 +1,4 @@
-//! The DMP baseline (SPEC §6): what its users rely on — it reproduces a demonstration, more
+//! The DMP baseline (docs/method.md §6): what its users rely on — it reproduces a demonstration, more
 //! weights fit better, a new goal scales the movement, a new duration only stretches time, the
 //! start velocity is kept, closed shapes stay finite and say so, and bad input is a typed error.
 #![allow(clippy::float_cmp)] // some results must be bit-identical

@@ -1,4 +1,4 @@
-//! Encoding invariants (SPEC §3–4).
+//! Encoding invariants (docs/method.md §3–4).
 #![allow(clippy::float_cmp)] // pinned endpoints must be bit-exact
 #![allow(clippy::unwrap_used)] // test helpers: a failure is a test failure
 

@@ -1,4 +1,4 @@
-//! Multi-demonstration optimisation (SPEC §9, eq. 13): analytic gradients against finite
+//! Multi-demonstration optimisation (docs/method.md §9, eq. 13): analytic gradients against finite
 //! differences, the least-squares mean at α = β = 0, exact endpoints, a monotone optimiser, and
 //! typed errors on every degenerate set.
 #![allow(clippy::float_cmp)] // endpoints must be bit-exact

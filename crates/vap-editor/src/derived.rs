@@ -81,7 +81,7 @@ pub struct Derived {
     /// The fitted points' reach: the farthest inner VAP's distance from the path over the
     /// path's extent.
     pub fitted_reach: Real,
-    /// Manipulability μ_A = s_max / s_min of the basis on 1000 uniform samples (SPEC §5); +∞
+    /// Manipulability μ_A = s_max / s_min of the basis on 1000 uniform samples (docs/method.md §5); +∞
     /// for a numerically singular basis, NaN if it could not be computed.
     pub manipulability: Real,
     /// Wall time of the last fit (and δ search), in milliseconds.

@@ -97,7 +97,7 @@ impl Family {
     }
 }
 
-/// How the user moved the sink: a clone of the encoding (SPEC §7).
+/// How the user moved the sink: a clone of the encoding (docs/method.md §7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CloneState {
     /// "cosine" or "ramp".
@@ -120,7 +120,7 @@ pub struct Document {
     pub order: usize,
     /// δ of the N-Bernstein basis (the automatic result when `delta_auto`).
     pub delta: f64,
-    /// Whether δ follows the automatic search (SPEC §3).
+    /// Whether δ follows the automatic search (docs/method.md §3).
     pub delta_auto: bool,
     /// Pinned or paper endpoints.
     pub endpoints: Endpoints,

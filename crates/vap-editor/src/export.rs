@@ -1,4 +1,4 @@
-//! The editor document ⇄ the VAP document of SPEC §12.
+//! The editor document ⇄ the VAP document of docs/method.md §12.
 //!
 //! Export writes the points exactly as shown (edited, cloned or fitted), the decoded trajectory
 //! at the demonstration's own sample times, the demonstration itself (so the file re-opens with

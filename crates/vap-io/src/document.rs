@@ -1,4 +1,4 @@
-//! The VAP document (SPEC §12): JSON that VAP Studio writes and reads back.
+//! The VAP document (docs/method.md §12): JSON that VAP Studio writes and reads back.
 //!
 //! ```json
 //! { "format": "vap-document", "version": 1, "name": "Sharpc demo 1", "dims": ["x", "y"],

@@ -1,4 +1,4 @@
-//! JIGSAWS kinematics `.txt` files (SPEC §11).
+//! JIGSAWS kinematics `.txt` files (docs/method.md §11).
 //!
 //! One frame per line, sampled at 30 Hz, no header: 76 whitespace-separated numbers, 19 for each
 //! of four arms in the order master-left, master-right, slave-left, slave-right. Per arm:
@@ -127,7 +127,7 @@ const ARM_COLUMN_NAMES: [&str; COLUMNS_PER_ARM] = [
 
 /// Which columns of a JIGSAWS file become the demonstration's dims.
 ///
-/// The default is the slave-right position (3 dims), as SPEC §11 asks.
+/// The default is the slave-right position (3 dims), as docs/method.md §11 asks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum JigsawsSelection {
     /// One group of one arm.

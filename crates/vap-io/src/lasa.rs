@@ -1,4 +1,4 @@
-//! The LASA handwriting data set (`.mat`, SPEC §11).
+//! The LASA handwriting data set (`.mat`, docs/method.md §11).
 //!
 //! Each of its 30 files (one per shape: `Angle.mat`, `Sharpc.mat`, …) holds a variable `demos`,
 //! a 1 × 7 cell of structs with fields `pos` (2 × 1000 double, mm), `t` (1 × 1000 double,

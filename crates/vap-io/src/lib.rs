@@ -1,7 +1,7 @@
 #![doc = r#"
 # vap-io
 
-Reading (and writing) the files of VAP Studio (SPEC §11–12): bytes in, checked
+Reading (and writing) the files of VAP Studio (docs/method.md §11–12): bytes in, checked
 [`vap_core::Demonstration`]s or a [`VapDocument`] out. No file system access — callers pass the
 bytes and a *source name* (a path, an uploaded file's name) used for demo names and in messages —
 so the same code runs natively and in the browser.

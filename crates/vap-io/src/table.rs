@@ -1,4 +1,4 @@
-//! CSV/TSV tables with a header (SPEC §11).
+//! CSV/TSV tables with a header (docs/method.md §11).
 //!
 //! ```text
 //! t,x,y

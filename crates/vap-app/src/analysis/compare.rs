@@ -2,7 +2,7 @@
 //! n (DMP with K = n + 1 weights per dim: as many parameters per dim as the n + 1 points), the
 //! δ-error curve of N-Bernstein (log δ) with the current and automatic δ (and the near fit's δ
 //! with its error, when the near fit is on), and manipulability
-//! μ_A against n for the three bases (SPEC §5).
+//! μ_A against n for the three bases (docs/method.md §5).
 //!
 //! The three fits are computed at once when their inputs change (a few QRs and one RK4 rollout);
 //! the δ curve and the manipulability table are filled a few points per frame.
@@ -43,7 +43,7 @@ struct FitKey {
 pub struct BasisFit {
     /// "N-Bernstein", "Bernstein" or "DMP".
     pub name: &'static str,
-    /// Error measures against the samples (SPEC §3), or why it could not be fitted.
+    /// Error measures against the samples (docs/method.md §3), or why it could not be fitted.
     pub error: Result<ErrorMeasures, String>,
     /// The reconstruction on a uniform grid, d × CURVE_SAMPLES (empty on error).
     pub curve: nalgebra::DMatrix<Real>,

@@ -1,4 +1,4 @@
-//! Curvature κ along the trajectory (SPEC §8): of the raw samples, from second-order finite
+//! Curvature κ along the trajectory (docs/method.md §8): of the raw samples, from second-order finite
 //! differences on their timestamps, and of the encoding, from the basis's analytic derivatives
 //! on the display grid — plotted as log₁₀ κ against normalised time, and, on request, as the
 //! colour of the canvas curve.

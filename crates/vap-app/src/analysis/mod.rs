@@ -5,7 +5,7 @@
 //! - [`curvature`]: κ along the trajectory (raw vs encoded, log scale) and the canvas coloured
 //!   by κ;
 //! - [`sets`]: a set of demonstrations (several files, or every demo of a LASA `.mat`), cloned
-//!   to a common source and sink and optimised together (SPEC §9);
+//!   to a common source and sink and optimised together (docs/method.md §9);
 //! - [`worker`]: the optimisation, time-sliced in the frame function so that it runs the same
 //!   way natively and in the browser (no threads on wasm32) without freezing the UI;
 //! - [`skills`]: the skill features of a set embedded in 2-D (PCA, t-SNE on request);

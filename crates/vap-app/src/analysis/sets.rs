@@ -1,6 +1,6 @@
 //! A set of demonstrations: several files (or every demo of a LASA `.mat`), listed and drawn
-//! together, cloned to a common source and sink (SPEC §7; the sink can be dragged) and
-//! optimised together (SPEC §9) with α and β, in time slices ([`super::worker`]).
+//! together, cloned to a common source and sink (docs/method.md §7; the sink can be dragged) and
+//! optimised together (docs/method.md §9) with α and β, in time slices ([`super::worker`]).
 //!
 //! The set is kept outside the undo document: it is input data, like the loaded file. The
 //! optimised trajectory enters the document (and so undo and autosave) when the user opens it
@@ -554,7 +554,7 @@ fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 ui.end_row();
                 let l = ui
                     .label("α")
-                    .on_hover_text("weight of max κ (SPEC §9, eq. 13)");
+                    .on_hover_text("weight of max κ (docs/method.md §9, eq. 13)");
                 ui.add(
                     egui::DragValue::new(&mut set.alpha)
                         .range(0.0..=1e6)
@@ -593,7 +593,7 @@ fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         }
         if ui
             .add_enabled(!running, egui::Button::new("Optimise"))
-            .on_hover_text("Run the multi-demo optimisation (SPEC §9) in the background")
+            .on_hover_text("Run the multi-demo optimisation (docs/method.md §9) in the background")
             .clicked()
             && let Err(e) = set.start_optimize()
         {

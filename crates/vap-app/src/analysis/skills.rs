@@ -1,4 +1,4 @@
-//! The skill features of the set's demonstrations (SPEC §10, [`vap_core::features`]) embedded
+//! The skill features of the set's demonstrations (docs/method.md §10, [`vap_core::features`]) embedded
 //! in 2-D: PCA by default, t-SNE on request — the CLI's `vap features --embed`, with its default
 //! group scaling. Points are coloured by the members' labels (a label column, else the file
 //! names); hovering a point names its file.

@@ -4,8 +4,8 @@
 //! What is compared, all with pinned endpoints and the rmse over all samples and dims:
 //! - **Bernstein vs N-Bernstein** (automatic δ) at n = 10, 20, 30 on every demonstration;
 //! - **DMP vs N-Bernstein** at equal free parameters per dim (n − 1 inner points vs K = n − 1
-//!   weights) and at a common DMP setting, [`DMP_DEFAULT_WEIGHTS`] weights (SPEC §6 defaults);
-//! - **manipulability** μ = s_max/s_min (SPEC §5, m = 1000) for n = 1 … 40: Bernstein, power,
+//!   weights) and at a common DMP setting, [`DMP_DEFAULT_WEIGHTS`] weights (docs/method.md §6 defaults);
+//! - **manipulability** μ = s_max/s_min (docs/method.md §5, m = 1000) for n = 1 … 40: Bernstein, power,
 //!   N-Bernstein at δ = 2 and at δ* (the median automatic δ over the loaded demonstrations at
 //!   that n), and the DMP forcing basis with K = n;
 //! - **Fig. 2's analogue**: one sharp-turn demonstration (Sharpc demo 1) at n = 20 with the inner
@@ -1134,8 +1134,8 @@ fn report(r: &Results) -> String {
     }
     let _ = writeln!(
         s,
-        "\n## Method\n\n- N-Bernstein: δ chosen per demonstration by `vap_core::delta` (SPEC §3).\n\
-         - DMP (SPEC §6): α_y = 25, β_y = α_y/4, α_x = −ln 0.01, centres equally spaced in time, \
+        "\n## Method\n\n- N-Bernstein: δ chosen per demonstration by `vap_core::delta` (docs/method.md §3).\n\
+         - DMP (docs/method.md §6): α_y = 25, β_y = α_y/4, α_x = −ln 0.01, centres equally spaced in time, \
          widths 0.8 at the neighbours' centres, least-squares weights on the demonstration's own \
          central-difference velocity and acceleration, RK4 rollout from its initial position and \
          velocity. *DMP traj*: the same DMP (centres, widths, start, goal, start velocity, \

@@ -7,7 +7,7 @@
 //! vap-bench fma                                scalar f64 multiply-add rate of this machine
 //! vap-bench kernel                             fixed and automatic δ at m = 1000, n = 30, d = 2
 //! vap-bench sweep OUT.json                     fixed-δ time over m = 10³…10⁶ and n = 5…100
-//! vap-bench accuracy                           default δ search vs the SPEC §3 reference
+//! vap-bench accuracy                           default δ search vs the docs/method.md §3 reference
 //! vap-bench krylov                             Krylov fits vs Householder fits on LASA
 //! ```
 //!
@@ -261,7 +261,7 @@ fn krylov(demos: &[Demonstration]) {
     );
 }
 
-/// The default δ search against SPEC §3's reference (a 41-point log-grid on all samples plus
+/// The default δ search against docs/method.md §3's reference (a 41-point log-grid on all samples plus
 /// bounded Brent refinement of the best cell) on every LASA demo at n = 10, 20, 30: misses
 /// (default worse by more than 1e-6 relative) and the evaluations each needed, on all cores.
 /// The CPU time this thread has run, in seconds (Linux's schedstat; 0 elsewhere): on a machine
