@@ -130,7 +130,7 @@ impl From<EndpointsName> for Endpoints {
     }
 }
 
-/// How the VAPs are fitted (docs/method.md, "The near fit").
+/// How the VAPs are fitted (docs/method.md §14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FitName {
     /// Least squares alone (the paper's fit).
@@ -517,8 +517,8 @@ impl From<CurvatureFromName> for vap_core::features::CurvatureSource {
     }
 }
 
-/// How the members of a set are cloned to the common sink (docs/method.md, "Cloning: moving
-/// the sink").
+/// How the members of a set are cloned to the common sink (docs/method.md
+/// §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CloneMethodArg {
     /// Keep each member's shape: the rotation and uniform scale about the source that take its

@@ -1,5 +1,5 @@
 //! The near fit: the least-squares encoding whose inner VAPs all lie within reach of the
-//! movement (docs/method.md, "The near fit").
+//! movement (docs/method.md §14).
 //!
 //! The free fit minimises ‖F − P·A‖_F alone. Where A's inner columns are nearly dependent
 //! (N-Bernstein at a small δ, Bernstein at a high order) the minimum buys tiny error

@@ -21,12 +21,11 @@
 //!    comparable, and the mean is the curve the optimum stays close to).
 //! 3. **Encode** each demonstration on its own timestamps, endpoints pinned: the free fit, or
 //!    with [`OptimizeOptions::fit`] = [`Fit::Near`] the near fit at the common basis (every
-//!    VAP within [`OptimizeOptions::reach`] × extent of its path; docs/method.md, "The near
-//!    fit").
+//!    VAP within [`OptimizeOptions::reach`] × extent of its path; docs/method.md §14).
 //! 4. **Clone the set** to a common source and sink ([`crate::clone::clone_set_in`], each
 //!    member weighed by its own path's extent; default: the mean of the sources and of the
 //!    sinks, [`crate::clone::mean_endpoints`]). The default method is [`CloneMethod::Shape`]
-//!    (docs/method.md, "Cloning: moving the sink"): a similarity, so every member keeps its
+//!    (docs/method.md §7): a similarity, so every member keeps its
 //!    shape and its curvature scales by one factor. The paper's [`CloneMethod::Cosine`] scales
 //!    a dim by λ = (ζ̄ − σ̄)/(ζ − σ), which is large where a member barely moves in that dim
 //!    (LASA Sharpc, x: λ ≈ 4.6), and that stretch shows in L_Recons and in the

@@ -1,4 +1,4 @@
-//! The near fit: every inner VAP within reach of its path (docs/method.md, "The near fit").
+//! The near fit: every inner VAP within reach of its path (docs/method.md §14).
 #![allow(clippy::unwrap_used)] // test helpers: a failure is a test failure
 #![allow(clippy::float_cmp)] // the reported reach is the measured one, to the bit
 
