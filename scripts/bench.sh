@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks the core against its peers on this machine, in one invocation (issue 8):
 #   - automatic-δ N-Bernstein encoding of the 210 LASA demos vs a numpy/scipy implementation
-#     written from SPEC §2–3 (benches/peers/nbernstein.py);
+#     written from docs/method.md §2–3 (benches/peers/nbernstein.py);
 #   - DMP fit + rollout vs the `movement_primitives` package (benches/peers/dmp_mp.py);
 # each single-threaded and on all cores, whole process (timed here) and compute only (timed
 # inside), REPEATS times alternating ours and the peer; plus our kernels at m = 1000, n = 30,

@@ -1,8 +1,8 @@
-"""N-Bernstein encoding with automatic δ, written from SPEC §2–3 with numpy/scipy.
+"""N-Bernstein encoding with automatic δ, written from docs/method.md §2–3 with numpy/scipy.
 
 What a researcher would write: the basis in log space (ln C(n,i) from gammaln, log-sum-exp),
-the pinned least squares of SPEC §3 by numpy.linalg.lstsq (LAPACK, SVD-based), and the δ search
-of SPEC §3: a 22-point log-grid over [1e-2, 1e5], then scipy's bounded Brent
+the pinned least squares of docs/method.md §3 by numpy.linalg.lstsq (LAPACK, SVD-based), and the δ search
+of docs/method.md §3: a 22-point log-grid over [1e-2, 1e5], then scipy's bounded Brent
 (minimize_scalar) on log10 δ in the cells around the best grid point.
 
     python nbernstein.py [--order N] [--jobs J]     → one JSON line of timings
@@ -38,7 +38,7 @@ def basis(n, delta, t):
 
 
 def fit(n, delta, t, pos):
-    """Pinned encoding (SPEC §3): σ, ζ the end samples, inner points by least squares."""
+    """Pinned encoding (docs/method.md §3): σ, ζ the end samples, inner points by least squares."""
     a = basis(n, delta, t)
     sigma, zeta = pos[:, 0], pos[:, -1]
     rhs = pos.T - sigma - np.outer(a[:, n], zeta - sigma)

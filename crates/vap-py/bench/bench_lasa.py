@@ -22,6 +22,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -31,22 +32,10 @@ from scipy.special import gammaln  # noqa: E402
 
 import vap  # noqa: E402
 
-
-def basis(n, delta, t):
-    """m × (n+1): z_i(t_j) = softmax_i(ln C(n,i) + i(ln t − ln(1−t)) − δ(i/n − t)²/2)."""
-    i = np.arange(n + 1)
-    log_binom = gammaln(n + 1) - gammaln(i + 1) - gammaln(n - i + 1)
-    inner = (t > 0) & (t < 1)
-    ti = t[inner][:, None]
-    s = log_binom + i * (np.log(ti) - np.log1p(-ti)) - 0.5 * delta * (i / n - ti) ** 2
-    s -= s.max(axis=1, keepdims=True)
-    z = np.exp(s)
-    z /= z.sum(axis=1, keepdims=True)
-    out = np.zeros((t.size, n + 1))
-    out[inner] = z
-    out[t <= 0, 0] = 1.0
-    out[t >= 1, n] = 1.0
-    return out
+# The reference's basis is the numpy/scipy peer's (benches/peers/nbernstein.py), the same code
+# `scripts/bench.sh` times against the core.
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benches" / "peers"))
+from nbernstein import basis  # noqa: E402
 
 
 def fit(n, delta, t, x):
