@@ -49,7 +49,9 @@ fn jigsaws_size_demo() -> DemoData {
     }
 }
 
-/// Frames while VAP `n/2` is dragged on the canvas; `setup` opens windows and the like.
+/// Frames while the VAP nearest `n/2` is dragged on the canvas; `setup` opens windows and the
+/// like once the drag has started, because windows open over the free canvas and may cover
+/// every handle.
 fn drag_bench(
     c: &mut Criterion,
     name: &str,
@@ -64,7 +66,6 @@ fn drag_bench(
     app.run(Command::LoadDemo(Box::new(demo)), false);
     app.run(Command::SetDelta(delta), false);
     app.run(Command::SetOrder(order), false);
-    setup(&mut app);
     assert_eq!(app.doc().demo.t.len(), m);
     let mut time = 0.0;
     let mut frame = |app: &mut VapApp, events: Vec<Event>| {
@@ -100,6 +101,12 @@ fn drag_bench(
             modifiers: Default::default(),
         }],
     );
+    frame(&mut app, vec![Event::PointerMoved(start + vec2(6.0, 4.0))]);
+    setup(&mut app);
+    for _ in 0..4 {
+        frame(&mut app, vec![]);
+    }
+    let before = app.doc().points.clone();
     let mut k = 0u32;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -108,7 +115,10 @@ fn drag_bench(
             frame(&mut app, vec![Event::PointerMoved(start + wiggle)])
         });
     });
-    assert!(app.doc().points.is_some(), "the bench must actually drag");
+    assert!(
+        app.doc().points.is_some() && app.doc().points != before,
+        "the bench must actually drag"
+    );
 }
 
 fn benches(c: &mut Criterion) {
