@@ -1051,6 +1051,7 @@ impl VapApp {
         self.poll_files(&ctx);
         self.poll_screenshots(&ctx);
         self.shortcuts(&ctx);
+        crate::plots::begin_frame(&ctx);
         let start = now_secs();
         crate::panels::top_bar_ui(self, ui);
         crate::panels::status_bar_ui(self, ui);

@@ -308,6 +308,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
 
     let view = app.canvas.clone();
+    crate::plots::record_rect(ui, "canvas", view.rect);
     grid_scene(
         &mut scene,
         &view,

@@ -32,6 +32,34 @@ pub fn nice_step(range: f64, target: f64) -> f64 {
     nice * mag
 }
 
+/// A tick label for `v` on an axis whose ticks are `step` apart: as many decimals as the step
+/// needs, so neighbouring ticks never print alike (0.0015 and 0.002 on a 0.0005 grid); values
+/// outside 10⁻³…10⁵ in scientific notation, as [`short_num`] writes them; rounding noise
+/// around zero prints as "0".
+pub fn tick_label(v: f64, step: f64) -> String {
+    let a = v.abs();
+    if step.is_finite() && a < 1e-9 * step {
+        return "0".into();
+    }
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return short_num(v);
+    }
+    let decimals = if step.is_finite() && step > 0.0 {
+        (-step.log10()).ceil().clamp(0.0, 8.0) as usize
+    } else {
+        3
+    };
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -41,6 +69,16 @@ mod tests {
         assert!((nice_step(10.0, 5.0) - 2.0).abs() < 1e-12);
         assert!((nice_step(1.0, 10.0) - 0.1).abs() < 1e-12);
         assert!((nice_step(0.0, 5.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tick_labels_carry_the_decimals_of_the_step() {
+        assert_eq!(tick_label(0.0015, 0.0005), "0.0015");
+        assert_eq!(tick_label(0.002, 0.0005), "0.0020");
+        assert_eq!(tick_label(0.5, 0.5), "0.5");
+        assert_eq!(tick_label(20.0, 5.0), "20");
+        assert_eq!(tick_label(-1e-17, 0.1), "0");
+        assert_eq!(tick_label(2e5, 1e5), "2.00e5");
     }
 
     #[test]

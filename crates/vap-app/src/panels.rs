@@ -651,7 +651,7 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 );
                 let k = d.cols_grid.ncols();
                 let stride = (d.grid.len() / 300).max(1);
-                crate::plots::readable(Plot::new("basis_plot"))
+                let basis_plot = crate::plots::readable(Plot::new("basis_plot"))
                     .allow_drag(false)
                     .allow_zoom(false)
                     .include_y(0.0)
@@ -671,6 +671,7 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                             );
                         }
                     });
+                crate::plots::record(&cols[0], "basis_plot", &basis_plot);
                 cols[1].label("Error |F − P·A| over t").on_hover_text(
                     "How far the encoding is from the movement at each moment: peaks show where more points (a higher n) or another δ would help",
                 );
@@ -679,13 +680,14 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     .step_by(stride)
                     .map(|j| [d.t_norm[j], d.error_per_sample[j]])
                     .collect();
-                crate::plots::readable(Plot::new("error_plot"))
+                let error_plot = crate::plots::readable(Plot::new("error_plot"))
                     .allow_drag(false)
                     .allow_zoom(false)
                     .include_y(0.0)
                     .show(&mut cols[1], |plot| {
                         plot.line(Line::new("error", pts).color(ERROR_COLOR));
                     });
+                crate::plots::record(&cols[1], "error_plot", &error_plot);
             });
         });
     app.plots_rect = panel.response.rect;

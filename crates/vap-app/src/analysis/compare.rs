@@ -329,7 +329,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 
     // The three reconstructions over the samples, in the canvas dims.
     let [dx, dy] = app.editor.doc().view_dims;
-    crate::plots::readable(Plot::new("compare_overlay"))
+    let compare_overlay = crate::plots::readable(Plot::new("compare_overlay"))
         .height(220.0)
         .data_aspect(1.0)
         .legend(Legend::default())
@@ -354,6 +354,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 plot.line(Line::new(fit.name, pts).color(COLOURS[k]).width(1.5));
             }
         });
+    crate::plots::record(ui, "compare_overlay", &compare_overlay);
 
     delta_curve_ui(app, ui);
     manip_ui(app, ui);
@@ -423,6 +424,7 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
             plot.pointer_coordinate()
         });
+    crate::plots::record(ui, "delta_curve", &response);
     let r = &response.response;
     app.analysis.compare.delta_plot_rect = Some(*response.transform.frame());
     if let Some((delta, l2)) = near {
@@ -473,7 +475,7 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
             .map(|r| [r.0 as f64, pick(r).log10()])
             .collect()
     };
-    crate::plots::readable(Plot::new("manip_plot"))
+    let manip_plot = crate::plots::readable(Plot::new("manip_plot"))
         .height(160.0)
         .legend(Legend::default())
         .x_axis_label("n")
@@ -484,4 +486,5 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
             plot.line(Line::new("DMP (K = n + 1)", series(|r| r.3)).color(COLOURS[2]));
             plot.vline(VLine::new("n", app.editor.doc().order as f64).color(Color32::GRAY));
         });
+    crate::plots::record(ui, "manip_plot", &manip_plot);
 }

@@ -121,7 +121,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         ));
     }
     let t_norm = &d.t_norm;
-    crate::plots::readable(Plot::new("kappa_plot"))
+    let kappa_plot = crate::plots::readable(Plot::new("kappa_plot"))
         .height(220.0)
         .legend(Legend::default())
         .x_axis_label("t (normalised)")
@@ -146,4 +146,5 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 );
             }
         });
+    crate::plots::record(ui, "kappa_plot", &kappa_plot);
 }

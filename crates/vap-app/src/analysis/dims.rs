@@ -143,6 +143,8 @@ fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
     let span = if hi > lo { hi - lo } else { 1.0 };
     // Axes: the value range at the left, the time in seconds below.
     let plot = Rect::from_min_max(rect.min + vec2(46.0, 3.0), rect.max - vec2(6.0, 13.0));
+    let name = app.editor.doc().demo.dims.get(c).map_or("", String::as_str);
+    crate::plots::record_rect(ui, &format!("All dims: {name}"), plot);
     let weak = ui.visuals().weak_text_color();
     let font = egui::FontId::proportional(10.0);
     let axis = Stroke::new(1.0, weak.gamma_multiply(0.6));

@@ -709,6 +709,7 @@ fn overlay_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
             plot.pointer_coordinate()
         });
+    crate::plots::record(ui, "set_overlay", &response);
     // Drag the common sink.
     let r = &response.response;
     let set = &mut app.analysis.set;

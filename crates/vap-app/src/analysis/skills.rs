@@ -219,6 +219,7 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
             plot.pointer_coordinate()
         });
+    crate::plots::record(ui, "skill_embedding", &response);
     // The hovered member, by screen distance (for the readout below and the tests).
     st.points_on_screen = emb
         .coords
