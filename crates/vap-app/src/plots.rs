@@ -135,7 +135,7 @@ mod tests {
     fn the_label_step_is_the_least_nice_step_that_fits_and_the_finer_steps_divide_it() {
         // 0…9·10⁴ over 400 points: 225 per point, labels at least 80 points apart.
         let [fine, mid, label] = nice_steps(225.0, 80.0).unwrap();
-        assert_eq!(label, 20_000.0);
+        assert!((label - 20_000.0).abs() < 1e-9, "{label}");
         assert!((label / mid).fract() == 0.0 && (mid / fine).fract() == 0.0);
         assert!(label / 225.0 >= 80.0 && label / 2.5 / 225.0 < 80.0);
         for per_point in [1e-9, 3.7e-3, 0.5, 1.0, 7.0, 12_345.0, 1e12] {
@@ -158,7 +158,7 @@ mod tests {
         });
         let labelled: Vec<f64> = marks
             .iter()
-            .filter(|m| m.step_size == 0.2)
+            .filter(|m| (m.step_size - 0.2).abs() < 1e-12)
             .map(|m| m.value)
             .collect();
         assert_eq!(labelled.len(), 6, "{marks:?}");
