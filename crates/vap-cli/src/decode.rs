@@ -8,7 +8,6 @@
 //! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
 //! read from `--times FILE`.
 
-use std::fmt::Write as _;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
@@ -17,6 +16,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use vap_core::Real;
 use vap_io::encoded::{DocumentEncoding, FitRecord, document_of, encoding_of};
+use vap_io::trajectory::{END_SLACK, decode_trajectory};
 
 use crate::args::{self, MAX_BASIS_VALUES, check_basis_size};
 use crate::encode::Outcome;
@@ -63,10 +63,6 @@ pub struct DecodeArgs {
     #[arg(long, short, value_name = "PATH")]
     pub output: Option<PathBuf>,
 }
-
-/// How far past either end of the movement a time may lie and still count as that end (a
-/// fraction of the duration): times built as start + k/rate overshoot the end by rounding.
-const END_SLACK: Real = 1e-9;
 
 /// `vap encode --document`: one VAP document per encoding; an array for several files or
 /// `--all-demos`, as `--json` does.
@@ -132,53 +128,26 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
         (None, None) => (doc.trajectory.t.clone(), file.clone()),
     };
     check_basis_size(times.len(), order).map_err(|e| CliError::other(&what, e))?;
-    let (positions, velocities, accelerations) = decode(&read, &times, args.derivatives, &what)?;
-    let dims = &doc.dims;
-    let mut columns = vec!["t".to_owned()];
-    columns.extend(dims.iter().cloned());
-    if velocities.is_some() {
-        columns.extend(dims.iter().map(|d| format!("{d}_vel")));
-    }
-    if accelerations.is_some() {
-        columns.extend(dims.iter().map(|d| format!("{d}_acc")));
-    }
-    let curves: Vec<&DMatrix<Real>> = std::iter::once(&positions)
-        .chain(velocities.as_ref())
-        .chain(accelerations.as_ref())
-        .collect();
+    let tr = decode_trajectory(
+        &what,
+        &read.encoding,
+        (&read).into(),
+        &times,
+        args.derivatives,
+    )?;
     let bytes = match args.format {
-        TrajectoryFormat::Npy => npy(&times, &curves),
+        TrajectoryFormat::Npy => tr.to_npy(),
         TrajectoryFormat::Json => to_json(&TrajectoryJson {
             name: &doc.name,
-            dims,
-            columns,
-            t: &times,
-            positions: rows(&positions),
-            velocities: velocities.as_ref().map(rows),
-            accelerations: accelerations.as_ref().map(rows),
+            dims: &doc.dims,
+            columns: tr.columns(&doc.dims),
+            t: &tr.t,
+            positions: rows(&tr.positions),
+            velocities: tr.velocities.as_ref().map(rows),
+            accelerations: tr.accelerations.as_ref().map(rows),
         })?
         .into_bytes(),
-        TrajectoryFormat::Csv => {
-            let mut out = String::new();
-            out.push_str(
-                &columns
-                    .iter()
-                    .map(|c| csv_field(c))
-                    .collect::<Vec<_>>()
-                    .join(","),
-            );
-            out.push('\n');
-            for (j, t) in times.iter().enumerate() {
-                let _ = write!(out, "{t}");
-                for m in &curves {
-                    for v in m.column(j).iter() {
-                        let _ = write!(out, ",{v}");
-                    }
-                }
-                out.push('\n');
-            }
-            out.into_bytes()
-        }
+        TrajectoryFormat::Csv => tr.to_csv(&doc.dims).into_bytes(),
     };
     match &args.output {
         Some(path) => {
@@ -194,98 +163,11 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
     }
 }
 
-/// NumPy's .npy format, version 1.0: the magic, a header dict padded so the data starts at a
-/// multiple of 64 bytes, then the m × (1 + Σ rows) float64 values in C order, little-endian.
-fn npy(times: &[Real], curves: &[&DMatrix<Real>]) -> Vec<u8> {
-    let cols = 1 + curves.iter().map(|m| m.nrows()).sum::<usize>();
-    let mut header = format!(
-        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {cols}), }}",
-        times.len()
-    );
-    // magic (6) + version (2) + header length (2) + header, ending in '\n'.
-    let unpadded = 10 + header.len() + 1;
-    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
-    header.push('\n');
-    // A header of a few dozen characters always fits the u16 length field.
-    let len = u16::try_from(header.len()).unwrap_or(u16::MAX);
-    let mut out = Vec::with_capacity(10 + header.len() + 8 * cols * times.len());
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&len.to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    for (j, t) in times.iter().enumerate() {
-        out.extend_from_slice(&t.to_le_bytes());
-        for m in curves {
-            for v in m.column(j).iter() {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-    }
-    out
-}
-
-/// A CSV header field, quoted where it holds a comma, a quote or a line break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
-}
-
 /// Columns of a d × m matrix as m rows of d numbers.
 fn rows(m: &DMatrix<Real>) -> Vec<Vec<Real>> {
     m.column_iter()
         .map(|c| c.iter().copied().collect())
         .collect()
-}
-
-type Curves = (DMatrix<Real>, Option<DMatrix<Real>>, Option<DMatrix<Real>>);
-
-/// Positions and the derivatives asked for at `times` (seconds on the movement's clock); each
-/// time must lie within the movement, up to [`END_SLACK`] of its duration.
-fn decode(read: &DocumentEncoding, times: &[Real], derivatives: u8, what: &str) -> Result<Curves> {
-    let (start, duration) = (read.start_secs, read.duration_secs);
-    let end = start + duration;
-    let t_norm = times
-        .iter()
-        .enumerate()
-        .map(|(j, &t)| {
-            let u = (t - start) / duration;
-            if u.is_finite() && (-END_SLACK..=1.0 + END_SLACK).contains(&u) {
-                Ok(u.clamp(0.0, 1.0))
-            } else {
-                Err(CliError::other(
-                    what,
-                    format!(
-                        "time {} is {t} s, outside the movement's {start} s to {end} s",
-                        j + 1
-                    ),
-                ))
-            }
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let core = |e| CliError::core(what, e);
-    if derivatives == 0 {
-        return Ok((read.encoding.decode(&t_norm).map_err(core)?, None, None));
-    }
-    let d = read
-        .encoding
-        .decode_with_derivatives(&t_norm, duration)
-        .map_err(core)?;
-    // A very short movement divides by T and T²: refuse what overflows rather than print inf.
-    let overflow = d.velocity.iter().any(|v| !v.is_finite())
-        || (derivatives == 2 && d.acceleration.iter().any(|v| !v.is_finite()));
-    if overflow {
-        return Err(CliError::other(
-            what,
-            format!("the derivatives overflow f64 over a movement of {duration} s"),
-        ));
-    }
-    Ok((
-        d.positions,
-        Some(d.velocity),
-        (derivatives == 2).then_some(d.acceleration),
-    ))
 }
 
 /// start + k/rate for every k with k/rate ≤ the duration (up to [`END_SLACK`]).

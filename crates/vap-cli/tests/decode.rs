@@ -246,7 +246,7 @@ fn decode_errors_name_the_file_and_the_problem() {
     let e = fails(&["decode", &path, "--times", &late]);
     assert!(
         e.starts_with(&format!(
-            "vap: {late}: time 2 is 1000000 s, outside the movement's"
+            "vap: {late}: time 2 of 2 is 1000000 s, outside the movement's"
         )),
         "{e}"
     );

@@ -336,6 +336,15 @@ pub enum IoError {
         problem: String,
     },
 
+    // ----- decoded trajectories -----
+    /// A trajectory that cannot be decoded as asked: a time outside the movement, derivatives
+    /// that overflow f64.
+    #[error("{source_name}: {problem}")]
+    Trajectory {
+        source_name: String,
+        problem: String,
+    },
+
     // ----- share links -----
     /// A share link that is not a valid link of this format (see [`crate::share`]).
     #[error("{source_name}: not a valid VAP Studio link: {problem}")]
@@ -402,6 +411,7 @@ impl IoError {
             | Self::NotVapDocument { source_name, .. }
             | Self::FutureVersion { source_name, .. }
             | Self::InvalidDocument { source_name, .. }
+            | Self::Trajectory { source_name, .. }
             | Self::BadLink { source_name, .. }
             | Self::UnknownFormat { source_name, .. }
             | Self::Core { source_name, .. } => source_name,
@@ -478,6 +488,17 @@ pub type Result<T, E = IoError> = std::result::Result<T, E>;
 
 /// The caller's file name made safe for a one-line message: control characters (a newline in an
 /// uploaded file's name) become U+FFFD.
+/// A number for a message: shortest round-trip digits, in scientific notation outside
+/// [1e-4, 1e9) so that 1e300 is not three hundred digits long.
+pub fn message_num(v: f64) -> String {
+    let a = v.abs();
+    if a.is_finite() && a > 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 pub(crate) fn display_name(source_name: &str) -> String {
     source_name
         .chars()

@@ -54,9 +54,10 @@ pub mod mat;
 pub mod share;
 pub mod table;
 mod text;
+pub mod trajectory;
 
 pub use document::{VapDocument, read_document, to_json};
-pub use error::{IoError, MatPos, Result};
+pub use error::{IoError, MatPos, Result, message_num};
 pub use jigsaws::{Arm, Group, JigsawsSelection, read_jigsaws};
 pub use lasa::read_lasa;
 pub use mat::{MatValue, read_mat};

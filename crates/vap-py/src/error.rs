@@ -69,16 +69,7 @@ impl ApiError {
     }
 }
 
-/// A number for a message: shortest round-trip digits, in scientific notation outside
-/// [1e-4, 1e9) so that 1e300 is not three hundred digits long.
-pub fn num(v: f64) -> String {
-    let a = v.abs();
-    if a.is_finite() && a > 0.0 && !(1e-4..1e9).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
+pub use vap_io::message_num as num;
 
 /// `Result` with [`ApiError`].
 pub type Result<T, E = ApiError> = std::result::Result<T, E>;

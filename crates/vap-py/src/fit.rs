@@ -2,7 +2,6 @@
 //! dispatched to vap-core exactly as `vap encode` and `vap clone` do, so the numbers are the
 //! command line's bit for bit.
 
-use nalgebra::DMatrix;
 use serde_json::{Map, json};
 use vap_core::clone::{CloneMethod, clone_to_sink_in, shift_source};
 use vap_core::delta::{DeltaSearch, SharedGrid, encode_auto_shared};
@@ -126,24 +125,13 @@ pub fn encoding_manipulability(basis: &Basis) -> Result<Real> {
     manipulability(basis, samples).map_err(|e| ApiError::core("manipulability", e))
 }
 
-/// Positions and, up to `derivatives` (0, 1 or 2), velocities and accelerations per second,
-/// each d × m′.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Trajectory {
-    pub positions: DMatrix<Real>,
-    pub velocity: Option<DMatrix<Real>>,
-    pub acceleration: Option<DMatrix<Real>>,
-}
-
-/// How far past either end of the movement a time may lie and still count as the end (a
-/// fraction of the duration): times built as start + k/rate overshoot the end by rounding.
-const END_SLACK: Real = 1e-9;
+pub use vap_io::trajectory::{END_SLACK, Trajectory};
 
 /// The curve at `times_secs` (seconds on the movement's own clock: it runs from `start_secs`
-/// for `duration_secs`), with `derivatives` time derivatives.
+/// for `duration_secs`), with `derivatives` time derivatives, as `vap decode` decodes it.
 ///
 /// Every time must be finite and within the movement, up to [`END_SLACK`] of its duration;
-/// the messages name `what` (the argument) and the sample.
+/// the messages name `what` (the argument) and the time ("time k of m", from 1).
 pub fn decode(
     encoding: &Encoding,
     start_secs: Real,
@@ -159,51 +147,17 @@ pub fn decode(
     }
     check_basis_size(times_secs.len(), encoding.basis().order())
         .map_err(|e| ApiError::other(what, e))?;
-    let end_secs = start_secs + duration_secs;
-    let mut t_norm = Vec::with_capacity(times_secs.len());
-    for (j, &t) in times_secs.iter().enumerate() {
-        let u = (t - start_secs) / duration_secs;
-        if !u.is_finite() || !(-END_SLACK..=1.0 + END_SLACK).contains(&u) {
-            return Err(ApiError::other(
-                what,
-                format!(
-                    "sample {j} is {} s, outside the movement's {} s to {} s",
-                    num(t),
-                    num(start_secs),
-                    num(end_secs)
-                ),
-            ));
-        }
-        t_norm.push(u.clamp(0.0, 1.0));
-    }
-    let core = |e| ApiError::core(what, e);
-    if derivatives == 0 {
-        return Ok(Trajectory {
-            positions: encoding.decode(&t_norm).map_err(core)?,
-            velocity: None,
-            acceleration: None,
-        });
-    }
-    let d = encoding
-        .decode_with_derivatives(&t_norm, duration_secs)
-        .map_err(core)?;
-    // A very short movement divides by T and T²: refuse what overflows rather than return ∞.
-    let overflow = d.velocity.iter().any(|v| !v.is_finite())
-        || (derivatives == 2 && d.acceleration.iter().any(|v| !v.is_finite()));
-    if overflow {
-        return Err(ApiError::other(
-            what,
-            format!(
-                "the derivatives overflow f64 over a movement of {} s",
-                num(duration_secs)
-            ),
-        ));
-    }
-    Ok(Trajectory {
-        positions: d.positions,
-        velocity: Some(d.velocity),
-        acceleration: (derivatives == 2).then_some(d.acceleration),
-    })
+    let clock = vap_io::trajectory::Clock {
+        start_secs,
+        duration_secs,
+    };
+    Ok(vap_io::trajectory::decode_trajectory(
+        what,
+        encoding,
+        clock,
+        times_secs,
+        derivatives,
+    )?)
 }
 
 /// The times from `start_secs` to the end of a movement of `duration_secs` at `rate_hz`: k/rate
@@ -361,6 +315,7 @@ pub fn document(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
     use vap_core::Endpoints;
 
     fn demo(m: usize) -> Demonstration {
@@ -428,7 +383,7 @@ mod tests {
         let e = decode(&f.encoding, start, dur, &[0.5, 2.5], 0, "t")
             .unwrap_err()
             .one_line();
-        assert!(e.starts_with("t: sample 1 is 2.5 s, outside"), "{e}");
+        assert!(e.starts_with("t: time 2 of 2 is 2.5 s, outside"), "{e}");
         assert!(decode(&f.encoding, start, dur, &[Real::NAN], 0, "t").is_err());
         assert!(decode(&f.encoding, start, dur, &[0.5], 3, "t").is_err());
         let h = 1e-5;
@@ -436,8 +391,8 @@ mod tests {
         let tr = decode(&f.encoding, start, dur, &at, 2, "t").unwrap();
         let (p, v, a) = (
             &tr.positions,
-            tr.velocity.as_ref().unwrap(),
-            tr.acceleration.as_ref().unwrap(),
+            tr.velocities.as_ref().unwrap(),
+            tr.accelerations.as_ref().unwrap(),
         );
         for c in 0..2 {
             let fd = (p[(c, 2)] - p[(c, 0)]) / (2.0 * h);

@@ -316,9 +316,11 @@ fn error_dict<'py>(py: Python<'py>, e: ErrorMeasures) -> PyRes<Bound<'py, PyDict
 /// Positions, or (positions, velocities[, accelerations]).
 fn trajectory_out<'py>(py: Python<'py>, tr: &fit::Trajectory) -> PyRes<Bound<'py, PyAny>> {
     let p = rows_array(py, &tr.positions).into_any();
-    let Some(v) = &tr.velocity else { return Ok(p) };
+    let Some(v) = &tr.velocities else {
+        return Ok(p);
+    };
     let mut items = vec![p, rows_array(py, v).into_any()];
-    if let Some(a) = &tr.acceleration {
+    if let Some(a) = &tr.accelerations {
         items.push(rows_array(py, a).into_any());
     }
     Ok(PyTuple::new(py, items)?.into_any())
@@ -814,9 +816,10 @@ impl PyDmp {
             .detach(|| dmp.rollout(&t_norm, &opts))
             .map_err(|e| value_error(&ApiError::core("rollout", e)))?;
         let tr = fit::Trajectory {
+            t: t_norm.iter().map(|&u| u * total).collect(),
             positions: out.positions,
-            velocity: (derivatives >= 1).then_some(out.velocity),
-            acceleration: (derivatives == 2).then_some(out.acceleration),
+            velocities: (derivatives >= 1).then_some(out.velocity),
+            accelerations: (derivatives == 2).then_some(out.acceleration),
         };
         trajectory_out(py, &tr)
     }

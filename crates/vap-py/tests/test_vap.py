@@ -312,7 +312,7 @@ def test_bad_input_raises_value_error_with_the_message():
         (lambda: vap.encode(X[:1]), r"^X: a demonstration needs at least 2 samples"),
         (lambda: vap.encode(X, t=np.array([0.0, np.inf] * 20)), r"^t: "),
         (lambda: vap.encode(X, dims=["a"]), r"^dims: has 1 names but X has 2 dims"),
-        (lambda: vap.encode(X).decode([0.5, 7.0]), r"^t: sample 1 is 7 s, outside"),
+        (lambda: vap.encode(X).decode([0.5, 7.0]), r"^t: time 2 of 2 is 7 s, outside"),
         (lambda: vap.encode(X).decode(derivatives=3), r"^derivatives must be 0, 1 or 2, got 3$"),
         (lambda: vap.clone(vap.encode(X), [1.0]),
          r"^sink: has 1 coordinate but the encoding has 2 dims \(x, y\)$"),

@@ -1,0 +1,312 @@
+//! The trajectory a VAP document decodes to: positions at chosen times, with velocities and
+//! accelerations, and its CSV and NumPy `.npy` forms. `vap decode`, the editor's "Export
+//! trajectory (CSV)" and the Python package write the same columns from this one module.
+//!
+//! The columns are `t` (seconds on the movement's own clock: from its first sample's time to
+//! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
+//! (units per second²).
+
+use std::fmt::Write as _;
+
+use nalgebra::DMatrix;
+use vap_core::Real;
+use vap_core::encode::Encoding;
+
+use crate::encoded::DocumentEncoding;
+use crate::error::{IoError, Result, display_name, message_num};
+
+/// How far past either end of the movement a time may lie and still count as that end (a
+/// fraction of the duration): times built as start + k/rate overshoot the end by rounding.
+pub const END_SLACK: Real = 1e-9;
+
+/// A decoded trajectory: one column of each matrix (d rows, the dims in the document's order)
+/// per time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Seconds on the movement's clock.
+    pub t: Vec<Real>,
+    /// d × m positions.
+    pub positions: DMatrix<Real>,
+    /// d × m velocities (per second), when asked for.
+    pub velocities: Option<DMatrix<Real>>,
+    /// d × m accelerations (per second²), when asked for.
+    pub accelerations: Option<DMatrix<Real>>,
+}
+
+impl Trajectory {
+    /// `t`, each of `dims`, `<dim>_vel` for each (with velocities), `<dim>_acc` (with
+    /// accelerations).
+    pub fn columns(&self, dims: &[String]) -> Vec<String> {
+        let mut columns = vec!["t".to_owned()];
+        columns.extend(dims.iter().cloned());
+        if self.velocities.is_some() {
+            columns.extend(dims.iter().map(|d| format!("{d}_vel")));
+        }
+        if self.accelerations.is_some() {
+            columns.extend(dims.iter().map(|d| format!("{d}_acc")));
+        }
+        columns
+    }
+
+    /// The matrices in column order: positions, then velocities and accelerations if present.
+    pub fn curves(&self) -> Vec<&DMatrix<Real>> {
+        std::iter::once(&self.positions)
+            .chain(self.velocities.as_ref())
+            .chain(self.accelerations.as_ref())
+            .collect()
+    }
+
+    /// A header line of [`Self::columns`] of `dims` (quoted where a name holds a comma, a quote or a
+    /// line break), then one row per time; numbers in shortest round-trip form, so reading
+    /// the CSV back gives the same f64 values.
+    pub fn to_csv(&self, dims: &[String]) -> String {
+        let curves = self.curves();
+        let mut out = self
+            .columns(dims)
+            .iter()
+            .map(|c| csv_field(c))
+            .collect::<Vec<_>>()
+            .join(",");
+        out.push('\n');
+        for (j, t) in self.t.iter().enumerate() {
+            let _ = write!(out, "{t}");
+            for m in &curves {
+                for v in m.column(j).iter() {
+                    let _ = write!(out, ",{v}");
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// NumPy's .npy format, version 1.0: the magic, a header dict padded so the data starts at
+    /// a multiple of 64 bytes, then the m × [`Self::columns`] float64 values in C order,
+    /// little-endian.
+    pub fn to_npy(&self) -> Vec<u8> {
+        let curves = self.curves();
+        let cols = 1 + curves.iter().map(|m| m.nrows()).sum::<usize>();
+        let mut header = format!(
+            "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {cols}), }}",
+            self.t.len()
+        );
+        // magic (6) + version (2) + header length (2) + header, ending in '\n'.
+        let unpadded = 10 + header.len() + 1;
+        header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+        header.push('\n');
+        // A header of a few dozen characters always fits the u16 length field.
+        let len = u16::try_from(header.len()).unwrap_or(u16::MAX);
+        let mut out = Vec::with_capacity(10 + header.len() + 8 * cols * self.t.len());
+        out.extend_from_slice(b"\x93NUMPY\x01\x00");
+        out.extend_from_slice(&len.to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        for (j, t) in self.t.iter().enumerate() {
+            out.extend_from_slice(&t.to_le_bytes());
+            for m in &curves {
+                for v in m.column(j).iter() {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A CSV header field, quoted where it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// The times start + k/`rate` for every k with k/rate ≤ the duration (up to [`END_SLACK`]):
+/// from the movement's start to its end, the end included when the rate divides the duration.
+/// `None` when the count would exceed `max_count` (or the rate is not positive and finite).
+pub fn times_at_rate(read: &DocumentEncoding, rate: Real, max_count: usize) -> Option<Vec<Real>> {
+    if !(rate.is_finite() && rate > 0.0) {
+        return None;
+    }
+    let steps = (read.duration_secs * rate * (1.0 + END_SLACK)).floor();
+    if !(steps.is_finite() && steps >= 0.0 && steps < max_count as Real) {
+        return None;
+    }
+    let count = steps as usize + 1;
+    Some(
+        (0..count)
+            .map(|k| read.start_secs + k as Real / rate)
+            .collect(),
+    )
+}
+
+/// The times a movement starts and lasts, on its own clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    /// The first sample's time.
+    pub start_secs: Real,
+    /// From the first sample to the last.
+    pub duration_secs: Real,
+}
+
+impl From<&DocumentEncoding> for Clock {
+    fn from(read: &DocumentEncoding) -> Self {
+        Self {
+            start_secs: read.start_secs,
+            duration_secs: read.duration_secs,
+        }
+    }
+}
+
+/// Positions of `encoding` at `times` (seconds on the movement's `clock`) and, for
+/// `derivatives` 1 or 2, velocities and accelerations; `source_name` names the times in
+/// messages.
+///
+/// Refuses, with [`IoError::Trajectory`]: a time outside the movement (beyond [`END_SLACK`] of
+/// its duration; "time k of m" counts from 1), derivatives that overflow f64 (a very short
+/// movement divides by T and T²); with [`IoError::Core`] what the core refuses.
+pub fn decode_trajectory(
+    source_name: &str,
+    encoding: &Encoding,
+    clock: Clock,
+    times: &[Real],
+    derivatives: u8,
+) -> Result<Trajectory> {
+    let Clock {
+        start_secs: start,
+        duration_secs: duration,
+    } = clock;
+    let end = start + duration;
+    let refuse = |problem: String| IoError::Trajectory {
+        source_name: display_name(source_name),
+        problem,
+    };
+    let t_norm = times
+        .iter()
+        .enumerate()
+        .map(|(j, &t)| {
+            let u = (t - start) / duration;
+            if u.is_finite() && (-END_SLACK..=1.0 + END_SLACK).contains(&u) {
+                Ok(u.clamp(0.0, 1.0))
+            } else {
+                Err(refuse(format!(
+                    "time {} of {} is {} s, outside the movement's {} s to {} s",
+                    j + 1,
+                    times.len(),
+                    message_num(t),
+                    message_num(start),
+                    message_num(end)
+                )))
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let core = |source| IoError::Core {
+        source_name: display_name(source_name),
+        source,
+    };
+    let trajectory = |positions, velocities, accelerations| Trajectory {
+        t: times.to_vec(),
+        positions,
+        velocities,
+        accelerations,
+    };
+    if derivatives == 0 {
+        let positions = encoding.decode(&t_norm).map_err(core)?;
+        return Ok(trajectory(positions, None, None));
+    }
+    let d = encoding
+        .decode_with_derivatives(&t_norm, duration)
+        .map_err(core)?;
+    let overflow = d.velocity.iter().any(|v| !v.is_finite())
+        || (derivatives >= 2 && d.acceleration.iter().any(|v| !v.is_finite()));
+    if overflow {
+        return Err(refuse(format!(
+            "the derivatives overflow f64 over a movement of {} s",
+            message_num(duration)
+        )));
+    }
+    Ok(trajectory(
+        d.positions,
+        Some(d.velocity),
+        (derivatives >= 2).then_some(d.acceleration),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::encoded::{FitRecord, document_of, encoding_of};
+    use vap_core::basis::Basis;
+    use vap_core::encode::Endpoints;
+
+    fn document() -> (DocumentEncoding, Vec<String>) {
+        let spec = vap_core::synth::example("passage").unwrap();
+        let demo = vap_core::synth::synthesize(&spec).unwrap();
+        let basis = Basis::nbernstein(12, 80.0).unwrap();
+        let enc = vap_core::encode::encode(&demo, &basis, Endpoints::Pinned).unwrap();
+        let record = FitRecord {
+            fit: vap_core::near::Fit::Free,
+            reach: None,
+            reach_limit: None,
+            delta_auto: false,
+        };
+        let doc = document_of(&demo, &enc, &record).unwrap();
+        (encoding_of("doc.json", &doc).unwrap(), doc.dims.clone())
+    }
+
+    #[test]
+    fn columns_csv_and_npy_agree_and_the_csv_round_trips() {
+        let (read, dims) = document();
+        let times = times_at_rate(&read, 50.0, 1_000_000).unwrap();
+        assert!((times[0] - read.start_secs).abs() < 1e-12);
+        assert!(*times.last().unwrap() <= read.start_secs + read.duration_secs * (1.0 + 1e-9));
+        let tr = decode_trajectory("--rate", &read.encoding, (&read).into(), &times, 2).unwrap();
+        let columns = tr.columns(&dims);
+        assert_eq!(columns.len(), 1 + 3 * dims.len());
+        assert_eq!(columns[1 + dims.len()], format!("{}_vel", dims[0]));
+        assert_eq!(columns[1 + 2 * dims.len()], format!("{}_acc", dims[0]));
+        let csv = tr.to_csv(&dims);
+        let mut lines = csv.lines();
+        assert_eq!(lines.next().unwrap(), columns.join(","));
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), times.len());
+        for (j, row) in rows.iter().enumerate() {
+            assert_eq!(row[0].to_bits(), times[j].to_bits());
+            assert_eq!(row[1].to_bits(), tr.positions[(0, j)].to_bits());
+            let acc = tr.accelerations.as_ref().unwrap();
+            assert_eq!(
+                row[row.len() - 1].to_bits(),
+                acc[(dims.len() - 1, j)].to_bits()
+            );
+        }
+        let npy = tr.to_npy();
+        let header_len = usize::from(u16::from_le_bytes([npy[8], npy[9]]));
+        assert_eq!((10 + header_len) % 64, 0);
+        assert_eq!(npy.len(), 10 + header_len + 8 * times.len() * columns.len());
+    }
+
+    #[test]
+    fn times_outside_the_movement_and_bad_rates_are_refused() {
+        let (read, _) = document();
+        let late = read.start_secs + 2.0 * read.duration_secs;
+        let clock = Clock::from(&read);
+        let err = decode_trajectory("t.txt", &read.encoding, clock, &[read.start_secs, late], 0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("t.txt: time 2 of 2 is "), "{err}");
+        assert!(decode_trajectory("t", &read.encoding, clock, &[f64::NAN], 1).is_err());
+        let tiny = Clock {
+            start_secs: 0.0,
+            duration_secs: 1e-300,
+        };
+        let err = decode_trajectory("t", &read.encoding, tiny, &[0.5e-300], 2).unwrap_err();
+        assert!(err.to_string().contains("overflow"), "{err}");
+        assert_eq!(times_at_rate(&read, 0.0, 100), None);
+        assert_eq!(times_at_rate(&read, f64::INFINITY, 100), None);
+        assert_eq!(times_at_rate(&read, 1e9, 100), None);
+    }
+}
