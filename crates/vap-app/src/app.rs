@@ -964,6 +964,37 @@ impl VapApp {
         vap_io::to_json(&vd).map_err(|e| e.to_string())
     }
 
+    /// The movement the current encoding (or clone) decodes to, at the document's own times, with
+    /// velocities and accelerations: columns `t`, each dim, `<dim>_vel`, `<dim>_acc` (per second,
+    /// per second²). It is decoded from the exported document itself, so it equals what
+    /// `vap decode DOC.json --derivatives 2` writes for the file Export JSON saves.
+    pub fn export_trajectory_csv(&self) -> Result<String, String> {
+        let json = self.export_json()?;
+        let name = self.export_file_name();
+        let doc = vap_io::read_document(&name, json.as_bytes()).map_err(|e| e.to_string())?;
+        let read = vap_io::encoded::encoding_of(&name, &doc).map_err(|e| e.to_string())?;
+        let trajectory = vap_io::trajectory::decode_trajectory(
+            &name,
+            &read.encoding,
+            (&read).into(),
+            &doc.trajectory.t,
+            2,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(trajectory.to_csv(&doc.dims))
+    }
+
+    /// Saves [`Self::export_trajectory_csv`] (Export trajectory (CSV)).
+    pub fn save_trajectory_csv(&mut self) {
+        match self.export_trajectory_csv() {
+            Ok(csv) => {
+                let name = format!("{}.trajectory.csv", self.file_stem());
+                self.save_bytes(&name, "text/csv", csv.into_bytes());
+            }
+            Err(e) => self.set_error(e),
+        }
+    }
+
     /// The file name for an export.
     pub fn export_file_name(&self) -> String {
         format!("{}.vap.json", self.file_stem())

@@ -42,6 +42,13 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             {
                 app.save_json();
             }
+            if ui
+                .button("Export trajectory (CSV)")
+                .on_hover_text("Save the movement the VAPs decode to, at its own times: columns t, each dimension, then <dim>_vel (per second) and <dim>_acc (per second²), ready for a robot or a spreadsheet")
+                .clicked()
+            {
+                app.save_trajectory_csv();
+            }
             figure_menu_ui(app, ui);
             ui.separator();
             if ui

@@ -327,3 +327,66 @@ fn figures_leave_out_the_hover_highlight() {
         "{radii:?}"
     );
 }
+
+/// Export trajectory (CSV): the edited movement at the demo's own times, positions exactly the
+/// curve on the canvas, velocities and accelerations per second that agree with finite
+/// differences of the exported columns themselves.
+#[test]
+fn export_trajectory_csv_is_the_edited_movement_with_its_derivatives() {
+    let mut h = harness(VapApp::with_document(None));
+    let k = visible_vap_near_middle(&h);
+    let from = handle(&h, k);
+    drag(&mut h, from, from + Vec2::new(30.0, -20.0));
+    assert!(h.state().doc().points.is_some(), "the drag edited a VAP");
+    h.get_by_label("Export trajectory (CSV)").click();
+    h.run();
+    let app = h.state();
+    let saved = app.last_saved.clone().expect("a saved file");
+    assert!(saved.name.ends_with(".trajectory.csv"), "{}", saved.name);
+    assert_eq!(saved.mime, "text/csv");
+    let text = String::from_utf8(saved.bytes).unwrap();
+    let mut lines = text.lines();
+    let dims = &app.doc().demo.dims;
+    let mut want_header = vec!["t".to_owned()];
+    for suffix in ["", "_vel", "_acc"] {
+        want_header.extend(dims.iter().map(|d| format!("{d}{suffix}")));
+    }
+    assert_eq!(lines.next().unwrap(), want_header.join(","));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let d = dims.len();
+    let t = &app.doc().demo.t;
+    assert_eq!(rows.len(), t.len());
+    let curve = app.derived().as_ref().unwrap().curve_at_samples();
+    let extent = app.derived().as_ref().unwrap().extent;
+    for (j, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), 1 + 3 * d);
+        assert_eq!(row[0], t[j], "time {j} is the demo's own");
+        for i in 0..d {
+            assert!(
+                (row[1 + i] - curve[(i, j)]).abs() <= 1e-12 * extent,
+                "position {i} at {j}: {} vs the canvas's {}",
+                row[1 + i],
+                curve[(i, j)]
+            );
+        }
+    }
+    // Central differences of position give velocity, of velocity acceleration, to a few percent
+    // of each column's largest magnitude.
+    for (of, der) in [(1, 1 + d), (1 + d, 1 + 2 * d)] {
+        for i in 0..d {
+            let peak = rows.iter().map(|r| r[der + i].abs()).fold(0.0, f64::max);
+            assert!(peak > 0.0, "column {} is all zero", want_header[der + i]);
+            for j in 1..rows.len() - 1 {
+                let fd = (rows[j + 1][of + i] - rows[j - 1][of + i]) / (t[j + 1] - t[j - 1]);
+                assert!(
+                    (fd - rows[j][der + i]).abs() <= 0.03 * peak,
+                    "{} at {j}: {} vs finite difference {fd}",
+                    want_header[der + i],
+                    rows[j][der + i]
+                );
+            }
+        }
+    }
+}
