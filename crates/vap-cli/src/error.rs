@@ -38,6 +38,13 @@ pub enum CliError {
     /// Writing the output failed (other than a closed pipe, which is not an error).
     #[error("stdout: cannot write: {0}")]
     Stdout(std::io::Error),
+    /// A file named by a `--files-from` list could not be read: where the list named it.
+    #[error("{error}; listed on line {line} of {list}")]
+    Listed {
+        error: Box<CliError>,
+        list: String,
+        line: usize,
+    },
 }
 
 impl CliError {
@@ -61,6 +68,16 @@ impl CliError {
     /// (a line break, ESC, BEL) is shown as its escape, e.g. `\u{1b}`.
     pub fn one_line(&self) -> String {
         crate::output::shown(&self.to_string()).into_owned()
+    }
+}
+
+/// Prints one line per error on stderr, `vap: <message>`.
+pub fn report(errors: &[CliError]) {
+    use std::io::Write as _;
+    let mut err = std::io::stderr().lock();
+    for e in errors {
+        // Nothing sensible is left to do if stderr itself is gone.
+        let _ = writeln!(err, "vap: {}", e.one_line());
     }
 }
 

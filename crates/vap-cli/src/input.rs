@@ -1,8 +1,10 @@
 //! Reading input files into demonstrations.
 //!
 //! vap-io does the parsing ([`vap_io::load_any`] picks the reader by extension and content);
-//! this module reads the bytes (refusing files over the input limit before reading them all),
-//! turns a VAP document back into the samples it holds, and picks the demonstrations asked for.
+//! this module reads the bytes of a file or of standard input (refusing inputs over the input
+//! limit before reading them all), turns a VAP document back into the samples it holds, and
+//! picks the demonstrations asked for. Standard input has no name to choose a reader by, so its
+//! format is told by content.
 
 use std::io::Read;
 use std::path::Path;
@@ -27,7 +29,9 @@ const PARSE_ALLOWANCE: u64 = vap_io::limits::MAX_VALUES as u64 * 8;
 
 /// The one memory budget of the inputs of this process: every file read charges it, whichever
 /// thread reads it, so no list of arguments holds more than [`MAX_TOTAL_INPUT_BYTES`] of input
-/// at once (sixteen `/dev/zero` on sixteen threads would otherwise hold 16 × 256 MiB).
+/// at once (sixteen `/dev/zero` on sixteen threads would otherwise hold 16 × 256 MiB). A batch
+/// ([`crate::batch`]) holds each input's demonstrations only while it works on them; the other
+/// commands keep theirs for the run.
 static BUDGET: Budget = Budget::new(MAX_TOTAL_INPUT_BYTES);
 
 /// A memory budget shared by threads.
@@ -57,6 +61,28 @@ struct Charges {
 pub struct Held<'a> {
     budget: &'a Budget,
     bytes: u64,
+}
+
+impl Held<'_> {
+    /// Changes the charge to `bytes` (what was parsed, in place of what parsing might have
+    /// needed). Never waits, as [`Budget::keep`] does not: a charge that waited while holding
+    /// another could wait for itself. Fails only where `bytes` could never fit beside what is
+    /// kept; the charge is then unchanged.
+    pub fn resize(&mut self, file: &str, bytes: u64) -> Result<()> {
+        let mut c = self.budget.lock();
+        if c.kept.saturating_add(bytes) > self.budget.limit {
+            return Err(self.budget.over(file, c.kept));
+        }
+        c.held = c.held.saturating_sub(self.bytes).saturating_add(bytes);
+        c.peak = c.peak.max(c.held + c.kept);
+        drop(c);
+        let shrunk = bytes < self.bytes;
+        self.bytes = bytes;
+        if shrunk {
+            self.budget.changed.notify_all();
+        }
+        Ok(())
+    }
 }
 
 impl Drop for Held<'_> {
@@ -196,7 +222,17 @@ pub fn load_jobs(
     collect_all(loaded).map(|per_file| per_file.into_iter().flatten().collect())
 }
 
-/// Every demonstration in one file, charged to the process's input budget.
+/// Where an input's bytes come from.
+#[derive(Debug, Clone, Copy)]
+pub enum Source<'a> {
+    /// A file (or a device, a pipe) by path.
+    Path(&'a Path),
+    /// Standard input; the caller reads it at most once.
+    Stdin,
+}
+
+/// Every demonstration in one file, charged to the process's input budget for the rest of the
+/// run.
 pub fn read_demos(
     path: &Path,
     file: &str,
@@ -213,12 +249,35 @@ fn read_demos_in(
     file: &str,
     hints: &vap_io::LoadHints,
 ) -> Result<Vec<Demonstration>> {
-    let demos = {
-        let (bytes, _held) = read_bytes(budget, path, file)?;
-        parse(file, &bytes, hints)?
-    };
+    let (demos, held) = read_demos_held_in(budget, Source::Path(path), file, hints)?;
+    drop(held);
     budget.keep(file, demos.iter().map(demo_bytes).sum())?;
     Ok(demos)
+}
+
+/// Every demonstration of one input, and the charge on the process's input budget that their
+/// memory holds until the caller drops it (once it is done with them).
+pub fn read_demos_held(
+    source: Source<'_>,
+    file: &str,
+    hints: &vap_io::LoadHints,
+) -> Result<(Vec<Demonstration>, Held<'static>)> {
+    read_demos_held_in(&BUDGET, source, file, hints)
+}
+
+/// [`read_demos_held`] charged to `budget`: what reading and parsing may need while they run,
+/// then what the demonstrations hold.
+fn read_demos_held_in<'b>(
+    budget: &'b Budget,
+    source: Source<'_>,
+    file: &str,
+    hints: &vap_io::LoadHints,
+) -> Result<(Vec<Demonstration>, Held<'b>)> {
+    let (bytes, mut held) = read_bytes(budget, source, file)?;
+    let demos = parse(file, &bytes, hints)?;
+    drop(bytes);
+    held.resize(file, demos.iter().map(demo_bytes).sum())?;
+    Ok((demos, held))
 }
 
 /// The demonstrations in the bytes of `file`.
@@ -237,35 +296,52 @@ fn parse(file: &str, bytes: &[u8], hints: &vap_io::LoadHints) -> Result<Vec<Demo
     }
 }
 
-/// The bytes of a file, refusing one over [`MAX_INPUT_BYTES`] before reading it all, and the
+/// The bytes of an input, refusing one over [`MAX_INPUT_BYTES`] before reading it all, and the
 /// charge on `budget` they hold until the caller has parsed them.
-///
-/// The charge is what the file may need: its size (plus one byte, to see it grow), or the limit
-/// for a file of unknown size (a pipe, a device), and what the parse may build from it
-/// ([`PARSE_ALLOWANCE`]). The buffer is allocated once at that size, so reading never doubles it.
-fn read_bytes<'b>(budget: &'b Budget, path: &Path, file: &str) -> Result<(Vec<u8>, Held<'b>)> {
-    let open_err = |source| CliError::File {
+fn read_bytes<'b>(
+    budget: &'b Budget,
+    source: Source<'_>,
+    file: &str,
+) -> Result<(Vec<u8>, Held<'b>)> {
+    let read_err = |source| CliError::File {
         file: file.to_string(),
         action: "read",
         source,
     };
-    let f = std::fs::File::open(path).map_err(open_err)?;
-    let meta = f.metadata().map_err(open_err)?;
-    if meta.is_dir() {
-        return Err(CliError::other(file, "is a directory, not a file"));
+    match source {
+        Source::Path(path) => {
+            let f = std::fs::File::open(path).map_err(read_err)?;
+            let meta = f.metadata().map_err(read_err)?;
+            if meta.is_dir() {
+                return Err(CliError::other(file, "is a directory, not a file"));
+            }
+            if meta.len() > MAX_INPUT_BYTES {
+                return Err(CliError::TooLarge {
+                    file: file.to_string(),
+                    bytes: meta.len(),
+                    limit: MAX_INPUT_BYTES,
+                });
+            }
+            read_bounded(budget, f, meta.is_file().then_some(meta.len()), file)
+        }
+        Source::Stdin => read_bounded(budget, std::io::stdin().lock(), None, file),
     }
-    if meta.len() > MAX_INPUT_BYTES {
-        return Err(CliError::TooLarge {
-            file: file.to_string(),
-            bytes: meta.len(),
-            limit: MAX_INPUT_BYTES,
-        });
-    }
-    let to_read = if meta.is_file() {
-        meta.len() + 1
-    } else {
-        MAX_INPUT_BYTES + 1
-    };
+}
+
+/// The bytes of `reader`, of `len` bytes where known (a regular file), at most
+/// [`MAX_INPUT_BYTES`].
+///
+/// The charge is what the input may need: its size (plus one byte, to see it grow), or the limit
+/// for an input of unknown size (a pipe, a device, standard input), and what the parse may build
+/// from it ([`PARSE_ALLOWANCE`]). The buffer is allocated once at that size, so reading never
+/// doubles it.
+fn read_bounded<'b>(
+    budget: &'b Budget,
+    reader: impl Read,
+    len: Option<u64>,
+    file: &str,
+) -> Result<(Vec<u8>, Held<'b>)> {
+    let to_read = len.map_or(MAX_INPUT_BYTES + 1, |n| n + 1);
     let held = budget.hold(
         file,
         to_read + PARSE_ALLOWANCE.min(to_read.saturating_mul(4)),
@@ -275,7 +351,14 @@ fn read_bytes<'b>(budget: &'b Budget, path: &Path, file: &str) -> Result<(Vec<u8
         .try_reserve_exact(usize::try_from(to_read).unwrap_or(usize::MAX))
         .map_err(|e| CliError::other(file, format!("cannot read: {e}")))?;
     // `take` bounds what is read even if the file grows while we read it (or is a pipe).
-    f.take(to_read).read_to_end(&mut bytes).map_err(open_err)?;
+    reader
+        .take(to_read)
+        .read_to_end(&mut bytes)
+        .map_err(|source| CliError::File {
+            file: file.to_string(),
+            action: "read",
+            source,
+        })?;
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(CliError::TooLarge {
             file: file.to_string(),
@@ -283,7 +366,7 @@ fn read_bytes<'b>(budget: &'b Budget, path: &Path, file: &str) -> Result<(Vec<u8
             limit: MAX_INPUT_BYTES,
         });
     }
-    if meta.is_file() && bytes.len() as u64 > meta.len() {
+    if len.is_some_and(|n| bytes.len() as u64 > n) {
         return Err(CliError::other(
             file,
             "grew while being read: read it again once it is complete",
@@ -293,7 +376,7 @@ fn read_bytes<'b>(budget: &'b Budget, path: &Path, file: &str) -> Result<(Vec<u8
 }
 
 /// The demonstrations asked for, as jobs.
-fn select(file: &str, demos: Vec<Demonstration>, pick: Pick) -> Result<Vec<Job>> {
+pub fn select(file: &str, demos: Vec<Demonstration>, pick: Pick) -> Result<Vec<Job>> {
     let count = demos.len();
     if count == 0 {
         return Err(CliError::other(file, "holds no demonstrations"));

@@ -9,14 +9,18 @@ use serde::Serialize;
 use crate::error::CliError;
 
 /// Compact JSON on one line (f64 in shortest round-trip form; non-finite numbers as `null`),
-/// with no control character left raw (see [`json_controls_escaped`]).
+/// with no control character left raw (see [`json_controls_escaped`]), and a line break.
 pub fn to_json(value: &impl Serialize) -> Result<String, CliError> {
+    json_text(value).map(|mut s| {
+        s.push('\n');
+        s
+    })
+}
+
+/// [`to_json`] without the line break: one value of a JSON array or a JSON Lines line.
+pub fn json_text(value: &impl Serialize) -> Result<String, CliError> {
     serde_json::to_string(value)
-        .map(|s| {
-            let mut s = json_controls_escaped(s);
-            s.push('\n');
-            s
-        })
+        .map(json_controls_escaped)
         .map_err(|e| CliError::other("json", e.to_string()))
 }
 

@@ -62,8 +62,16 @@ impl Progress {
 
     /// One more step done.
     pub fn step(&self) {
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if !self.shown || done == self.total {
+        self.step_by(1);
+    }
+
+    /// `steps` more steps done.
+    pub fn step_by(&self, steps: usize) {
+        if steps == 0 {
+            return;
+        }
+        let done = self.done.fetch_add(steps, Ordering::Relaxed) + steps;
+        if !self.shown || done >= self.total {
             return;
         }
         let now = Instant::now();
