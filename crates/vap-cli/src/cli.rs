@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use vap_core::{BasisKind, Endpoints};
 
 use crate::args::{self, DeltaArg, OrderSpec, Point};
+use crate::batch::{BatchArgs, inputs_help};
 use crate::progress::ProgressArgs;
 
 /// `vap`: encode trajectories as Virtual Attention Points.
@@ -252,9 +253,11 @@ pub struct BasisArgs {
 }
 
 #[derive(Debug, Clone, Args)]
+#[command(after_help = inputs_help!())]
 pub struct EncodeArgs {
-    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json).
-    #[arg(required = true, value_name = "FILE")]
+    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json), directories of
+    /// them, or `-` for standard input.
+    #[arg(required_unless_present = "files_from", value_name = "FILE")]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
     pub basis: BasisArgs,
@@ -266,14 +269,19 @@ pub struct EncodeArgs {
     pub all_demos: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print JSON (docs/method.md §13) instead of a readable summary.
+    /// Print JSON (docs/method.md §13) instead of a readable summary, at the end: one object
+    /// for one file and one demonstration, else an array whose objects also have "file" and
+    /// "demo" (so a glob that matches one file gives an object; --jsonl prints one object a
+    /// line, always).
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     #[command(flatten)]
     pub progress: ProgressArgs,
     /// Print the VAP document instead (what the editor exports: the points, the trajectory
     /// they decode to, the fit and the samples; `vap decode` reads it); several
-    /// demonstrations give a JSON array of documents.
+    /// demonstrations give a JSON array of documents, and with --jsonl one document a line.
     #[arg(long, conflicts_with = "json")]
     pub document: bool,
 }
@@ -320,9 +328,11 @@ impl From<DmpFitName> for vap_core::dmp::DmpFit {
 }
 
 #[derive(Debug, Clone, Args)]
+#[command(after_help = inputs_help!())]
 pub struct DmpArgs {
-    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json).
-    #[arg(required = true, value_name = "FILE")]
+    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json), directories of
+    /// them, or `-` for standard input.
+    #[arg(required_unless_present = "files_from", value_name = "FILE")]
     pub files: Vec<PathBuf>,
     /// Number of weights K per dimension (basis functions of the forcing term), 1 to 1000:
     /// `K`, a list `5,10,20`, or a range `A..B` (B excluded) / `A..=B`.
@@ -342,9 +352,13 @@ pub struct DmpArgs {
     #[command(flatten)]
     pub read: ReadArgs,
     /// Print JSON (docs/method.md §13: {"weights", "error": {"l2", "rmse", "max"}, …}) instead of a
-    /// readable summary.
+    /// readable summary, at the end: one object for one file, one demonstration and one K, else
+    /// an array whose objects also have "file" and "demo" (so a glob that matches one file gives
+    /// an object; --jsonl prints one object a line, always, one per demonstration and K).
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     #[command(flatten)]
     pub progress: ProgressArgs,
 }
@@ -430,9 +444,11 @@ pub struct CloneArgs {
 }
 
 #[derive(Debug, Clone, Args)]
+#[command(after_help = inputs_help!())]
 pub struct CurvatureArgs {
-    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json) of 2 or more dims.
-    #[arg(required = true, value_name = "FILE")]
+    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json) of 2 or more
+    /// dims, directories of them, or `-` for standard input.
+    #[arg(required_unless_present = "files_from", value_name = "FILE")]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
     pub basis: BasisArgs,
@@ -445,12 +461,17 @@ pub struct CurvatureArgs {
     #[command(flatten)]
     pub read: ReadArgs,
     /// Print JSON: {"max_curvature": {"raw","encoded","raw_t","encoded_t"}, "energy",
-    /// "path_length", "t", "kappa": {"raw","encoded"}, …} (κ = +∞ at a cusp is null).
+    /// "path_length", "t", "kappa": {"raw","encoded"}, …} (κ = +∞ at a cusp is null), at the
+    /// end: one object for one file and one demonstration, else an array whose objects also
+    /// have "file" and "demo" (so a glob that matches one file gives an object; --jsonl prints
+    /// one object a line, always).
     #[arg(long)]
     pub json: bool,
-    /// With --json, leave out the per-sample series "t" and "kappa".
-    #[arg(long, requires = "json")]
+    /// With --json or --jsonl, leave out the per-sample series "t" and "kappa".
+    #[arg(long)]
     pub no_series: bool,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     #[command(flatten)]
     pub progress: ProgressArgs,
 }
@@ -660,19 +681,27 @@ pub enum EmbedName {
 
 #[derive(Debug, Clone, Args)]
 #[command(
-    after_help = "Columns: dev_<dim>_<k> (the deviation F − P·A of each dim, resampled \
+    after_help = concat!("Columns: dev_<dim>_<k> (the deviation F − P·A of each dim, resampled \
                         to L points of normalised time), log_kappa_min, log_kappa_max, \
                         log_kappa_fft_<k> (log curvature on K points equally spaced in arc length; its min, max and first F \
                         Fourier magnitudes). 1-D files have no curvature columns.\n\
                         Output: CSV (a header, one row per demonstration) or with --json \
                         {\"names\": [...], \"rows\": [{\"file\", \"demo\", \"label\"?, \"values\"}]}; \
                         with --embed, CSV file,demo[,label],x,y or JSON \
-                        [{\"file\", \"demo\", \"x\", \"y\", \"label\"?}]."
+                        [{\"file\", \"demo\", \"x\", \"y\", \"label\"?}].\n\
+                        --jsonl: one line per demonstration, {\"file\", \"demo\", \"label\"?, \
+                        \"names\", \"values\"}, written as each file is done; with --embed, \
+                        the points {\"file\", \"demo\", \"x\", \"y\", \"label\"?} once the \
+                        whole set is embedded (its feature rows are kept until then, never its \
+                        samples). With --keep-going a bad file is {\"file\", \"error\"} in \
+                        its place (in \"rows\" with --json).\n",
+    inputs_help!()
+)
 )]
 pub struct FeaturesArgs {
-    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json); all must have
-    /// the same dims.
-    #[arg(required = true, value_name = "FILE")]
+    /// Trajectory files (CSV/TSV, LASA .mat, JIGSAWS .txt, VAP document .json), directories of
+    /// them, or `-` for standard input; all must have the same dims.
+    #[arg(required_unless_present = "files_from", value_name = "FILE")]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
     pub basis: BasisArgs,
@@ -703,7 +732,9 @@ pub struct FeaturesArgs {
     /// With 3 or more dims, add curvature columns per coordinate plane (log_kappa_<a>_<b>_…).
     #[arg(long)]
     pub curvature_planes: bool,
-    /// Print a 2-D embedding of the rows instead of the features.
+    /// Print a 2-D embedding of the rows instead of the features. It needs the whole set: each
+    /// demonstration's feature row (its numbers, not its samples) is kept until every file is
+    /// read, so even with --jsonl the points come at the end.
     #[arg(long, value_enum, value_name = "pca|tsne")]
     pub embed: Option<EmbedName>,
     /// Feature groups to compute, print and embed (comma-separated) [default: all three].
@@ -728,9 +759,11 @@ pub struct FeaturesArgs {
     pub label_from_name: bool,
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Print JSON instead of CSV.
+    /// Print JSON instead of CSV, at the end (see below for --jsonl).
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub batch: BatchArgs,
     #[command(flatten)]
     pub progress: ProgressArgs,
 }

@@ -8,17 +8,18 @@
 //! is +∞ (`null` in JSON), rest is 0.
 
 use std::fmt::Write as _;
+use std::sync::Arc;
 
-use rayon::prelude::*;
 use serde::Serialize;
 use vap_core::geometry::{curvature, energy, finite_differences, path_length};
 use vap_core::{Demonstration, Real};
 
+use crate::batch::{self, Batch, Style, Work};
 use crate::cli::CurvatureArgs;
 use crate::encode::{Settings, fit_demo};
-use crate::error::{CliError, Result, collect_all};
-use crate::input::{self, Job, Pick};
-use crate::output::{fmt_num, shown, to_json};
+use crate::error::{CliError, Result};
+use crate::input::{Job, Pick};
+use crate::output::{fmt_num, json_text, shown};
 use crate::progress::Progress;
 
 /// A raw and an encoded value.
@@ -120,69 +121,88 @@ fn measure(job: &Job, s: Settings, series: bool) -> Result<CurvatureJson> {
     })
 }
 
-/// `vap curvature`: the text (JSON or a summary) to print.
+/// `vap curvature` on the demonstrations of a batch.
+struct CurvatureWork {
+    settings: Settings,
+    /// With the per-sample series.
+    series: bool,
+    /// JSON (else a summary), and whether every object says where it is from.
+    json: bool,
+    with_file: bool,
+}
+
+impl Work for CurvatureWork {
+    type Unit = String;
+    type Out = Vec<String>;
+
+    fn unit(&self, job: &Job, _unit: usize) -> Result<String> {
+        let mut row = measure(job, self.settings, self.series)?;
+        if !self.json {
+            return Ok(summary(job, &row));
+        }
+        if self.with_file {
+            row.file = Some(job.file.clone());
+            row.demo = Some(job.demo_index);
+        }
+        json_text(&row)
+    }
+
+    fn finish(&self, _jobs: &[Arc<Job>], units: Vec<String>) -> Result<Vec<String>> {
+        Ok(units)
+    }
+}
+
+/// `vap curvature`: the text (JSON or a summary) to print; with `--jsonl`, printed as it comes.
 pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
-    let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
-    let progress = Progress::new("curvature", jobs.len(), args.progress);
-    let results: Vec<Result<CurvatureJson>> = jobs
-        .par_iter()
-        .map(|job| {
-            let row = measure(job, settings, args.json && !args.no_series);
-            progress.step();
-            row
-        })
-        .collect();
-    progress.finish();
-    let mut rows = collect_all(results)?;
-    let as_array = jobs.len() > 1 || args.all_demos;
-    if args.json {
-        for (row, job) in rows.iter_mut().zip(&jobs) {
-            if as_array {
-                row.file = Some(job.file.clone());
-                row.demo = Some(job.demo_index);
-            }
-        }
-        return match rows.as_slice() {
-            [one] if !as_array => to_json(one),
-            all => to_json(&all),
-        }
-        .map_err(|e| vec![e]);
-    }
+    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let style = batch.style(args.json, args.all_demos, "");
+    let json = !matches!(style, Style::Human { .. });
+    let work = CurvatureWork {
+        settings,
+        series: json && !args.no_series,
+        json,
+        with_file: !matches!(style, Style::Json { array: false }),
+    };
+    let progress = Progress::new("curvature", batch.len(), args.progress);
+    batch::run_pieces(batch, style, |_| work, &progress, 1)
+}
+
+/// A readable summary of one demonstration's curvature.
+fn summary(job: &Job, row: &CurvatureJson) -> String {
     let mut out = String::new();
-    for (row, job) in rows.iter().zip(&jobs) {
-        let m = row.max_curvature;
-        let _ = writeln!(
-            out,
-            "{} (demo {}): {} order {}{}",
-            shown(&job.file),
-            job.demo_index,
-            row.basis,
-            row.order,
-            row.delta
-                .map_or_else(String::new, |d| format!(", δ = {}", fmt_num(d)))
-        );
-        let _ = writeln!(
-            out,
-            "  max κ (1/length)  raw {} at t = {} s   encoded {} at t = {} s",
-            fmt_num(m.raw),
-            fmt_num(m.raw_t),
-            fmt_num(m.encoded),
-            fmt_num(m.encoded_t)
-        );
-        let _ = writeln!(
-            out,
-            "  energy            raw {}   encoded {}",
-            fmt_num(row.energy.raw),
-            fmt_num(row.energy.encoded)
-        );
-        let _ = writeln!(
-            out,
-            "  path length       raw {}   encoded {}",
-            fmt_num(row.path_length.raw),
-            fmt_num(row.path_length.encoded)
-        );
-    }
-    Ok(out)
+    let m = row.max_curvature;
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        out,
+        "{} (demo {}): {} order {}{}",
+        shown(&job.file),
+        job.demo_index,
+        row.basis,
+        row.order,
+        row.delta
+            .map_or_else(String::new, |d| format!(", δ = {}", fmt_num(d)))
+    );
+    let _ = writeln!(
+        out,
+        "  max κ (1/length)  raw {} at t = {} s   encoded {} at t = {} s",
+        fmt_num(m.raw),
+        fmt_num(m.raw_t),
+        fmt_num(m.encoded),
+        fmt_num(m.encoded_t)
+    );
+    let _ = writeln!(
+        out,
+        "  energy            raw {}   encoded {}",
+        fmt_num(row.energy.raw),
+        fmt_num(row.energy.encoded)
+    );
+    let _ = writeln!(
+        out,
+        "  path length       raw {}   encoded {}",
+        fmt_num(row.path_length.raw),
+        fmt_num(row.path_length.encoded)
+    );
+    out
 }

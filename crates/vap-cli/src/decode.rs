@@ -22,7 +22,7 @@ use crate::args::{self, MAX_BASIS_VALUES, check_basis_size};
 use crate::encode::Outcome;
 use crate::error::{CliError, Result};
 use crate::input::{Job, MAX_INPUT_BYTES};
-use crate::output::{fmt_num, to_json};
+use crate::output::{fmt_num, json_text, to_json};
 
 /// How `vap decode` writes the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -64,32 +64,16 @@ pub struct DecodeArgs {
     pub output: Option<PathBuf>,
 }
 
-/// `vap encode --document`: one VAP document per encoding; an array for several files or
-/// `--all-demos`, as `--json` does.
-pub fn documents(
-    jobs: &[Job],
-    outcomes: &[Outcome],
-    as_array: bool,
-) -> std::result::Result<String, Vec<CliError>> {
-    let docs = jobs
-        .iter()
-        .zip(outcomes)
-        .map(|(job, out)| {
-            let record = FitRecord {
-                fit: out.fit,
-                reach: Some(out.reach),
-                reach_limit: out.reach_limit,
-                delta_auto: out.delta_auto,
-            };
-            document_of(&job.demo, &out.encoding, &record).map_err(CliError::from)
-        })
-        .collect::<Result<Vec<_>>>()
-        .map_err(|e| vec![e])?;
-    match docs.as_slice() {
-        [one] if !as_array => to_json(one),
-        all => to_json(&all),
-    }
-    .map_err(|e| vec![e])
+/// `vap encode --document`: the VAP document of one encoding, as JSON text (no line break).
+pub fn document(job: &Job, out: &Outcome) -> Result<String> {
+    let record = FitRecord {
+        fit: out.fit,
+        reach: Some(out.reach),
+        reach_limit: out.reach_limit,
+        delta_auto: out.delta_auto,
+    };
+    let doc = document_of(&job.demo, &out.encoding, &record).map_err(CliError::from)?;
+    json_text(&doc)
 }
 
 /// The JSON output of `vap decode --format json`.

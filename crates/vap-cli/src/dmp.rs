@@ -8,23 +8,24 @@
 //! `alpha_y`, `beta_y`, `alpha_x`, `overlap`, and `manipulability` (μ of the forcing basis on
 //! max(1000, K) uniform samples). One file, one demonstration and one K give one object;
 //! otherwise an array in input order (files, demonstrations, then K) whose objects also have
-//! `file` and `demo` (1-based).
+//! `file` and `demo` (1-based). `--jsonl` gives those objects one a line, always with `file` and
+//! `demo`.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::sync::{Arc, OnceLock};
 
-use rayon::prelude::*;
 use serde::Serialize;
 use vap_core::dmp::{Dmp, DmpFit, DmpParams};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability};
 use vap_core::{ErrorMeasures, Real};
 
 use crate::args::{check_dmp_size, check_weights_fit};
+use crate::batch::{self, Batch, Style, Work};
 use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
-use crate::error::{CliError, Result, collect_all};
-use crate::input::{self, Job, Pick};
-use crate::output::{fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
+use crate::error::{CliError, Result};
+use crate::input::{Job, Pick};
+use crate::output::{fmt_mu, fmt_num, json_text, mu_note, shown, shown_list};
 use crate::progress::Progress;
 
 /// One fitted DMP and its error.
@@ -77,98 +78,126 @@ fn fit_demo(job: &Job, weights: usize, method: DmpFit) -> Result<Outcome> {
     fit().map_err(|e| CliError::core(file, e))
 }
 
-/// `vap dmp`: the text (JSON or summary) to print.
+/// `vap dmp` on the demonstrations of a batch: one unit per number of weights K.
+struct DmpWork {
+    ks: Vec<usize>,
+    method: DmpFit,
+    /// μ per K, in the order of `ks`: it depends on K only, so it is measured once, by the
+    /// first fit with that K (after the checks of its file, so a refused file costs no μ).
+    mus: Vec<OnceLock<vap_core::Result<Real>>>,
+    /// JSON (else summaries), and whether every object says where it is from.
+    json: bool,
+    with_file: bool,
+}
+
+impl DmpWork {
+    /// μ of the `unit`-th K, measured on first use.
+    fn mu(&self, unit: usize, k: usize) -> Result<Real> {
+        let Some(cell) = self.mus.get(unit) else {
+            return Ok(Real::NAN);
+        };
+        cell.get_or_init(|| dmp_manipulability(&DmpParams::new(k), manip_samples(k)))
+            .clone()
+            .map_err(|e| CliError::core(format!("--weights {k}"), e))
+    }
+
+    /// μ of the `unit`-th K once measured (every fit with it measured it first).
+    fn measured_mu(&self, unit: usize) -> Real {
+        self.mus
+            .get(unit)
+            .and_then(OnceLock::get)
+            .and_then(|r| r.as_ref().ok().copied())
+            .unwrap_or(Real::NAN)
+    }
+
+    fn json(&self, job: &Job, k: usize, mu: Real, out: &Outcome) -> Result<String> {
+        let p = out.dmp.params();
+        json_text(&DmpJson {
+            file: self.with_file.then(|| job.file.clone()),
+            demo: self.with_file.then_some(job.demo_index),
+            weights: k,
+            fit: out.dmp.fit_method().name(),
+            error: out.error.into(),
+            dims: job.demo.dims().to_vec(),
+            samples: job.demo.sample_count(),
+            duration_secs: job.demo.duration_secs(),
+            unscaled_dims: out.dmp.unscaled_dims().to_vec(),
+            alpha_y: p.alpha_y,
+            beta_y: p.beta_y,
+            alpha_x: p.alpha_x,
+            overlap: p.overlap,
+            manipulability: mu,
+            manipulability_note: mu_note(mu),
+        })
+    }
+}
+
+impl Work for DmpWork {
+    type Unit = Outcome;
+    type Out = Vec<String>;
+
+    fn units(&self) -> usize {
+        self.ks.len()
+    }
+
+    /// Every demonstration must carry every K before any fit of its file starts.
+    fn check(&self, job: &Job) -> Result<()> {
+        check_weights_fit(job.demo.sample_count(), &self.ks)
+            .map_err(|e| CliError::other(&job.file, e))
+    }
+
+    fn unit(&self, job: &Job, unit: usize) -> Result<Outcome> {
+        let k = self.ks.get(unit).copied().unwrap_or(1);
+        self.mu(unit, k)?;
+        fit_demo(job, k, self.method)
+    }
+
+    fn finish(&self, jobs: &[Arc<Job>], units: Vec<Outcome>) -> Result<Vec<String>> {
+        let per_job = self.ks.len().max(1);
+        let mut pieces = Vec::new();
+        for (job, outs) in jobs.iter().zip(units.chunks(per_job)) {
+            if self.json {
+                for (unit, (&k, out)) in self.ks.iter().zip(outs).enumerate() {
+                    pieces.push(self.json(job, k, self.measured_mu(unit), out)?);
+                }
+            } else {
+                let rows: Vec<(usize, Real, &Outcome)> = self
+                    .ks
+                    .iter()
+                    .zip(outs)
+                    .enumerate()
+                    .map(|(unit, (&k, out))| (k, self.measured_mu(unit), out))
+                    .collect();
+                let mut text = String::new();
+                summary(&mut text, job, &rows);
+                pieces.push(text);
+            }
+        }
+        Ok(pieces)
+    }
+}
+
+/// `vap dmp`: the text (JSON or summary) to print; with `--jsonl`, printed as it comes.
 pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
-    let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
-    let ks = &args.weights.orders;
-    // Every demonstration must carry every K before any fit starts.
-    collect_all(
-        jobs.iter()
-            .map(|job| {
-                check_weights_fit(job.demo.sample_count(), ks)
-                    .map_err(|e| CliError::other(&job.file, e))
-            })
-            .collect(),
-    )?;
-    let cases: Vec<(usize, usize)> = (0..jobs.len())
-        .flat_map(|j| ks.iter().map(move |&k| (j, k)))
-        .collect();
-    let progress = Progress::new("dmp", ks.len() + cases.len(), args.progress);
-    // μ depends on K only: once per K, not per demonstration.
-    let mus: BTreeMap<usize, Real> = ks
-        .par_iter()
-        .map(|&k| {
-            let mu = dmp_manipulability(&DmpParams::new(k), manip_samples(k))
-                .map_err(|e| CliError::core(format!("--weights {k}"), e));
-            progress.step();
-            Ok((k, mu?))
-        })
-        .collect::<Result<_>>()
-        .map_err(|e| vec![e])?;
-    let results: Vec<Result<Outcome>> = cases
-        .par_iter()
-        .map(|&(j, k)| {
-            let out = fit_demo(&jobs[j], k, args.fit.into());
-            progress.step();
-            out
-        })
-        .collect();
-    progress.finish();
-    let outcomes = collect_all(results)?;
-    let mu = |k: usize| mus.get(&k).copied().unwrap_or(Real::NAN);
-    // An array (several files, demonstrations or K): every object says where it is from.
-    let with_file = args.files.len() > 1 || args.all_demos || !args.weights.single;
-    if args.json {
-        let objects: Vec<DmpJson> = cases
-            .iter()
-            .zip(&outcomes)
-            .map(|(&(j, k), out)| {
-                let job = &jobs[j];
-                let p = out.dmp.params();
-                DmpJson {
-                    file: with_file.then(|| job.file.clone()),
-                    demo: with_file.then_some(job.demo_index),
-                    weights: k,
-                    fit: out.dmp.fit_method().name(),
-                    error: out.error.into(),
-                    dims: job.demo.dims().to_vec(),
-                    samples: job.demo.sample_count(),
-                    duration_secs: job.demo.duration_secs(),
-                    unscaled_dims: out.dmp.unscaled_dims().to_vec(),
-                    alpha_y: p.alpha_y,
-                    beta_y: p.beta_y,
-                    alpha_x: p.alpha_x,
-                    overlap: p.overlap,
-                    manipulability: mu(k),
-                    manipulability_note: mu_note(mu(k)),
-                }
-            })
-            .collect();
-        return match objects.as_slice() {
-            [one] if !with_file => to_json(one),
-            all => to_json(&all),
-        }
-        .map_err(|e| vec![e]);
-    }
-    let mut text = String::new();
-    for (j, job) in jobs.iter().enumerate() {
-        if j > 0 {
-            text.push('\n');
-        }
-        let rows: Vec<(usize, &Outcome)> = cases
-            .iter()
-            .zip(&outcomes)
-            .filter(|((jj, _), _)| *jj == j)
-            .map(|(&(_, k), o)| (k, o))
-            .collect();
-        summary(&mut text, job, &rows, &mu);
-    }
-    Ok(text)
+    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let ks = args.weights.orders.clone();
+    let style = batch.style(args.json, args.all_demos || !args.weights.single, "\n");
+    let per_input = ks.len();
+    let progress = Progress::new("dmp", batch.len().saturating_mul(per_input), args.progress);
+    let work = DmpWork {
+        mus: ks.iter().map(|_| OnceLock::new()).collect(),
+        ks,
+        method: args.fit.into(),
+        json: !matches!(style, Style::Human { .. }),
+        with_file: !matches!(style, Style::Json { array: false }),
+    };
+    batch::run_pieces(batch, style, |_| work, &progress, per_input)
 }
 
 /// A readable summary of the DMPs of one demonstration.
-fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(usize) -> Real) {
+/// `rows`: K, μ and the fit.
+fn summary(out: &mut String, job: &Job, rows: &[(usize, Real, &Outcome)]) {
     let demo = &job.demo;
     // Writing to a String cannot fail.
     let _ = writeln!(
@@ -182,7 +211,7 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
         shown_list(demo.dims()),
         fmt_num(demo.duration_secs()),
     );
-    let Some((_, first)) = rows.first() else {
+    let Some((_, _, first)) = rows.first() else {
         return;
     };
     let p = first.dmp.params();
@@ -214,7 +243,7 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
         "{:>7} {:>12} {:>12} {:>12} {:>12}",
         "weights", "l2", "rmse", "max", "μ"
     );
-    for (k, o) in rows {
+    for (k, mu, o) in rows {
         let e = o.error;
         let _ = writeln!(
             out,
@@ -222,7 +251,7 @@ fn summary(out: &mut String, job: &Job, rows: &[(usize, &Outcome)], mu: &dyn Fn(
             fmt_num(e.l2),
             fmt_num(e.rmse),
             fmt_num(e.max),
-            fmt_mu(mu(*k)),
+            fmt_mu(*mu),
         );
     }
 }

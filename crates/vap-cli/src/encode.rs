@@ -3,9 +3,11 @@
 //! The JSON names are docs/method.md §13's and must not change: `basis`, `order`, `delta` (null for bases
 //! without one), `dims`, `samples`, `points` (n+1 arrays of d numbers, source first),
 //! `error` {`l2`, `rmse`, `max`} and `manipulability` (μ of the basis at m = 1000 uniform
-//! samples). With several files each object also has `file` and `demo` (1-based).
+//! samples). With several files, and in every line of `--jsonl`, each object also has `file` and
+//! `demo` (1-based).
 
 use std::fmt::Write as _;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -16,10 +18,13 @@ use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
 use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
+use crate::batch::{self, Batch, Style, Work};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
-use crate::error::{CliError, Result, collect_all};
+use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
-use crate::output::{SINGULAR_NOTE, fmt_mu, fmt_num, mu_note, shown, shown_list, to_json};
+use crate::output::{
+    SINGULAR_NOTE, fmt_mu, fmt_num, json_text, mu_note, shown, shown_list, to_json,
+};
 use crate::progress::Progress;
 
 /// What to encode with.
@@ -179,26 +184,22 @@ pub fn fit_demo(
 /// one 310 µs against 550 µs. Six break even.
 const SHARE_FROM: usize = 6;
 
-/// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the
-/// first job's time grid; the jobs on another grid are searched alone. `None` for small
+/// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the time
+/// grid of `first`, the demonstrations of the batch's first input that reads well; the others
+/// on another grid are searched alone. `inputs` is the number of inputs: each gives at least
+/// one demonstration, so the batch has at least `inputs − 1 + first.len()`. `None` for small
 /// batches and other settings.
-pub fn shared_grid(jobs: &[Job], s: Settings) -> Option<SharedGrid> {
+pub fn shared_grid(first: &[Job], inputs: usize, s: Settings) -> Option<SharedGrid> {
     let auto = matches!(
         (s.basis, s.delta),
         (BasisName::Nbernstein, None | Some(DeltaArg::Auto))
     );
-    if !auto || s.fit != Fit::Free || s.endpoints != Endpoints::Pinned || jobs.len() < SHARE_FROM {
+    let at_least = inputs.saturating_sub(1).saturating_add(first.len());
+    if !auto || s.fit != Fit::Free || s.endpoints != Endpoints::Pinned || at_least < SHARE_FROM {
         return None;
     }
-    let first = jobs.first()?;
-    let t = first.demo.t_norm();
-    let on_grid = jobs
-        .iter()
-        .filter(|j| j.demo.sample_count() == t.len())
-        .count();
-    (on_grid >= SHARE_FROM)
-        .then(|| SharedGrid::new(s.order, &t, &DeltaSearch::default()))
-        .flatten()
+    let t = first.first()?.demo.t_norm();
+    SharedGrid::new(s.order, &t, &DeltaSearch::default())
 }
 
 fn encode_checked(
@@ -268,56 +269,78 @@ fn fit(
     })
 }
 
-/// `vap encode`: the text (JSON or summary) to print.
-pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
-    let settings = Settings::from(&args.basis);
-    let pick = Pick::new(args.demo, args.all_demos);
-    let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
-    let shared = shared_grid(&jobs, settings);
-    let progress = Progress::new("encode", jobs.len(), args.progress);
-    let results: Vec<Result<Outcome>> = jobs
-        .par_iter()
-        .map(|job| {
-            let out = encode_demo_shared(&job.file, &job.demo, settings, shared.as_ref());
-            progress.step();
-            out
-        })
-        .collect();
-    progress.finish();
-    let outcomes = collect_all(results)?;
-    let as_array = args.files.len() > 1 || args.all_demos;
-    if args.document {
-        return crate::decode::documents(&jobs, &outcomes, as_array);
-    }
-    let text = if args.json {
-        let objects: Vec<EncodeJson> = jobs
-            .iter()
-            .zip(&outcomes)
-            .map(|(job, out)| {
-                let mut obj = EncodeJson::new(&job.demo, out);
-                if as_array {
+/// What `vap encode` prints of each encoding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Piece {
+    Summary,
+    /// The docs/method.md §13 object, with "file" and "demo" where asked.
+    Json {
+        with_file: bool,
+    },
+    Document,
+}
+
+/// `vap encode` on the demonstrations of a batch.
+struct EncodeWork {
+    settings: Settings,
+    shared: Option<SharedGrid>,
+    piece: Piece,
+}
+
+impl Work for EncodeWork {
+    type Unit = String;
+    type Out = Vec<String>;
+
+    fn unit(&self, job: &Job, _unit: usize) -> Result<String> {
+        let out = encode_demo_shared(&job.file, &job.demo, self.settings, self.shared.as_ref())?;
+        match self.piece {
+            Piece::Summary => {
+                let mut text = String::new();
+                summary(&mut text, job, &out);
+                Ok(text)
+            }
+            Piece::Json { with_file } => {
+                let mut obj = EncodeJson::new(&job.demo, &out);
+                if with_file {
                     obj.file = Some(job.file.clone());
                     obj.demo = Some(job.demo_index);
                 }
-                obj
-            })
-            .collect();
-        match objects.as_slice() {
-            [one] if !as_array => to_json(one),
-            all => to_json(&all),
-        }
-        .map_err(|e| vec![e])?
-    } else {
-        let mut text = String::new();
-        for (i, (job, out)) in jobs.iter().zip(&outcomes).enumerate() {
-            if i > 0 {
-                text.push('\n');
+                json_text(&obj)
             }
-            summary(&mut text, job, out);
+            Piece::Document => crate::decode::document(job, &out),
         }
-        text
+    }
+
+    fn finish(&self, _jobs: &[Arc<Job>], units: Vec<String>) -> Result<Vec<String>> {
+        Ok(units)
+    }
+}
+
+/// `vap encode`: the text (JSON or summary) to print; with `--jsonl`, printed as it comes.
+pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
+    let settings = Settings::from(&args.basis);
+    let pick = Pick::new(args.demo, args.all_demos);
+    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let style = batch.style(args.json || args.document, args.all_demos, "\n");
+    let piece = match style {
+        _ if args.document => Piece::Document,
+        Style::Human { .. } => Piece::Summary,
+        Style::Json { array } => Piece::Json { with_file: array },
+        Style::Jsonl => Piece::Json { with_file: true },
     };
-    Ok(text)
+    let inputs = batch.len();
+    let progress = Progress::new("encode", inputs, args.progress);
+    batch::run_pieces(
+        batch,
+        style,
+        |first| EncodeWork {
+            settings,
+            shared: shared_grid(first, inputs, settings),
+            piece,
+        },
+        &progress,
+        1,
+    )
 }
 
 /// A readable summary of one encoding.

@@ -18,20 +18,22 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::Arc;
 
-use rayon::prelude::*;
 use serde::Serialize;
+use vap_core::delta::SharedGrid;
 use vap_core::embed::{PcaOptions, Scaling, TsneOptions, pca_2d, tsne_2d};
 use vap_core::features::{
     FeatureGroup, FeatureGroups, FeatureOptions, feature_matrix, features_of_encoding,
 };
 use vap_core::{FeatureVector, Real};
 
+use crate::batch::{Batch, Entry, ErrorJson, Printer, Style, Work};
 use crate::cli::{EmbedName, FeaturesArgs, ScaleName};
 use crate::encode::{Settings, fit_demo, shared_grid};
-use crate::error::{CliError, Result, collect_all};
-use crate::input::{self, Job, Pick};
-use crate::output::to_json;
+use crate::error::{CliError, Result};
+use crate::input::{Job, Pick};
+use crate::output::{json_text, to_json};
 use crate::progress::Progress;
 
 /// The most rows `--embed tsne` takes: the exact method holds two N × N matrices (N = 5000:
@@ -75,19 +77,40 @@ pub fn usage_problem(args: &FeaturesArgs) -> Option<String> {
     None
 }
 
+/// One demonstration's features, with where it came from.
+#[derive(Debug)]
+struct FeatureRow {
+    file: String,
+    demo: usize,
+    label: Option<String>,
+    features: FeatureVector,
+}
+
 /// `--json` without `--embed`.
 #[derive(Debug, Serialize)]
 struct FeaturesJson<'a> {
     names: &'a [String],
-    rows: Vec<RowJson<'a>>,
+    rows: Vec<OrError<RowJson<'a>>>,
 }
 
+/// A row of `--json` without `--embed`.
 #[derive(Debug, Serialize)]
 struct RowJson<'a> {
     file: &'a str,
     demo: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     label: Option<&'a str>,
+    values: &'a [Real],
+}
+
+/// A line of `--jsonl` without `--embed`: a row and its column names.
+#[derive(Debug, Serialize)]
+struct LineJson<'a> {
+    file: &'a str,
+    demo: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    label: Option<&'a str>,
+    names: &'a [String],
     values: &'a [Real],
 }
 
@@ -102,48 +125,188 @@ struct PointJson<'a> {
     label: Option<&'a str>,
 }
 
-/// `vap features`: the text (JSON or CSV) to print.
+/// `vap features` on the demonstrations of a batch.
+struct FeaturesWork {
+    settings: Settings,
+    opts: FeatureOptions,
+    shared: Option<SharedGrid>,
+    label_from_name: bool,
+    /// The first demonstration of the first input that reads well: every other must have its
+    /// dims (its file, its index, its dims).
+    first: Option<(String, usize, Vec<String>)>,
+}
+
+impl Work for FeaturesWork {
+    type Unit = FeatureVector;
+    type Out = Vec<FeatureRow>;
+
+    /// Every demonstration must have the first one's dims.
+    fn check(&self, job: &Job) -> Result<()> {
+        let Some((file, index, want)) = &self.first else {
+            return Ok(());
+        };
+        if job.demo.dims() == want.as_slice() {
+            return Ok(());
+        }
+        Err(CliError::other(
+            &job.file,
+            format!(
+                "demo {} has dims ({}) but demo {index} of {file} has ({}): every demonstration \
+                 of a feature set needs the same dims",
+                job.demo_index,
+                job.demo.dims().join(", "),
+                want.join(", "),
+            ),
+        ))
+    }
+
+    fn unit(&self, job: &Job, _unit: usize) -> Result<FeatureVector> {
+        let enc = fit_demo(&job.file, &job.demo, self.settings, self.shared.as_ref())?;
+        features_of_encoding(&job.demo, &enc, &self.opts).map_err(|e| CliError::core(&job.file, e))
+    }
+
+    fn finish(&self, jobs: &[Arc<Job>], units: Vec<FeatureVector>) -> Result<Vec<FeatureRow>> {
+        Ok(jobs
+            .iter()
+            .zip(units)
+            .map(|(job, features)| FeatureRow {
+                file: job.file.clone(),
+                demo: job.demo_index,
+                label: self.label_from_name.then(|| label_of(&job.file)),
+                features,
+            })
+            .collect())
+    }
+}
+
+/// `vap features`: the text (JSON or CSV) to print; with `--jsonl` and no `--embed`, printed as
+/// it comes.
 pub fn run(args: &FeaturesArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let opts = options(args);
     let pick = Pick::new(args.demo, args.all_demos);
-    let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
-    check_same_dims(&jobs)?;
-    let shared = shared_grid(&jobs, settings);
-    let progress = Progress::new("features", jobs.len(), args.progress);
-    let results: Vec<Result<FeatureVector>> = jobs
-        .par_iter()
-        .map(|job| {
-            let row = fit_demo(&job.file, &job.demo, settings, shared.as_ref()).and_then(|enc| {
-                features_of_encoding(&job.demo, &enc, &opts)
-                    .map_err(|e| CliError::core(&job.file, e))
-            });
-            progress.step();
-            row
-        })
-        .collect();
+    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    // The rows are written as they come only where nothing needs the whole set.
+    let streamed = batch.jsonl() && args.embed.is_none();
+    let style = if streamed {
+        Style::Jsonl
+    } else if args.json || batch.jsonl() {
+        Style::Json { array: true }
+    } else {
+        Style::Human { separator: "" }
+    };
+    let inputs = batch.len();
+    let progress = Progress::new("features", inputs, args.progress);
+    let mut printer = Printer::new(style, &batch);
+    batch.run(
+        |first| FeaturesWork {
+            settings,
+            opts,
+            shared: shared_grid(first, inputs, settings),
+            label_from_name: args.label_from_name,
+            first: first
+                .first()
+                .map(|j| (j.file.clone(), j.demo_index, j.demo.dims().to_vec())),
+        },
+        &progress,
+        1,
+        |name, result| printer.take(name, result, |rows| rows.iter().map(line).collect()),
+    );
     progress.finish();
-    let rows = collect_all(results)?;
-    let labels: Vec<Option<String>> = jobs
-        .iter()
-        .map(|job| args.label_from_name.then(|| label_of(&job.file)))
-        .collect();
+    if streamed {
+        return printer.finish(String::new());
+    }
+    let (items, vectors) = split(printer.take_entries());
+    let label = args.label_from_name;
     let text = match args.embed {
-        None => print_features(&jobs, &labels, &rows, args.json),
+        None => print_features(&items, &vectors, label, args.json),
         Some(method) => {
-            let coords = embed(args, method, &rows)?;
-            print_embedding(&jobs, &labels, &coords, args.json)
+            let coords = embed(args, method, &vectors)?;
+            let form = if args.batch.jsonl {
+                Form::Lines
+            } else if args.json {
+                Form::Json
+            } else {
+                Form::Csv
+            };
+            print_embedding(&items, &coords, label, form)
         }
     };
-    text.map_err(|e| vec![e])
+    printer.finish(text.map_err(|e| vec![e])?)
 }
 
-/// The rows' 2-D coordinates (N × 2).
+/// A row of the output, its features aside, or a bad input in its place (`--keep-going`).
+#[derive(Debug)]
+enum Item {
+    Row {
+        file: String,
+        demo: usize,
+        label: Option<String>,
+    },
+    Bad {
+        file: String,
+        error: CliError,
+    },
+}
+
+/// The items in input order and the features of their rows, in the same order.
+fn split(entries: Vec<Entry<Vec<FeatureRow>>>) -> (Vec<Item>, Vec<FeatureVector>) {
+    let mut items = Vec::new();
+    let mut vectors = Vec::new();
+    for entry in entries {
+        match entry {
+            Entry::Good(rows) => {
+                for r in rows {
+                    items.push(Item::Row {
+                        file: r.file,
+                        demo: r.demo,
+                        label: r.label,
+                    });
+                    vectors.push(r.features);
+                }
+            }
+            Entry::Bad { file, error } => items.push(Item::Bad { file, error }),
+        }
+    }
+    (items, vectors)
+}
+
+/// How the embedding is printed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Form {
+    Csv,
+    Json,
+    Lines,
+}
+
+/// A row or a bad input, in JSON.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+enum OrError<T> {
+    Good(T),
+    Bad(ErrorJson),
+}
+
+/// The `--jsonl` line of one row.
+fn line(row: &FeatureRow) -> Result<String> {
+    json_text(&LineJson {
+        file: &row.file,
+        demo: row.demo,
+        label: row.label.as_deref(),
+        names: row.features.names(),
+        values: row.features.values(),
+    })
+}
+
+/// The rows' 2-D coordinates (N × 2); none for no rows.
 fn embed(
     args: &FeaturesArgs,
     method: EmbedName,
     rows: &[FeatureVector],
 ) -> std::result::Result<Vec<[Real; 2]>, Vec<CliError>> {
+    if rows.is_empty() {
+        return Ok(Vec::new());
+    }
     let what = match method {
         EmbedName::Pca => "pca",
         EmbedName::Tsne => "tsne",
@@ -188,38 +351,6 @@ fn embed(
     Ok(coords.row_iter().map(|r| [r[0], r[1]]).collect())
 }
 
-/// Every demonstration must have the first one's dims: one error per file that differs.
-fn check_same_dims(jobs: &[Job]) -> std::result::Result<(), Vec<CliError>> {
-    let Some(first) = jobs.first() else {
-        return Ok(());
-    };
-    let want = first.demo.dims();
-    let mut errors: Vec<CliError> = Vec::new();
-    let mut reported: Vec<&str> = Vec::new();
-    for job in jobs.iter().skip(1) {
-        if job.demo.dims() != want && !reported.contains(&job.file.as_str()) {
-            reported.push(&job.file);
-            errors.push(CliError::other(
-                &job.file,
-                format!(
-                    "demo {} has dims ({}) but demo {} of {} has ({}): every demonstration of \
-                     a feature set needs the same dims",
-                    job.demo_index,
-                    job.demo.dims().join(", "),
-                    first.demo_index,
-                    first.file,
-                    want.join(", "),
-                ),
-            ));
-        }
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors)
-    }
-}
-
 /// The file name without its extension.
 fn label_of(file: &str) -> String {
     Path::new(file)
@@ -227,67 +358,92 @@ fn label_of(file: &str) -> String {
         .map_or_else(|| file.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// The features as CSV or `--json` ({"names", "rows"}); a bad input (`--keep-going`) is
+/// `{"file", "error"}` in "rows" (CSV has it on stderr only).
 fn print_features(
-    jobs: &[Job],
-    labels: &[Option<String>],
-    rows: &[FeatureVector],
+    items: &[Item],
+    vectors: &[FeatureVector],
+    label: bool,
     json: bool,
 ) -> Result<String> {
-    let names: &[String] = rows.first().map_or(&[], |r| r.names());
+    let names: &[String] = vectors.first().map_or(&[], |r| r.names());
+    let mut rows = vectors.iter();
     if json {
-        let rows = jobs
+        let rows: Vec<OrError<RowJson>> = items
             .iter()
-            .zip(labels)
-            .zip(rows)
-            .map(|((job, label), fv)| RowJson {
-                file: &job.file,
-                demo: job.demo_index,
-                label: label.as_deref(),
-                values: fv.values(),
+            .map(|item| match item {
+                Item::Row { file, demo, label } => OrError::Good(RowJson {
+                    file,
+                    demo: *demo,
+                    label: label.as_deref(),
+                    values: rows.next().map_or(&[], |fv| fv.values()),
+                }),
+                Item::Bad { file, error } => OrError::Bad(ErrorJson::new(file, error)),
             })
             .collect();
         return to_json(&FeaturesJson { names, rows });
     }
     let header: Vec<&str> = names.iter().map(String::as_str).collect();
-    let mut out = csv_header(labels, &header);
-    for ((job, label), fv) in jobs.iter().zip(labels).zip(rows) {
-        csv_row(&mut out, job, label.as_deref(), fv.values());
+    let mut out = csv_header(label, &header);
+    for item in items {
+        if let Item::Row { file, demo, label } = item {
+            let values = rows.next().map_or(&[][..], |fv| fv.values());
+            csv_row(&mut out, file, *demo, label.as_deref(), values);
+        }
     }
     Ok(out)
 }
 
+/// The embedding as CSV, a JSON array of points or JSON Lines; a bad input (`--keep-going`) is
+/// `{"file", "error"}` in its place (CSV has it on stderr only).
 fn print_embedding(
-    jobs: &[Job],
-    labels: &[Option<String>],
+    items: &[Item],
     coords: &[[Real; 2]],
-    json: bool,
+    label: bool,
+    form: Form,
 ) -> Result<String> {
-    if json {
-        let points: Vec<PointJson> = jobs
-            .iter()
-            .zip(labels)
-            .enumerate()
-            .map(|(i, (job, label))| PointJson {
-                file: &job.file,
-                demo: job.demo_index,
-                x: coords[i][0],
-                y: coords[i][1],
-                label: label.as_deref(),
-            })
-            .collect();
-        return to_json(&points);
+    let mut points = coords.iter();
+    if form == Form::Csv {
+        let mut out = csv_header(label, &["x", "y"]);
+        for item in items {
+            if let Item::Row { file, demo, label } = item {
+                let xy = points.next().map_or(&[][..], |p| &p[..]);
+                csv_row(&mut out, file, *demo, label.as_deref(), xy);
+            }
+        }
+        return Ok(out);
     }
-    let mut out = csv_header(labels, &["x", "y"]);
-    for (i, (job, label)) in jobs.iter().zip(labels).enumerate() {
-        csv_row(&mut out, job, label.as_deref(), &coords[i]);
+    let values: Vec<OrError<PointJson>> = items
+        .iter()
+        .map(|item| match item {
+            Item::Row { file, demo, label } => {
+                let [x, y] = points.next().copied().unwrap_or([Real::NAN; 2]);
+                OrError::Good(PointJson {
+                    file,
+                    demo: *demo,
+                    x,
+                    y,
+                    label: label.as_deref(),
+                })
+            }
+            Item::Bad { file, error } => OrError::Bad(ErrorJson::new(file, error)),
+        })
+        .collect();
+    if form == Form::Json {
+        return to_json(&values);
+    }
+    let mut out = String::new();
+    for v in &values {
+        out.push_str(&json_text(v)?);
+        out.push('\n');
     }
     Ok(out)
 }
 
 /// `file,demo[,label],<columns…>`.
-fn csv_header(labels: &[Option<String>], columns: &[&str]) -> String {
+fn csv_header(label: bool, columns: &[&str]) -> String {
     let mut out = String::from("file,demo");
-    if labels.iter().any(Option::is_some) {
+    if label {
         out.push_str(",label");
     }
     for c in columns {
@@ -298,10 +454,10 @@ fn csv_header(labels: &[Option<String>], columns: &[&str]) -> String {
     out
 }
 
-fn csv_row(out: &mut String, job: &Job, label: Option<&str>, values: &[Real]) {
-    out.push_str(&csv_field(&job.file));
+fn csv_row(out: &mut String, file: &str, demo: usize, label: Option<&str>, values: &[Real]) {
+    out.push_str(&csv_field(file));
     // Writing to a String cannot fail.
-    let _ = write!(out, ",{}", job.demo_index);
+    let _ = write!(out, ",{demo}");
     if let Some(l) = label {
         out.push(',');
         out.push_str(&csv_field(l));

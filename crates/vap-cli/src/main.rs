@@ -5,6 +5,7 @@
 //! exits with 1. Nothing here panics on user data: every fallible step returns a [`CliError`].
 
 mod args;
+mod batch;
 mod cli;
 mod clone;
 mod curvature;
@@ -26,7 +27,6 @@ use std::process::ExitCode;
 use clap::{CommandFactory as _, Parser as _};
 
 use crate::cli::{BasisName, Cli, Command, FitName, ManipulabilityBasis};
-use crate::error::CliError;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -55,19 +55,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(errors) => {
-            report(&errors);
+            error::report(&errors);
             ExitCode::FAILURE
         }
-    }
-}
-
-/// One line per error on stderr.
-fn report(errors: &[CliError]) {
-    use std::io::Write as _;
-    let mut err = std::io::stderr().lock();
-    for e in errors {
-        // Nothing sensible is left to do if stderr itself is gone.
-        let _ = writeln!(err, "vap: {}", e.one_line());
     }
 }
 
@@ -89,6 +79,28 @@ fn exit_usage(e: &clap::Error) -> ! {
 
 /// Usage errors clap cannot see: options that do not go together (exit status 2).
 fn check_combinations(command: &Command) -> Result<(), clap::Error> {
+    let batch = match command {
+        Command::Encode(a) => Some(("encode", &a.files, &a.batch)),
+        Command::Dmp(a) => Some(("dmp", &a.files, &a.batch)),
+        Command::Curvature(a) => Some(("curvature", &a.files, &a.batch)),
+        Command::Features(a) => Some(("features", &a.files, &a.batch)),
+        _ => None,
+    };
+    if let Some((name, files, args)) = batch
+        && let Some(msg) = batch::usage_problem(files, args)
+    {
+        return Err(usage_error(name, &msg));
+    }
+    if let Command::Curvature(a) = command
+        && a.no_series
+        && !a.json
+        && !a.batch.jsonl
+    {
+        return Err(usage_error(
+            "curvature",
+            "--no-series applies only to --json or --jsonl",
+        ));
+    }
     // δ belongs to N-Bernstein only (the DMP forcing basis has no δ either).
     let (name, delta, nbernstein) = match command {
         Command::Encode(a) => (

@@ -116,7 +116,8 @@ fn error_messages_escape_control_characters() {
         "{err}"
     );
     assert!(
-        err.contains("folder\\u{1b}]0;pwned\\u{7}: is a directory"),
+        // An empty directory is an input that names no file.
+        err.contains("folder\\u{1b}]0;pwned\\u{7}: no trajectory files under"),
         "{err}"
     );
 

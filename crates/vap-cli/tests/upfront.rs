@@ -96,8 +96,8 @@ fn progress_is_shown_when_asked_and_only_then() {
     let file = write(&dir, "curve.csv", csv(2, 300, |c, t| (t + c as f64).sin()));
     for (args, what, steps) in [
         (vec!["compare", &file, "--order", "2..=4"], "compare", 9),
-        // Two μ and two fits.
-        (vec!["dmp", &file, "--weights", "5,10"], "dmp", 4),
+        // Two fits (each K's μ is measured with its first fit).
+        (vec!["dmp", &file, "--weights", "5,10"], "dmp", 2),
         (
             vec!["manipulability", "--basis", "bernstein", "--order", "2..=4"],
             "manipulability",
