@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Streams a large batch through `vap encode --files-from LIST --jsonl --keep-going > /dev/null`
-# and prints the peak resident memory and the wall time (`/usr/bin/time -v`) for a quarter, a
-# half and all of LIST: memory must stay flat (at most 150 MB for the whole list) and time
-# grow linearly with the list.
+# and prints the peak resident memory, the wall time and the CPU time (`/usr/bin/time -v`) for
+# a quarter, a half and all of LIST: memory must stay flat (at most 150 MB for the whole list)
+# and time grow linearly with the list.
 #
 # LIST has 10 503 entries: the 210 LASA demonstrations listed 50 times, and 3 bad files among
 # them (one that does not parse, one too short for order 20, one that does not exist), placed
@@ -110,16 +110,19 @@ timed() {
         cat "$OUT/time.txt" >&2
         exit 1
     fi
-    local failed rss wall
+    local failed rss wall cpu
     failed="$(sed -n 's/^vap: --keep-going: \([0-9]*\) of .*/\1/p' "$OUT/time.txt")"
     rss="$(awk -F': ' '/Maximum resident set size/ {print $2}' "$OUT/time.txt")"
+    # User + system: what the run cost, whatever else shares the cores.
+    cpu="$(awk -F': ' '/(User|System) time \(seconds\)/ {s += $2} END {printf "%.2f", s}' "$OUT/time.txt")"
     # "h:mm:ss" or "m:ss.ss" → seconds.
     wall="$(awk -F': ' '/Elapsed \(wall clock\)/ {
         n = split($2, p, ":"); s = 0
         for (i = 1; i <= n; i++) s = s * 60 + p[i]
         printf "%.2f", s }' "$OUT/time.txt")"
-    printf '| %s | %d | %d | %.1f MB | %s s |\n' "$label" "$entries" "$failed" \
-        "$(awk -v k="$rss" 'BEGIN {print k * 1024 / 1e6}')" "$wall"
+    LAST_RSS_KB="$rss"
+    printf '| %s | %d | %d | %.1f MB | %s s | %s s |\n' "$label" "$entries" "$failed" \
+        "$(awk -v k="$rss" 'BEGIN {print k * 1024 / 1e6}')" "$wall" "$cpu"
 }
 
 head -n "$((TOTAL / 4))" "$LIST" >"$OUT/quarter.txt"
@@ -128,15 +131,24 @@ head -n "$((TOTAL / 2))" "$LIST" >"$OUT/half.txt"
 
 echo "vap encode --files-from LIST --jsonl --keep-going > /dev/null; $(nproc) threads"
 echo
-echo "| list | entries | bad | peak RSS | wall |"
-echo "|---|---|---|---|---|"
+echo "| list | entries | bad | peak RSS | wall | CPU (user + sys) |"
+echo "|---|---|---|---|---|---|"
 timed "1/4 (CSV, one demonstration each)" "$OUT/quarter.txt"
 timed "1/2 (CSV, one demonstration each)" "$OUT/half.txt"
 timed "all (CSV, one demonstration each)" "$LIST"
+FULL_RSS_KB="$LAST_RSS_KB"
 timed "all, as .mat files (--all-demos: 7 each)" "$MATS" --all-demos
 
-# The output itself: one line per demonstration, the bad files' lines in place.
-lines="$("$VAP" encode --files-from "$LIST" --jsonl --keep-going 2>/dev/null | awk '
-    /^\{"file":"[^"]*","error":/ { bad++ } END { printf "%d lines, %d of them errors", NR, bad }')" || true
+# The output itself: one line per entry, the bad files' lines in place.
+read -r nlines nbad < <("$VAP" encode --files-from "$LIST" --jsonl --keep-going 2>/dev/null |
+    awk '/^\{"file":"[^"]*","error":/ { bad++ } END { print NR, bad + 0 }')
 echo
-echo "check: the whole list gives $lines (want $TOTAL lines, 3 errors)"
+echo "check: the whole list gives $nlines lines, $nbad of them errors"
+if [[ "$nlines" -ne "$TOTAL" || "$nbad" -ne 3 ]]; then
+    echo "bench-batch: expected $TOTAL lines and 3 errors" >&2
+    exit 1
+fi
+if ((FULL_RSS_KB * 1024 > 150000000)); then
+    echo "bench-batch: the whole list peaked at $((FULL_RSS_KB / 1000)) MB, over the 150 MB target" >&2
+    exit 1
+fi
