@@ -12,13 +12,16 @@
 //! directory in it is expanded as above. Only paths are listed up front; a path that does not
 //! exist stays in the list and fails when it is read, as any bad file does.
 //!
-//! **Running** ([`Batch::run`]). Reading an input is one task on rayon's pool, each unit of work
-//! on one of its demonstrations another (see [`Work`]). At most [`window`] inputs are between
-//! being read and being handed to the sink, which gets them on the calling thread in input
-//! order; so memory holds that many inputs' demonstrations and results, whatever their count.
-//! The calling thread is not one of the pool's and no task waits on another (a read may wait on
-//! the input budget, which only running tasks hold and give back), so a pool of one thread
-//! makes progress.
+//! **Running** ([`Batch::run`]). Reading an input is one task on a pool of readers, each unit
+//! of work on one of its demonstrations a task on rayon's global pool (see [`Work`]). At most
+//! [`window`] inputs are between being read and being handed to the sink, which gets them on
+//! the calling thread in input order; so memory holds that many inputs' demonstrations and
+//! results, whatever their count. Every wait ends: a read may wait for the input budget, which
+//! is held by reads (they finish on their own) and by inputs whose units are queued or running
+//! on the other pool; a unit waits on nothing; and the calling thread waits only for messages,
+//! handling each at once (the last unit's message gives its input's budget back). Were the
+//! reads on the units' pool, reads waiting for the budget could take every thread from the
+//! units that would give it back.
 //!
 //! **Output** ([`Printer`]). A command turns each input's result into pieces: JSON texts or
 //! readable summaries. With `--jsonl` each piece is a line, written as the input completes; the
@@ -264,15 +267,31 @@ impl Batch {
             slot.start(&work, &tx, 0, Ok(first));
         }
         let window = window();
+        // Dropped with the batch: its threads end once their reads are done.
+        let readers = rayon::ThreadPoolBuilder::new()
+            .num_threads(rayon::current_num_threads())
+            .thread_name(|i| format!("vap-read-{i}"))
+            .build()
+            .map_err(|e| e.to_string());
         loop {
             while slots.len() < window {
                 let Some(input) = rest.next() else { break };
                 let name = input.name();
-                let tx = tx.clone();
                 let index = next;
                 next += 1;
                 slots.push_back(Slot::new(name.clone()));
-                rayon::spawn(move || {
+                let pool = match &readers {
+                    Ok(pool) => pool,
+                    Err(e) => {
+                        let error = CliError::other(&name, format!("cannot start a reader: {e}"));
+                        if let Some(slot) = slots.back_mut() {
+                            slot.state = State::Done(Err(error));
+                        }
+                        continue;
+                    }
+                };
+                let tx = tx.clone();
+                pool.spawn(move || {
                     let result =
                         catch_unwind(AssertUnwindSafe(|| read(input, &name, &hints, pick)))
                             .unwrap_or_else(|_| Err(internal(&name)));
