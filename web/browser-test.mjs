@@ -114,6 +114,16 @@ try {
   // The bundled example is loaded on start.
   let doc = await page.evaluate(() => window.vapStudio.document());
   check(doc.name.includes("sharp-turn"), `bundled example loaded (${doc.name})`);
+  // Export trajectory (CSV): a header of positions, velocities and accelerations, one row per sample.
+  {
+    const csv = (await page.evaluate(() => window.vapStudio.exportTrajectoryCsv())).trim().split("\n");
+    const samples = await page.evaluate(() => window.vapStudio.demoLength());
+    check(
+      csv[0] === "t,x,y,x_vel,y_vel,x_acc,y_acc" && csv.length === samples + 1 &&
+        csv.slice(1).every((row) => row.split(",").length === 7 && row.split(",").every((v) => Number.isFinite(Number(v)))),
+      `the trajectory CSV has t, x, y, their velocities and accelerations for each of ${samples} samples (${csv[0]}, ${csv.length - 1} rows)`,
+    );
+  }
 
   // Open… through the browser's own file chooser: the file loads in one step, with no second
   // confirmation box and without moving the mouse.
@@ -551,8 +561,11 @@ try {
       `compare gives three finite errors (${JSON.stringify(cmp)})`,
     );
     report.compare = cmp;
-    const startErr = await page.evaluate(() => window.vapStudio.startOptimize(300));
-    check(startErr === null, `startOptimize(300) (${startErr})`);
+    // Enough iterations for several slices, so that the wall-to-compute ratio below measures
+    // the slicing.
+    const framesBefore = (await page.evaluate(() => window.vapStudio.optimizeStatus())).frames_drawn;
+    const startErr = await page.evaluate(() => window.vapStudio.startOptimize(5000));
+    check(startErr === null, `startOptimize(5000) (${startErr})`);
     const run = await page.evaluate(async () => {
       const t0 = performance.now();
       let frames = 0;
@@ -580,10 +593,11 @@ try {
     console.log(
       `optimisation: ${run.status.result?.iterations} iterations in ${run.status.result?.slices} slices, ` +
         `${run.ms.toFixed(0)} ms, ${run.frames} browser frames (${fps.toFixed(1)}/s), longest gap ${run.maxGap.toFixed(1)} ms, ` +
-        `prepare ${run.status.prepare_ms?.toFixed(0)} ms`,
+        `prepare ${run.status.prepare_ms?.toFixed(0)} ms, ${run.status.frames_drawn - framesBefore} frames drawn by the editor`,
     );
     const res = run.status.result;
     check(res !== null && !run.status.running, "the optimisation finished");
+    check((res?.slices ?? 0) >= 3, `the optimisation ran over several frames (${res?.slices} slices, stop: ${res?.stop})`);
     // The run uses the time: its wall time is at most twice its compute (slices grow with the
     // frame's other work; the first runs at once), while the frame function, slice included,
     // never blocks the page for more than the longest slice (150 ms, half as much again to

@@ -74,6 +74,8 @@ async function main() {
     orbitHandles: () => JSON.parse(handle.orbitHandles()).map(offset),
     /** What Export saves (JSON text). */
     exportJson: () => handle.exportJson(),
+    /** What Export trajectory (CSV) saves: t, each dim, <dim>_vel, <dim>_acc (CSV text). */
+    exportTrajectoryCsv: () => handle.exportTrajectoryCsv(),
     /** The wgpu backend: "BrowserWebGpu" (WebGPU) or "Gl" (WebGL2). */
     backend: () => handle.backend() ?? null,
     /** vap-core's bench workload timed in this build: {fixed_delta_ms, auto_delta_ms, reps}. */

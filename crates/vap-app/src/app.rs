@@ -380,6 +380,13 @@ impl VapApp {
         self.ctx.clone()
     }
 
+    /// Frames drawn so far (0 before the first).
+    pub fn frames_drawn(&self) -> u64 {
+        self.ctx
+            .as_ref()
+            .map_or(0, egui::Context::cumulative_frame_nr)
+    }
+
     /// Asks for a new frame (after a change from outside the UI, e.g. JavaScript).
     pub fn request_repaint(&self) {
         if let Some(ctx) = &self.ctx {

@@ -91,7 +91,9 @@ impl WebHandle {
                 options,
                 Box::new(|cc| Ok(Box::new(VapApp::new(cc)))),
             )
-            .await
+            .await?;
+        crate::analysis::worker::pump::set_runner(self.runner.clone());
+        Ok(())
     }
 
     fn with_app<R>(&self, f: impl FnOnce(&mut VapApp) -> R) -> Option<R> {
@@ -141,6 +143,13 @@ impl WebHandle {
     #[wasm_bindgen(js_name = exportJson)]
     pub fn export_json(&self) -> Result<String, String> {
         self.document()
+    }
+
+    /// What Export trajectory (CSV) saves: `t`, each dim, `<dim>_vel`, `<dim>_acc`.
+    #[wasm_bindgen(js_name = exportTrajectoryCsv)]
+    pub fn export_trajectory_csv(&self) -> Result<String, String> {
+        self.with_app(|a| a.export_trajectory_csv())
+            .unwrap_or_else(|| Err("the editor is not running".into()))
     }
 
     /// Sets the order n; returns the error message, or `None`.
@@ -519,6 +528,7 @@ impl WebHandle {
                 "budget": set.iterations,
                 "slices": set.job.as_ref().map_or(0, |j| j.slices),
                 "prepare_ms": set.prepared.as_ref().map(|p| p.prepare_ms),
+                "frames_drawn": a.frames_drawn(),
                 "result": result,
             })
             .to_string()

@@ -101,7 +101,16 @@ pub fn frame_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let ctx = ui.ctx().clone();
     let mut busy = false;
     busy |= sets::poll(app);
-    busy |= worker::step(app);
+    // Natively (and in the headless tests) the run takes a slice of each frame; in the browser
+    // it runs in tasks of its own between frames (`worker::pump`), which ask for the repaints.
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        busy |= worker::step(app);
+    }
+    #[cfg(target_arch = "wasm32")]
+    if app.analysis.set.job.is_some() {
+        worker::pump::ensure_running();
+    }
     if app.analysis.open.compare {
         busy |= compare::update(app);
     }

@@ -270,7 +270,7 @@ impl SetState {
     }
 
     /// Clones to the common sink and starts the optimisation: its first slice at once (a short
-    /// run ends here), then one slice a frame.
+    /// run ends here), then one slice a frame (natively) or a task (in the browser).
     pub fn start_optimize(&mut self) -> Result<(), String> {
         self.outcome = None;
         self.job = None;
@@ -281,6 +281,8 @@ impl SetState {
             self.outcome = job.outcome(false);
         } else {
             self.job = Some(job);
+            #[cfg(target_arch = "wasm32")]
+            super::worker::pump::ensure_running();
         }
         Ok(())
     }
@@ -626,7 +628,9 @@ fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     job.budget,
                     short_num(job.objective)
                 ))
-                .animate(true),
+                // An animated bar repaints every frame; in the browser the run's own tasks ask
+                // for the repaints, so that drawing leaves the run most of the time.
+                .animate(cfg!(not(target_arch = "wasm32"))),
         );
     }
     if let Some(p) = &set.prepared {
