@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, too_large};
-use crate::limits::{MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
+use crate::limits::Limits;
 use crate::text::{decode_lines, number_error, parse_f64};
 
 /// Numbers per line.
@@ -204,16 +204,48 @@ pub fn read_jigsaws(
     bytes: &[u8],
     sel: &JigsawsSelection,
 ) -> Result<Demonstration> {
-    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
+    read_jigsaws_within(source_name, bytes, sel, &Limits::DEFAULT)
+}
+
+/// [`read_jigsaws`] within `limits` (each capped at its default). The rows (non-blank lines)
+/// and the numbers they give are counted before any line is parsed.
+pub fn read_jigsaws_within(
+    source_name: &str,
+    bytes: &[u8],
+    sel: &JigsawsSelection,
+    limits: &Limits,
+) -> Result<Demonstration> {
+    let limits = limits.capped();
+    let text = decode_lines(source_name, bytes, limits.input_bytes)?;
     let columns = sel.columns();
     let d = columns.len();
+    let lines = text
+        .split('\n')
+        .filter(|l| l.bytes().any(|b| !b.is_ascii_whitespace()))
+        .count();
+    if lines > limits.rows {
+        return Err(too_large(
+            source_name,
+            "data rows",
+            limits.rows,
+            Some(lines),
+        ));
+    }
+    if lines.saturating_mul(d) > limits.values {
+        return Err(too_large(
+            source_name,
+            "numbers (rows × dims)",
+            limits.values,
+            Some(lines.saturating_mul(d)),
+        ));
+    }
     let mut selected = [false; COLUMNS];
     for &c in &columns {
         if let Some(s) = selected.get_mut(c) {
             *s = true;
         }
     }
-    let mut data = Vec::new();
+    let mut data = Vec::with_capacity(lines.saturating_mul(d));
     let mut rows = 0usize;
     for (index, raw) in text.split('\n').enumerate() {
         let line = index + 1;
@@ -221,14 +253,14 @@ pub fn read_jigsaws(
         if fields.peek().is_none() {
             continue;
         }
-        if rows >= MAX_ROWS {
-            return Err(too_large(source_name, "data rows", MAX_ROWS, None));
+        if rows >= limits.rows {
+            return Err(too_large(source_name, "data rows", limits.rows, None));
         }
-        if data.len() + d > MAX_VALUES {
+        if data.len() + d > limits.values {
             return Err(too_large(
                 source_name,
                 "numbers (rows × dims)",
-                MAX_VALUES,
+                limits.values,
                 None,
             ));
         }

@@ -13,7 +13,8 @@ use nalgebra::DMatrix;
 use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name};
-use crate::mat::{MatValue, read_mat};
+use crate::limits::Limits;
+use crate::mat::{MatValue, read_mat_within};
 
 #[cfg(feature = "lasa-download")]
 pub mod cache;
@@ -21,7 +22,16 @@ pub mod cache;
 /// Reads the demonstrations of a LASA `.mat` file, named `"<stem> demo <k>"` (k from 1) with
 /// dims `"x"` and `"y"`.
 pub fn read_lasa(source_name: &str, bytes: &[u8]) -> Result<Vec<Demonstration>> {
-    let variables = read_mat(source_name, bytes)?;
+    read_lasa_within(source_name, bytes, &Limits::DEFAULT)
+}
+
+/// [`read_lasa`] within `limits` (see [`crate::mat::read_mat_within`]).
+pub fn read_lasa_within(
+    source_name: &str,
+    bytes: &[u8],
+    limits: &Limits,
+) -> Result<Vec<Demonstration>> {
+    let variables = read_mat_within(source_name, bytes, limits)?;
     let name = || display_name(source_name);
     let Some((_, demos)) = variables.iter().find(|(n, _)| n == "demos") else {
         return Err(IoError::MissingVariable {

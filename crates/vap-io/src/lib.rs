@@ -60,6 +60,7 @@ pub use document::{VapDocument, read_document, to_json};
 pub use error::{IoError, MatPos, Result, message_num};
 pub use jigsaws::{Arm, Group, JigsawsSelection, read_jigsaws};
 pub use lasa::read_lasa;
+pub use limits::Limits;
 pub use mat::{MatValue, read_mat};
 pub use table::{TableOptions, read_table, read_table_labelled};
 
@@ -111,6 +112,38 @@ pub fn load_labelled(
     bytes: &[u8],
     hints: &LoadHints,
 ) -> Result<(Loaded, Option<String>)> {
+    load_within(source_name, bytes, hints, &Limits::DEFAULT)
+}
+
+/// [`load_labelled`] within `limits` (each capped at its default): for a host that holds less
+/// than the readers accept. The input's size is checked first, before the format is chosen;
+/// each reader then checks its cheap bounds (line lengths, row counts, declared `.mat` sizes)
+/// before it parses or inflates.
+///
+/// ```
+/// use vap_io::{LoadHints, limits::Limits, load_within};
+/// let small = Limits { rows: 2, ..Limits::DEFAULT };
+/// let err = load_within("walk.csv", b"t,x\n0,1\n1,2\n2,3\n", &LoadHints::default(), &small);
+/// assert_eq!(
+///     err.unwrap_err().to_string(),
+///     "walk.csv: too large: data rows over the limit of 2: 3"
+/// );
+/// ```
+pub fn load_within(
+    source_name: &str,
+    bytes: &[u8],
+    hints: &LoadHints,
+    limits: &Limits,
+) -> Result<(Loaded, Option<String>)> {
+    let limits = limits.capped();
+    if bytes.len() > limits.input_bytes {
+        return Err(error::too_large(
+            source_name,
+            "input size in bytes",
+            limits.input_bytes,
+            Some(bytes.len()),
+        ));
+    }
     let format = match extension(source_name).as_deref() {
         Some("csv" | "tsv") => Format::Table,
         Some("mat") => Format::Mat,
@@ -126,11 +159,14 @@ pub fn load_labelled(
     };
     let unlabelled = |loaded| (loaded, None);
     match format {
-        Format::Table => read_table_labelled(source_name, bytes, &hints.table)
+        Format::Table => table::read_table_within(source_name, bytes, &hints.table, &limits)
             .map(|(d, label)| (Loaded::Demos(vec![d]), label)),
-        Format::Jigsaws => read_jigsaws(source_name, bytes, &hints.jigsaws)
-            .map(|d| unlabelled(Loaded::Demos(vec![d]))),
-        Format::Mat => read_lasa(source_name, bytes).map(|d| unlabelled(Loaded::Demos(d))),
+        Format::Jigsaws => {
+            jigsaws::read_jigsaws_within(source_name, bytes, &hints.jigsaws, &limits)
+                .map(|d| unlabelled(Loaded::Demos(vec![d])))
+        }
+        Format::Mat => lasa::read_lasa_within(source_name, bytes, &limits)
+            .map(|d| unlabelled(Loaded::Demos(d))),
         Format::Document => {
             read_document(source_name, bytes).map(|d| unlabelled(Loaded::Document(d)))
         }

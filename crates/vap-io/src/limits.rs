@@ -57,3 +57,58 @@ pub const MAX_MAT_DIMS: usize = 32;
 
 /// Most fields of one `.mat` struct.
 pub const MAX_MAT_FIELDS: usize = 4096;
+
+/// The bounds of one read, for a host that needs lower ones than the constants above.
+///
+/// [`Limits::DEFAULT`] is the constants (what [`crate::load_any`] and every `read_*` function
+/// use). A host that can hold less reads through [`crate::load_within`] with lower ones: the
+/// editor does, so that a file it could not open is refused from its size and its row count
+/// before anything of it is parsed or inflated. Values above the defaults are not lifted: each
+/// field is capped at its constant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest input, in bytes (a VAP document is also bounded by [`MAX_DOCUMENT_BYTES`]).
+    pub input_bytes: usize,
+    /// Most data rows (samples) of a table or JIGSAWS file.
+    pub rows: usize,
+    /// Most numbers of a table or JIGSAWS file (rows × dims).
+    pub values: usize,
+    /// Most bytes inflated from the compressed elements of a `.mat` file, all together.
+    pub mat_decompressed_bytes: usize,
+    /// Most numbers and characters decoded from a `.mat` file.
+    pub mat_values: usize,
+    /// Most arrays (matrices, cells, structs and their elements) of a `.mat` file.
+    pub mat_arrays: usize,
+}
+
+impl Limits {
+    /// The constants of this module.
+    pub const DEFAULT: Self = Self {
+        input_bytes: MAX_INPUT_BYTES,
+        rows: MAX_ROWS,
+        values: MAX_VALUES,
+        mat_decompressed_bytes: MAX_MAT_DECOMPRESSED_BYTES,
+        mat_values: MAX_MAT_VALUES,
+        mat_arrays: MAX_MAT_ARRAYS,
+    };
+
+    /// Each field at most its default: a host can lower the bounds, never raise them.
+    #[must_use]
+    pub fn capped(self) -> Self {
+        let d = Self::DEFAULT;
+        Self {
+            input_bytes: self.input_bytes.min(d.input_bytes),
+            rows: self.rows.min(d.rows),
+            values: self.values.min(d.values),
+            mat_decompressed_bytes: self.mat_decompressed_bytes.min(d.mat_decompressed_bytes),
+            mat_values: self.mat_values.min(d.mat_values),
+            mat_arrays: self.mat_arrays.min(d.mat_arrays),
+        }
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}

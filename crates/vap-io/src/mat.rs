@@ -106,6 +106,16 @@ pub fn read_mat(source_name: &str, bytes: &[u8]) -> Result<Vec<(String, MatValue
     read_mat_with(source_name, bytes, &MatLimits::DEFAULT)
 }
 
+/// [`read_mat`] within `limits` (input size, decompressed bytes, values and arrays; each capped
+/// at its default).
+pub fn read_mat_within(
+    source_name: &str,
+    bytes: &[u8],
+    limits: &limits::Limits,
+) -> Result<Vec<(String, MatValue)>> {
+    read_mat_with(source_name, bytes, &MatLimits::from_limits(limits))
+}
+
 /// The bounds one read works under: [`MatLimits::DEFAULT`] outside tests.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct MatLimits {
@@ -126,7 +136,22 @@ impl MatLimits {
         arrays: limits::MAX_MAT_ARRAYS,
         depth: limits::MAX_MAT_DEPTH,
     };
+
+    fn from_limits(l: &limits::Limits) -> Self {
+        let l = l.capped();
+        Self {
+            input_bytes: l.input_bytes,
+            decompressed_bytes: l.mat_decompressed_bytes,
+            values: l.mat_values,
+            arrays: l.mat_arrays,
+            ..Self::DEFAULT
+        }
+    }
 }
+
+/// The most bytes deflate can inflate from one compressed byte (a long run of one byte:
+/// 258 bytes per 2-bit code at best, RFC 1951), with room for the stream's own header.
+const MAX_DEFLATE_RATIO: usize = 1032;
 
 /// Header size in bytes.
 const HEADER_LEN: usize = 128;
@@ -257,6 +282,20 @@ impl<'a> Cursor<'a> {
             compressed_at: self.compressed_at,
         }
     }
+}
+
+/// Reads until `buf` is full or the stream ends; the count read.
+fn read_up_to(reader: &mut impl std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while let Some(rest) = buf.get_mut(filled..).filter(|r| !r.is_empty()) {
+        match reader.read(rest) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(filled)
 }
 
 /// `N` bytes as an array (zeros if the slice is shorter: callers pass exact chunks).
@@ -545,27 +584,66 @@ impl Reader<'_> {
     }
 
     /// Inflates a compressed element, within what is left of the decompression budget.
+    ///
+    /// One inner element at a time: its 8-byte tag first, whose declared size is checked before
+    /// any of its bytes are inflated — against the budget (refused at once: a bomb costs 8
+    /// bytes of inflation, not the budget), and against what the compressed bytes could inflate
+    /// to at deflate's best ratio — and then exactly that many bytes are inflated into storage
+    /// reserved for them, never more. A tag that is not a matrix, is over the element limit or
+    /// claims more than the stream can hold ends inflation there: the parser then refuses it
+    /// with its usual message, having spent nothing on it.
     fn inflate(&mut self, element: &Element<'_>) -> Result<Vec<u8>> {
-        let budget = self.limits.decompressed_bytes.saturating_sub(self.inflated);
-        let mut out = Vec::new();
-        let decoder = flate2::read::ZlibDecoder::new(element.data);
-        let read = decoder
-            .take(budget as u64 + 1)
-            .read_to_end(&mut out)
-            .map_err(|e| IoError::Decompress {
-                source_name: self.name(),
-                at: element.at,
-                detail: e.to_string(),
+        let decompress = |e: std::io::Error| IoError::Decompress {
+            source_name: self.name(),
+            at: element.at,
+            detail: e.to_string(),
+        };
+        let mut decoder = flate2::read::ZlibDecoder::new(element.data);
+        let mut out: Vec<u8> = Vec::new();
+        let most = element.data.len().saturating_mul(MAX_DEFLATE_RATIO);
+        loop {
+            let mut tag = [0u8; 8];
+            let got = read_up_to(&mut decoder, &mut tag).map_err(decompress)?;
+            out.extend_from_slice(tag.get(..got).unwrap_or_default());
+            if got < tag.len() {
+                break; // the end of the stream (or a cut tag, which the parser names)
+            }
+            let ty = self.endian.u32(arr(&tag));
+            let size = self.endian.u32(arr(tag.get(4..).unwrap_or_default())) as usize;
+            if ty != MI_MATRIX || size > self.limits.element_bytes || size > most {
+                break;
+            }
+            let padded = size.div_ceil(8).saturating_mul(8);
+            let total = self
+                .inflated
+                .saturating_add(out.len())
+                .saturating_add(padded);
+            if total > self.limits.decompressed_bytes {
+                return Err(too_large(
+                    self.source_name,
+                    "decompressed .mat data in bytes",
+                    self.limits.decompressed_bytes,
+                    Some(total),
+                ));
+            }
+            out.try_reserve_exact(padded).map_err(|_| {
+                too_large(
+                    self.source_name,
+                    "decompressed .mat data in bytes",
+                    self.limits.decompressed_bytes,
+                    Some(total),
+                )
             })?;
-        if read > budget {
-            return Err(too_large(
-                self.source_name,
-                "decompressed .mat data in bytes",
-                self.limits.decompressed_bytes,
-                None,
-            ));
+            let start = out.len();
+            (&mut decoder)
+                .take(padded as u64)
+                .read_to_end(&mut out)
+                .map_err(decompress)?;
+            if out.len() - start < padded {
+                break; // the stream ended inside the element (or its padding)
+            }
         }
-        self.inflated += read;
+        self.inflated = self.inflated.saturating_add(out.len());
         Ok(out)
     }
 
@@ -720,6 +798,17 @@ impl Reader<'_> {
         let value = match class {
             MX_CELL => {
                 self.check_count(&cursor, numel)?;
+                // Each item is an array: a cell that claims more than the limit is refused
+                // from its dimensions, before any item is read.
+                let arrays = self.arrays.saturating_add(numel);
+                if arrays > self.limits.arrays {
+                    return Err(too_large(
+                        self.source_name,
+                        "arrays in the .mat file",
+                        self.limits.arrays,
+                        Some(arrays),
+                    ));
+                }
                 let mut items = Vec::new();
                 for _ in 0..numel {
                     let item = self.element(&mut cursor, false)?;
@@ -1521,32 +1610,127 @@ mod tests {
         );
     }
 
-    #[test]
-    fn inflate_bomb_stops_at_the_limit() {
-        let zeros = vec![0u8; 1 << 20];
-        let z = MatWriter::zlib(&zeros);
-        assert!(z.len() < 4096, "{}", z.len());
-        let mut w = MatWriter::little();
+    /// A compressed variable whose stream inflates to `tail` after `head`.
+    fn compressed(w: &mut MatWriter, head: &[u8], tail: &[u8]) {
+        let mut stream = head.to_vec();
+        stream.extend_from_slice(tail);
+        let z = MatWriter::zlib(&stream);
         let tag = w.tag(MI_COMPRESSED, z.len());
         w.raw(&tag);
         w.raw(&z);
-        let limits = MatLimits {
-            decompressed_bytes: 64 * 1024,
-            ..MatLimits::DEFAULT
-        };
-        let err = read_mat_with("bomb.mat", &w.finish(), &limits).unwrap_err();
+    }
+
+    #[test]
+    fn a_bomb_of_zeros_is_refused_from_its_first_tag() {
+        // 1 MiB of zeros: the first inflated tag is no matrix, and nothing more is inflated.
+        let mut w = MatWriter::little();
+        compressed(&mut w, &[], &vec![0u8; 1 << 20]);
+        let mut reader_limits = MatLimits::DEFAULT;
+        reader_limits.decompressed_bytes = 64 * 1024;
+        let err = read_mat_with("bomb.mat", &w.finish(), &reader_limits).unwrap_err();
+        assert!(
+            matches!(&err, IoError::MalformedMat { problem, .. }
+                if problem.contains("compressed data holds a unknown type 0")),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_matrix_declared_over_the_budget_is_refused_before_it_is_inflated() {
+        // The tag declares 1 MiB of matrix: over a 64 KiB budget, refused from the tag, with the
+        // size it would reach.
+        let mut w = MatWriter::little();
+        let tag = w.tag(MI_MATRIX, 1 << 20);
+        compressed(&mut w, &tag, &vec![0u8; 1 << 20]);
+        let mut reader_limits = MatLimits::DEFAULT;
+        reader_limits.decompressed_bytes = 64 * 1024;
+        let err = read_mat_with("bomb.mat", &w.finish(), &reader_limits).unwrap_err();
         assert_eq!(
             err,
             IoError::TooLarge {
                 source_name: "bomb.mat".to_owned(),
                 what: "decompressed .mat data in bytes",
                 limit: 64 * 1024,
-                got: None
+                got: Some(8 + (1 << 20)),
             }
         );
         assert_eq!(
             err.to_string(),
-            "bomb.mat: too large: decompressed .mat data in bytes over the limit of 65536"
+            "bomb.mat: too large: decompressed .mat data in bytes over the limit of 65536: 1048584"
+        );
+        // Through the public limits, the same.
+        let small = limits::Limits {
+            mat_decompressed_bytes: 64 * 1024,
+            ..limits::Limits::DEFAULT
+        };
+        assert_eq!(
+            read_mat_within("bomb.mat", &w.finish(), &small).unwrap_err(),
+            err
+        );
+    }
+
+    #[test]
+    fn a_tag_claiming_more_than_the_stream_can_hold_reserves_nothing() {
+        // 200 MB claimed from a few compressed bytes: deflate cannot inflate that much from so
+        // little, so the tag alone is read, and the parser says the data is missing.
+        let mut w = MatWriter::little();
+        let tag = w.tag(MI_MATRIX, 200_000_000);
+        compressed(&mut w, &tag, &[]);
+        let err = read_mat("lie.mat", &w.finish()).unwrap_err();
+        assert!(
+            matches!(&err, IoError::Truncated { what, .. }
+                if what.contains("of 200000000 bytes, 0 bytes left")),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn inflation_stops_at_the_declared_size() {
+        // A valid variable followed, inside the same stream, by a megabyte of zeros: the
+        // variable is read, and the zeros are refused from their first tag.
+        let mut w = MatWriter::little();
+        let matrix = w.matrix("a", &double(&[1, 2], &[1.0, 2.0]));
+        compressed(&mut w, &matrix, &vec![0u8; 1 << 20]);
+        let mut reader_limits = MatLimits::DEFAULT;
+        reader_limits.decompressed_bytes = matrix.len() + 8;
+        let err = read_mat_with("two.mat", &w.finish(), &reader_limits).unwrap_err();
+        assert!(
+            matches!(&err, IoError::MalformedMat { problem, .. }
+                if problem.contains("compressed data holds a unknown type 0")),
+            "{err}"
+        );
+        // Without the trailing zeros, the variable reads.
+        let mut w = MatWriter::little();
+        compressed(&mut w, &matrix, &[]);
+        let vars = read_mat_with("one.mat", &w.finish(), &reader_limits).unwrap();
+        assert_eq!(
+            vars,
+            [(
+                "a".to_owned(),
+                MatValue::Numeric {
+                    dims: vec![1, 2],
+                    data: vec![1.0, 2.0]
+                }
+            )]
+        );
+    }
+
+    #[test]
+    fn a_cell_of_more_items_than_the_array_limit_is_refused_from_its_dims() {
+        let items = vec![Arr::Empty; 20];
+        let mut w = MatWriter::little();
+        w.variable("demos", &cell(&[1, 20], &items), false);
+        let mut reader_limits = MatLimits::DEFAULT;
+        reader_limits.arrays = 10;
+        let err = read_mat_with("cells.mat", &w.finish(), &reader_limits).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::TooLarge {
+                source_name: "cells.mat".to_owned(),
+                what: "arrays in the .mat file",
+                limit: 10,
+                got: Some(21),
+            }
         );
     }
 

@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 use vap_core::Demonstration;
 
 use crate::error::{IoError, Result, display_name, snippet, too_large};
-use crate::limits::{MAX_COLUMNS, MAX_INPUT_BYTES, MAX_ROWS, MAX_VALUES};
+use crate::limits::{Limits, MAX_COLUMNS};
 use crate::text::{decode_lines, number_error, parse_f64};
 
 /// How to read a table.
@@ -71,7 +71,23 @@ pub fn read_table_labelled(
     bytes: &[u8],
     opts: &TableOptions,
 ) -> Result<(Demonstration, Option<String>)> {
-    let text = decode_lines(source_name, bytes, MAX_INPUT_BYTES)?;
+    read_table_within(source_name, bytes, opts, &Limits::DEFAULT)
+}
+
+/// [`read_table_labelled`] within `limits` (each capped at its default, see [`Limits`]).
+///
+/// The cheap bounds come first: the input's size, then every line's length, then — once the
+/// header is read — the count of data rows and of numbers (rows × dims), from one pass over
+/// the bytes that allocates nothing. Only a table within all of them is parsed, into storage
+/// sized from that count.
+pub fn read_table_within(
+    source_name: &str,
+    bytes: &[u8],
+    opts: &TableOptions,
+    limits: &Limits,
+) -> Result<(Demonstration, Option<String>)> {
+    let limits = limits.capped();
+    let text = decode_lines(source_name, bytes, limits.input_bytes)?;
     let name = || display_name(source_name);
     let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     let mut reader = csv::ReaderBuilder::new()
@@ -98,8 +114,26 @@ pub fn read_table_labelled(
     let columns = layout.columns;
     let d = layout.dims.len();
 
-    let mut times = Vec::new();
-    let mut data = Vec::new();
+    // Rows and numbers from a scan of the rest of the text, before any of it is parsed. The
+    // scan counts the records that have any non-blank byte, so it never counts more rows than
+    // the parse below finds (a record of tabs between tab delimiters is one it may count less).
+    let body_start = usize::try_from(reader.position().byte()).unwrap_or(usize::MAX);
+    let rows = count_records(text.as_bytes().get(body_start..).unwrap_or_default());
+    if rows > limits.rows {
+        return Err(too_large(source_name, "data rows", limits.rows, Some(rows)));
+    }
+    let values = rows.saturating_mul(d);
+    if values > limits.values {
+        return Err(too_large(
+            source_name,
+            "numbers (rows × dims)",
+            limits.values,
+            Some(values),
+        ));
+    }
+
+    let mut times = Vec::with_capacity(if layout.time.is_some() { rows } else { 0 });
+    let mut data = Vec::with_capacity(values);
     let mut previous: Option<f64> = None;
     let mut label: Option<String> = None;
     while read_record(source_name, &mut reader, &mut record, &mut lines)? {
@@ -115,14 +149,15 @@ pub fn read_table_labelled(
                 got: record.len(),
             });
         }
-        if times.len() >= MAX_ROWS {
-            return Err(too_large(source_name, "data rows", MAX_ROWS, None));
+        // The scan above bounds these already; they stay as the parse's own guarantee.
+        if data.len() / d >= limits.rows {
+            return Err(too_large(source_name, "data rows", limits.rows, None));
         }
-        if data.len() + d > MAX_VALUES {
+        if data.len() + d > limits.values {
             return Err(too_large(
                 source_name,
                 "numbers (rows × dims)",
-                MAX_VALUES,
+                limits.values,
                 None,
             ));
         }
@@ -427,6 +462,29 @@ fn sniff_delimiter(header_line: &str) -> u8 {
         }
     }
     best.0
+}
+
+/// The records of CSV text that hold any byte other than spaces, tabs and line ends: line ends
+/// inside double quotes do not end a record. One pass, nothing allocated.
+fn count_records(text: &[u8]) -> usize {
+    let mut records = 0usize;
+    let mut quoted = false;
+    let mut filled = false;
+    for &b in text {
+        match b {
+            b'"' => {
+                quoted = !quoted;
+                filled = true;
+            }
+            b'\n' if !quoted => {
+                records += usize::from(filled);
+                filled = false;
+            }
+            b' ' | b'\t' | b'\r' | b'\n' => {}
+            _ => filled = true,
+        }
+    }
+    records + usize::from(filled)
 }
 
 /// A record that is an empty or whitespace-only line.
@@ -894,6 +952,81 @@ mod tests {
                 got: Some(crate::limits::MAX_LINE_BYTES as u64 + 2)
             }
         );
+    }
+
+    fn within(text: &str, limits: &Limits) -> Result<(Demonstration, Option<String>)> {
+        read_table_within(
+            "data.csv",
+            text.as_bytes(),
+            &TableOptions::default(),
+            limits,
+        )
+    }
+
+    #[test]
+    fn rows_and_numbers_are_counted_before_any_row_is_parsed() {
+        let limits = Limits {
+            rows: 3,
+            values: 4,
+            ..Limits::DEFAULT
+        };
+        // Four rows, the second not a number: the count refuses the table before the parse
+        // would reach that row.
+        let err = within("t,x\n0,1\n1,oops\n2,3\n3,4\n", &limits).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::TooLarge {
+                source_name: name(),
+                what: "data rows",
+                limit: 3,
+                got: Some(4),
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "data.csv: too large: data rows over the limit of 3: 4"
+        );
+        // Three rows of two dims: six numbers, over four.
+        let err = within("t,x,y\n0,1,2\n1,2,3\n2,3,4\n", &limits).unwrap_err();
+        assert_eq!(
+            err,
+            IoError::TooLarge {
+                source_name: name(),
+                what: "numbers (rows × dims)",
+                limit: 4,
+                got: Some(6),
+            }
+        );
+    }
+
+    #[test]
+    fn the_row_count_is_exact_at_the_limit() {
+        // Blank lines, CRLF, whitespace-only lines and a quoted line break in the header are
+        // not rows: three data rows pass a limit of three.
+        let limits = Limits {
+            rows: 3,
+            ..Limits::DEFAULT
+        };
+        let text = "\r\n\"t\",\"x\r\nmm\"\r\n\r\n0,1\r\n  \r\n1,2\r\n\t\r\n2,3\r\n\r\n";
+        let (demo, _) = within(text, &limits).unwrap();
+        assert_eq!(demo.sample_count(), 3);
+        // A label with a quoted line break is one row.
+        let (demo, label) = within("t,x,label\n0,1,\"a\nb\"\n1,2,\"a\nb\"\n", &limits).unwrap();
+        assert_eq!((demo.sample_count(), label.as_deref()), (2, Some("a\nb")));
+        assert_eq!(count_records(b""), 0);
+        assert_eq!(count_records(b"1,2"), 1);
+        assert_eq!(count_records(b"1,2\n\n \n3,4\n"), 2);
+        assert_eq!(count_records(b"\"a\n\n\nb\"\n"), 1);
+    }
+
+    #[test]
+    fn limits_above_the_defaults_are_not_lifted() {
+        let raised = Limits {
+            input_bytes: usize::MAX,
+            rows: usize::MAX,
+            ..Limits::DEFAULT
+        };
+        assert_eq!(raised.capped(), Limits::DEFAULT);
     }
 
     #[test]
