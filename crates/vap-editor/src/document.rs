@@ -245,6 +245,7 @@ impl Document {
     pub fn apply_drag(&mut self, command: Command, drag: Option<&DragBase>) -> Result<(), String> {
         match command {
             Command::LoadDemo(demo) => {
+                crate::limits::check_demo(&demo.name, &demo)?;
                 demo.to_demo()?;
                 let order = self.order.min(demo.t.len().saturating_sub(1)).max(1);
                 self.view_dims = if self.view_dims.iter().all(|&v| v < demo.dims.len()) {
@@ -257,6 +258,7 @@ impl Document {
                 self.clear_edits();
             }
             Command::LoadDocument(doc) => {
+                crate::limits::check_demo(&doc.demo.name, &doc.demo)?;
                 doc.demo.to_demo()?;
                 doc.check_points()?;
                 *self = *doc;

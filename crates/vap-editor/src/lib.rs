@@ -10,6 +10,7 @@
 //!   [`Editor::apply`];
 //! - [`derived`]: the encoding and curves computed from it by vap-core, cached;
 //! - [`gallery`]: the bundled examples and what to try with each;
+//! - [`limits`]: what the editor opens (less than the readers: what it holds live and exports);
 //! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
 //! - [`export`]: the VAP document, both ways;
 //! - [`fingerprint`]: stable hashes (the autosave's key);
@@ -22,6 +23,7 @@ pub mod editor;
 pub mod export;
 pub mod fingerprint;
 pub mod gallery;
+pub mod limits;
 pub mod share;
 
 pub use derived::{Derived, set_clock};

@@ -89,12 +89,18 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
             dims,
             t,
             positions,
-        } => DemoData {
-            name: name.clone(),
-            dims: dims.clone(),
-            t: t.clone(),
-            positions: positions.clone(),
-        },
+        } => {
+            // A link may carry more than the editor opens (vap_io::share's own bounds are
+            // looser): refused from its counts, before its samples are copied.
+            let name_bytes = name.len() + dims.iter().map(String::len).sum::<usize>();
+            crate::limits::check_size("share link", t.len(), dims.len(), name_bytes)?;
+            DemoData {
+                name: name.clone(),
+                dims: dims.clone(),
+                t: t.clone(),
+                positions: positions.clone(),
+            }
+        }
     };
     demo.to_demo().map_err(|e| format!("share link: {e}"))?;
     let mut doc = Document::new(demo);
