@@ -227,6 +227,39 @@ pub struct Status {
     pub is_error: bool,
 }
 
+/// A picked or dropped file being opened.
+///
+/// Reading can take a while (a large table is parsed, a `.mat` inflated), so a file is first
+/// announced: the status bar shows "Opening …" with a Cancel button. Natively it is then read
+/// on a thread while frames go on, and the thread wakes the frame loop when it is done; in the
+/// browser (no threads) it is read at the frame after the announcement, which the announcement
+/// asks for — no input event is needed either way. Only a file read without error reaches the
+/// document, as one command; Cancel drops it, and the files queued behind it, and the document
+/// does not change.
+#[derive(Debug)]
+pub struct Opening {
+    /// The file's name (shortened for display).
+    pub name: String,
+    /// Its size in bytes.
+    pub size: usize,
+    state: OpeningState,
+}
+
+/// Where an [`Opening`] is.
+#[derive(Debug)]
+enum OpeningState {
+    /// Not yet shown in the status bar.
+    Arrived(Vec<u8>),
+    /// Shown: the next frame starts reading it.
+    Announced(Vec<u8>),
+    /// Being read on a thread (natively); the bytes come back with the result.
+    #[cfg(not(target_arch = "wasm32"))]
+    Reading(mpsc::Receiver<(Vec<u8>, ReadResult)>),
+}
+
+/// What [`vap_editor::limits::read_file`] gives.
+type ReadResult = Result<(Loaded, Option<String>), String>;
+
 /// Several demonstrations from one file (a LASA `.mat`): the user picks one.
 #[derive(Debug, Clone)]
 pub struct DemoChoice {
@@ -264,6 +297,8 @@ pub struct VapApp {
     /// Files picked or dropped, delivered asynchronously (web file picker).
     file_rx: mpsc::Receiver<(String, Vec<u8>)>,
     file_tx: mpsc::Sender<(String, Vec<u8>)>,
+    /// Files that arrived and wait to be opened, oldest first (see [`Opening`]).
+    pub opening: std::collections::VecDeque<Opening>,
     /// Where handles were drawn last frame (screen points), for tests and the browser API.
     pub handles_on_screen: Vec<HandleOnScreen>,
     /// Whether a frame has been drawn.
@@ -419,6 +454,7 @@ impl VapApp {
             jigsaws: None,
             file_rx,
             file_tx,
+            opening: std::collections::VecDeque::new(),
             handles_on_screen: Vec::new(),
             ready: false,
             dirty: false,
@@ -888,8 +924,17 @@ impl VapApp {
     }
 
     fn open_bytes_inner(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        let read = vap_editor::limits::read_file(name, bytes, &LoadHints::default());
+        self.open_read(name, bytes, read)
+    }
+
+    /// Makes what was read from `name` the document (one command: a refused one changes
+    /// nothing). `read` comes from [`vap_editor::limits::read_file`], which reads within the
+    /// editor's bounds: what it could not hold live or export is refused from its size and
+    /// counts before it is parsed.
+    fn open_read(&mut self, name: &str, bytes: &[u8], read: ReadResult) -> Result<(), String> {
         let hints = LoadHints::default();
-        let loaded = vap_io::load_any(name, bytes, &hints).map_err(|e| e.to_string())?;
+        let (loaded, _) = read?;
         let is_jigsaws = is_jigsaws(name, bytes);
         match loaded {
             Loaded::Demos(demos) => {
@@ -988,8 +1033,13 @@ impl VapApp {
 
     fn poll_files(&mut self, ctx: &egui::Context) {
         while let Ok((name, bytes)) = self.file_rx.try_recv() {
-            let _ = self.open_bytes(&name, &bytes);
+            self.opening.push_back(Opening {
+                name: shortened(&name, MAX_NAME_CHARS),
+                size: bytes.len(),
+                state: OpeningState::Arrived(bytes),
+            });
         }
+        self.step_opening(ctx);
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
         for file in dropped {
             // The name with its folder where the host gives a path (native drops).
@@ -1025,6 +1075,89 @@ impl VapApp {
         let open = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
         if ctx.input_mut(|i| i.consume_shortcut(&open)) {
             crate::platform::pick_file(self.file_sender());
+        }
+    }
+
+    /// Moves the first file being opened one step on (see [`Opening`]).
+    fn step_opening(&mut self, ctx: &egui::Context) {
+        let Some(first) = self.opening.front_mut() else {
+            return;
+        };
+        match std::mem::replace(&mut first.state, OpeningState::Arrived(Vec::new())) {
+            // The status bar announces it this frame and asks for the next.
+            OpeningState::Arrived(bytes) => {
+                first.state = OpeningState::Arrived(bytes);
+                ctx.request_repaint();
+            }
+            #[cfg(not(target_arch = "wasm32"))]
+            OpeningState::Announced(bytes) => {
+                let (tx, rx) = mpsc::channel();
+                let (name, wake) = (first.name.clone(), ctx.clone());
+                std::thread::spawn(move || {
+                    let read = vap_editor::limits::read_file(&name, &bytes, &LoadHints::default());
+                    // A dropped receiver means the reading was cancelled.
+                    let _ = tx.send((bytes, read));
+                    wake.request_repaint();
+                });
+                first.state = OpeningState::Reading(rx);
+            }
+            #[cfg(target_arch = "wasm32")]
+            OpeningState::Announced(bytes) => {
+                let name = first.name.clone();
+                self.opening.pop_front();
+                let read = vap_editor::limits::read_file(&name, &bytes, &LoadHints::default());
+                self.finish_opening(&name, &bytes, read, ctx);
+            }
+            #[cfg(not(target_arch = "wasm32"))]
+            OpeningState::Reading(rx) => match rx.try_recv() {
+                Ok((bytes, read)) => {
+                    let name = first.name.clone();
+                    self.opening.pop_front();
+                    self.finish_opening(&name, &bytes, read, ctx);
+                }
+                Err(mpsc::TryRecvError::Empty) => first.state = OpeningState::Reading(rx),
+                Err(mpsc::TryRecvError::Disconnected) => {
+                    let name = first.name.clone();
+                    self.opening.pop_front();
+                    self.set_error(format!("{name}: the reading stopped unexpectedly"));
+                }
+            },
+        }
+    }
+
+    /// Opens what was read, and asks for a frame for the next file in line.
+    fn finish_opening(&mut self, name: &str, bytes: &[u8], read: ReadResult, ctx: &egui::Context) {
+        match self.open_read(name, bytes, read) {
+            Ok(()) => self.set_info(format!("Opened {name}.")),
+            Err(e) => self.set_error(e),
+        }
+        if !self.opening.is_empty() {
+            ctx.request_repaint();
+        }
+    }
+
+    /// Marks the first file being opened as shown (the status bar calls it when it draws the
+    /// "Opening …" line): the next frame starts reading it.
+    pub fn announce_opening(&mut self) {
+        if let Some(first) = self.opening.front_mut()
+            && let OpeningState::Arrived(bytes) = &mut first.state
+        {
+            first.state = OpeningState::Announced(std::mem::take(bytes));
+        }
+    }
+
+    /// Drops the files waiting to be opened (the status bar's Cancel): none of them is read,
+    /// and the document stays as it is.
+    pub fn cancel_opening(&mut self) {
+        if let Some(first) = self.opening.front() {
+            let name = first.name.clone();
+            let more = self.opening.len() - 1;
+            self.opening.clear();
+            self.set_info(if more == 0 {
+                format!("Did not open {name}.")
+            } else {
+                format!("Did not open {name} and {more} more.")
+            });
         }
     }
 

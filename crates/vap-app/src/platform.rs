@@ -224,3 +224,24 @@ pub fn read_dropped(file: &egui::DroppedFileHandle, name: String, sink: &FileSin
         Err(e) => log::error!("{name}: {e}"),
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_handed_over_wakes_the_frame_loop() {
+        // The frame loop sleeps until an event; a finished read must ask for a frame itself.
+        let ctx = egui::Context::default();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let sink = FileSink::new(tx, Some(ctx.clone()));
+        let _ = ctx.run_ui(egui::RawInput::default(), |_| {});
+        assert!(!ctx.has_requested_repaint());
+        std::thread::spawn(move || sink.send("a.csv".into(), b"t,x\n".to_vec()))
+            .join()
+            .unwrap();
+        assert!(ctx.has_requested_repaint());
+        assert_eq!(rx.try_recv().unwrap().0, "a.csv");
+    }
+}

@@ -7,7 +7,8 @@
 //! outcomes; review the diff before committing it.
 //!
 //! Hostile sizes are generated here rather than committed: a 5 MB single line, 10⁴ + 1 columns,
-//! 10⁷ + 1 rows and JSON nested 10⁵ deep each get a "too large" error naming the limit.
+//! 10⁷ + 1 rows, a `.mat` cell of 10⁶ items and JSON nested 10⁵ deep each get a "too large"
+//! error naming the limit.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -167,6 +168,45 @@ fn hostile_sizes_are_refused_with_the_limit() {
     let msg = too_large("tall.csv", tall.as_bytes());
     assert!(msg.contains(&vap_io::limits::MAX_ROWS.to_string()), "{msg}");
     drop(tall);
+
+    // A .mat cell of 10⁶ items (each an empty matrix, 8 bytes): refused from its dims, before
+    // any item is read.
+    let items = vap_io::limits::MAX_MAT_ARRAYS;
+    let mut body = Vec::new();
+    let dims: Vec<u8> = [1i32, i32::try_from(items).unwrap()]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    // (type, declared size, data padded to 8 bytes): flags (a cell), dims 1 × 10⁶, the name.
+    let parts: [(u32, u32, Vec<u8>); 3] = [
+        (6, 8, vec![1, 0, 0, 0, 0, 0, 0, 0]),
+        (5, 8, dims),
+        (1, 5, b"demos\0\0\0".to_vec()),
+    ];
+    for (ty, declared, data) in parts {
+        body.extend(ty.to_le_bytes());
+        body.extend(declared.to_le_bytes());
+        body.extend(data);
+    }
+    for _ in 0..items {
+        body.extend(14u32.to_le_bytes());
+        body.extend(0u32.to_le_bytes());
+    }
+    let mut mat = b"MATLAB 5.0 MAT-file".to_vec();
+    mat.resize(116, b' ');
+    mat.extend_from_slice(&[0, 0, 0, 0, 0, 0, 0, 0, 0, 1, b'I', b'M']);
+    mat.extend(14u32.to_le_bytes());
+    mat.extend(u32::try_from(body.len()).unwrap().to_le_bytes());
+    mat.extend(body);
+    let msg = too_large("cells.mat", &mat);
+    assert_eq!(
+        msg,
+        format!(
+            "cells.mat: too large: arrays in the .mat file over the limit of {}: {}",
+            vap_io::limits::MAX_MAT_ARRAYS,
+            vap_io::limits::MAX_MAT_ARRAYS + 1
+        )
+    );
 
     // JSON nested 10⁵ deep: refused before serde recurses (no stack overflow).
     let deep = format!(

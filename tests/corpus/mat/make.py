@@ -35,3 +35,24 @@ with open("not-mat.mat", "wb") as f:
 header = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Sun Dec 13 00:00:00 2026 HDF5 schema 1.00 ."
 with open("v73.mat", "wb") as f:
     f.write(header.ljust(116, b" ") + b"\x00" * 8 + b"\x00\x02IM" + b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
+
+# Hostile sizes behind a valid header, each refused from a declared size before it is inflated
+# (hand-written: scipy writes only honest files).
+import struct
+import zlib
+
+head = b"MATLAB 5.0 MAT-file, synthetic".ljust(116, b" ") + b"\x00" * 8 + b"\x00\x01IM"
+
+
+def compressed(stream):
+    z = zlib.compress(stream, 9)
+    return struct.pack("<II", 15, len(z)) + z
+
+
+# A deflate bomb: a matrix tag declaring 4 GiB - 8 bytes, then zeros (64 KiB here; the tag alone
+# is what the reader refuses).
+with open("bomb-4gib.mat", "wb") as f:
+    f.write(head + compressed(struct.pack("<II", 14, 0xFFFFFFF8) + b"\x00" * 65536))
+# A tag claiming 200 MB from a few compressed bytes: nothing is reserved for it.
+with open("lie-declared-size.mat", "wb") as f:
+    f.write(head + compressed(struct.pack("<II", 14, 200_000_000)))
