@@ -234,14 +234,18 @@ mod tests {
     fn a_file_handed_over_wakes_the_frame_loop() {
         // The frame loop sleeps until an event; a finished read must ask for a frame itself.
         let ctx = egui::Context::default();
+        let wakes = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let counter = wakes.clone();
+        ctx.set_request_repaint_callback(move |_| {
+            counter.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        });
         let (tx, rx) = std::sync::mpsc::channel();
         let sink = FileSink::new(tx, Some(ctx.clone()));
-        let _ = ctx.run_ui(egui::RawInput::default(), |_| {});
-        assert!(!ctx.has_requested_repaint());
+        let before = wakes.load(std::sync::atomic::Ordering::SeqCst);
         std::thread::spawn(move || sink.send("a.csv".into(), b"t,x\n".to_vec()))
             .join()
             .unwrap();
-        assert!(ctx.has_requested_repaint());
+        assert!(wakes.load(std::sync::atomic::Ordering::SeqCst) > before);
         assert_eq!(rx.try_recv().unwrap().0, "a.csv");
     }
 }
