@@ -7,21 +7,7 @@ use vap_core::dmp::MAX_WEIGHTS;
 /// The most uniform samples `vap manipulability --samples` accepts (bounds memory: m × (n+1)).
 pub const MAX_SAMPLES: usize = 1_000_000;
 
-/// The most values of one basis matrix, m samples × (n+1) functions (2²⁴, 128 MiB of f64): it
-/// bounds the memory of an encoding or a μ, whatever the order and the number of samples.
-pub const MAX_BASIS_VALUES: usize = 1 << 24;
-
-/// Refuses an m × (n+1) basis matrix over [`MAX_BASIS_VALUES`], saying what to change.
-pub fn check_basis_size(samples: usize, order: usize) -> Result<(), String> {
-    let values = samples.saturating_mul(order.saturating_add(1));
-    if values > MAX_BASIS_VALUES {
-        return Err(format!(
-            "order {order} on {samples} samples needs a basis matrix of {values} values, over \
-             the limit of {MAX_BASIS_VALUES}: lower the order or resample to fewer samples"
-        ));
-    }
-    Ok(())
-}
+pub use vap_io::limits::{MAX_BASIS_VALUES, check_basis_size};
 
 /// Refuses a DMP design matrix of m samples × K weights over [`MAX_BASIS_VALUES`].
 pub fn check_dmp_size(samples: usize, weights: usize) -> Result<(), String> {

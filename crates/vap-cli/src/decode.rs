@@ -15,14 +15,14 @@ use clap::{Args, ValueEnum};
 use nalgebra::DMatrix;
 use serde::Serialize;
 use vap_core::Real;
-use vap_io::encoded::{DocumentEncoding, FitRecord, document_of, encoding_of};
-use vap_io::trajectory::{END_SLACK, decode_trajectory};
+use vap_io::encoded::{FitRecord, document_of, encoding_of};
+use vap_io::trajectory::{decode_trajectory, times_at_rate};
 
-use crate::args::{self, MAX_BASIS_VALUES, check_basis_size};
+use crate::args::{self, check_basis_size};
 use crate::encode::Outcome;
 use crate::error::{CliError, Result};
 use crate::input::{Job, MAX_INPUT_BYTES};
-use crate::output::{fmt_num, json_text, to_json};
+use crate::output::{json_text, to_json};
 
 /// How `vap decode` writes the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -108,7 +108,10 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
             let name = path.display().to_string();
             (read_times(path, &name)?, name)
         }
-        (None, Some(rate)) => (times_at_rate(&read, rate)?, "--rate".to_owned()),
+        (None, Some(rate)) => (
+            times_at_rate("--rate", (&read).into(), rate, order)?,
+            "--rate".to_owned(),
+        ),
         (None, None) => (doc.trajectory.t.clone(), file.clone()),
     };
     check_basis_size(times.len(), order).map_err(|e| CliError::other(&what, e))?;
@@ -152,31 +155,6 @@ fn rows(m: &DMatrix<Real>) -> Vec<Vec<Real>> {
     m.column_iter()
         .map(|c| c.iter().copied().collect())
         .collect()
-}
-
-/// start + k/rate for every k with k/rate ≤ the duration (up to [`END_SLACK`]).
-fn times_at_rate(read: &DocumentEncoding, rate: Real) -> Result<Vec<Real>> {
-    let steps = (read.duration_secs * rate * (1.0 + END_SLACK)).floor();
-    // ≥ 0, maybe +∞; from 1e12 samples on no order fits the basis size limit, so the count is
-    // reported without converting it.
-    if steps >= 1e12 {
-        return Err(CliError::other(
-            "--rate",
-            format!(
-                "{} Hz over {} s gives {:.3e} samples, over the limit of {MAX_BASIS_VALUES} \
-                 basis values: lower the rate",
-                fmt_num(rate),
-                fmt_num(read.duration_secs),
-                steps + 1.0
-            ),
-        ));
-    }
-    let count = steps as usize + 1;
-    check_basis_size(count, read.encoding.basis().order())
-        .map_err(|e| CliError::other("--rate", e))?;
-    Ok((0..count)
-        .map(|k| read.start_secs + k as Real / rate)
-        .collect())
 }
 
 /// The times of a `--times` file: one number per line; blank lines, `#` comments and a first

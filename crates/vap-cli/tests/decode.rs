@@ -265,7 +265,7 @@ fn decode_errors_name_the_file_and_the_problem() {
     assert!(e.starts_with("vap: --rate: order 20 on "), "{e}");
     let e = fails(&["decode", &path, "--rate", "1e300"]);
     assert!(
-        e.starts_with("vap: --rate: 1.00000e300 Hz over 3.2 s gives 3.200e300 samples"),
+        e.starts_with("vap: --rate: 1e300 Hz over 3.2 s gives 3.200e300 samples"),
         "{e}"
     );
     let e = fails(&["decode", &dir.join("missing.json").to_string_lossy()]);

@@ -486,8 +486,6 @@ fn got_suffix(got: Option<u64>) -> String {
 /// `Result` with [`IoError`].
 pub type Result<T, E = IoError> = std::result::Result<T, E>;
 
-/// The caller's file name made safe for a one-line message: control characters (a newline in an
-/// uploaded file's name) become U+FFFD.
 /// A number for a message: shortest round-trip digits, in scientific notation outside
 /// [1e-4, 1e9) so that 1e300 is not three hundred digits long.
 pub fn message_num(v: f64) -> String {
@@ -499,6 +497,8 @@ pub fn message_num(v: f64) -> String {
     }
 }
 
+/// The caller's file name made safe for a one-line message: control characters (a newline in an
+/// uploaded file's name) become U+FFFD.
 pub(crate) fn display_name(source_name: &str) -> String {
     source_name
         .chars()

@@ -48,6 +48,24 @@ pub const MAX_MAT_VALUES: usize = 32 * 1024 * 1024;
 /// Most arrays (matrices, cells, structs and their elements) in one `.mat` file.
 pub const MAX_MAT_ARRAYS: usize = 1_000_000;
 
+/// The most values of one basis matrix, m samples × (n+1) functions (2²⁴, 128 MiB of f64): it
+/// bounds the memory of an encoding, a decoding or a μ, whatever the order and the number of
+/// samples. The command line and the Python package refuse larger work with
+/// [`check_basis_size`].
+pub const MAX_BASIS_VALUES: usize = 1 << 24;
+
+/// Refuses an m × (n+1) basis matrix over [`MAX_BASIS_VALUES`], saying what to change.
+pub fn check_basis_size(samples: usize, order: usize) -> Result<(), String> {
+    let values = samples.saturating_mul(order.saturating_add(1));
+    if values > MAX_BASIS_VALUES {
+        return Err(format!(
+            "order {order} on {samples} samples needs a basis matrix of {values} values, over \
+             the limit of {MAX_BASIS_VALUES}: lower the order or resample to fewer samples"
+        ));
+    }
+    Ok(())
+}
+
 /// Deepest nesting of cells and structs in a `.mat` file (a top-level variable is depth 0;
 /// LASA needs 2: `demos{i}.pos`).
 pub const MAX_MAT_DEPTH: usize = 32;

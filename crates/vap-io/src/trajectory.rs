@@ -14,6 +14,7 @@ use vap_core::encode::Encoding;
 
 use crate::encoded::DocumentEncoding;
 use crate::error::{IoError, Result, display_name, message_num};
+use crate::limits::{MAX_BASIS_VALUES, check_basis_size};
 
 /// How far past either end of the movement a time may lie and still count as that end (a
 /// fraction of the duration): times built as start + k/rate overshoot the end by rounding.
@@ -123,21 +124,43 @@ fn csv_field(s: &str) -> String {
 
 /// The times start + k/`rate` for every k with k/rate ≤ the duration (up to [`END_SLACK`]):
 /// from the movement's start to its end, the end included when the rate divides the duration.
-/// `None` when the count would exceed `max_count` (or the rate is not positive and finite).
-pub fn times_at_rate(read: &DocumentEncoding, rate: Real, max_count: usize) -> Option<Vec<Real>> {
+/// `source_name` names the rate in messages (`--rate`, `rate`).
+///
+/// Refuses, with [`IoError::Trajectory`]: a rate that is not a positive number; more times than
+/// an order-`order` basis may be evaluated at ([`check_basis_size`]).
+pub fn times_at_rate(
+    source_name: &str,
+    clock: Clock,
+    rate: Real,
+    order: usize,
+) -> Result<Vec<Real>> {
+    let refuse = |problem: String| IoError::Trajectory {
+        source_name: display_name(source_name),
+        problem,
+    };
     if !(rate.is_finite() && rate > 0.0) {
-        return None;
+        return Err(refuse(format!(
+            "sample rate must be a positive number of Hz: {}",
+            message_num(rate)
+        )));
     }
-    let steps = (read.duration_secs * rate * (1.0 + END_SLACK)).floor();
-    if !(steps.is_finite() && steps >= 0.0 && steps < max_count as Real) {
-        return None;
+    let steps = (clock.duration_secs * rate * (1.0 + END_SLACK)).floor();
+    // ≥ 0, maybe +∞; from 1e12 samples on no order fits the basis size limit, so the count is
+    // reported without converting it.
+    if steps.is_nan() || steps >= 1e12 {
+        return Err(refuse(format!(
+            "{} Hz over {} s gives {:.3e} samples, over the limit of {MAX_BASIS_VALUES} basis \
+             values: lower the rate",
+            message_num(rate),
+            message_num(clock.duration_secs),
+            steps + 1.0
+        )));
     }
     let count = steps as usize + 1;
-    Some(
-        (0..count)
-            .map(|k| read.start_secs + k as Real / rate)
-            .collect(),
-    )
+    check_basis_size(count, order).map_err(refuse)?;
+    Ok((0..count)
+        .map(|k| clock.start_secs + k as Real / rate)
+        .collect())
 }
 
 /// The times a movement starts and lasts, on its own clock.
@@ -259,7 +282,8 @@ mod tests {
     #[test]
     fn columns_csv_and_npy_agree_and_the_csv_round_trips() {
         let (read, dims) = document();
-        let times = times_at_rate(&read, 50.0, 1_000_000).unwrap();
+        let order = read.encoding.basis().order();
+        let times = times_at_rate("--rate", (&read).into(), 50.0, order).unwrap();
         assert!((times[0] - read.start_secs).abs() < 1e-12);
         assert!(*times.last().unwrap() <= read.start_secs + read.duration_secs * (1.0 + 1e-9));
         let tr = decode_trajectory("--rate", &read.encoding, (&read).into(), &times, 2).unwrap();
@@ -305,8 +329,28 @@ mod tests {
         };
         let err = decode_trajectory("t", &read.encoding, tiny, &[0.5e-300], 2).unwrap_err();
         assert!(err.to_string().contains("overflow"), "{err}");
-        assert_eq!(times_at_rate(&read, 0.0, 100), None);
-        assert_eq!(times_at_rate(&read, f64::INFINITY, 100), None);
-        assert_eq!(times_at_rate(&read, 1e9, 100), None);
+        let rate = |hz| {
+            times_at_rate("rate", clock, hz, read.encoding.basis().order())
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            rate(0.0),
+            "rate: sample rate must be a positive number of Hz: 0"
+        );
+        assert_eq!(
+            rate(f64::INFINITY),
+            "rate: sample rate must be a positive number of Hz: inf"
+        );
+        assert!(
+            rate(1e300).starts_with("rate: 1e300 Hz over "),
+            "{}",
+            rate(1e300)
+        );
+        assert!(
+            rate(1e9).contains("needs a basis matrix of"),
+            "{}",
+            rate(1e9)
+        );
     }
 }

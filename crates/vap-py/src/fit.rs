@@ -13,8 +13,8 @@ use vap_io::VapDocument;
 use vap_io::document::CloneBlock;
 use vap_io::encoded::{FitRecord, document_of};
 
-use crate::error::{ApiError, Result, num};
-use crate::options::{BasisName, DeltaChoice, MAX_BASIS_VALUES, Settings, check_basis_size};
+use crate::error::{ApiError, Result};
+use crate::options::{BasisName, DeltaChoice, Settings, check_basis_size};
 
 /// One encoding, with what the command line reports besides the points.
 #[derive(Debug, Clone, PartialEq)]
@@ -160,41 +160,21 @@ pub fn decode(
     )?)
 }
 
-/// The times from `start_secs` to the end of a movement of `duration_secs` at `rate_hz`: k/rate
-/// for every k with k/rate ≤ duration (up to [`END_SLACK`]), so the end itself is included
-/// when the rate divides the duration.
+/// The times from `start_secs` to the end of a movement of `duration_secs` at `rate_hz`
+/// ([`vap_io::trajectory::times_at_rate`]); messages name the argument `rate`.
 pub fn times_at_rate(
     start_secs: Real,
     duration_secs: Real,
     rate_hz: Real,
     order: usize,
 ) -> Result<Vec<Real>> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(ApiError::Argument(format!(
-            "sample rate must be a positive number of Hz: {}",
-            num(rate_hz)
-        )));
-    }
-    let steps = (duration_secs * rate_hz * (1.0 + END_SLACK)).floor();
-    // ≥ 0, maybe +∞; from 1e12 samples on no order fits the basis size limit, so the count is
-    // reported without converting it.
-    if steps >= 1e12 {
-        return Err(ApiError::other(
-            "rate",
-            format!(
-                "{} Hz over {} s gives {:.3e} samples, over the limit of {MAX_BASIS_VALUES} \
-                 basis values: lower the rate",
-                num(rate_hz),
-                num(duration_secs),
-                steps + 1.0
-            ),
-        ));
-    }
-    let count = steps as usize + 1;
-    check_basis_size(count, order).map_err(|e| ApiError::other("rate", e))?;
-    Ok((0..count)
-        .map(|k| start_secs + k as Real / rate_hz)
-        .collect())
+    let clock = vap_io::trajectory::Clock {
+        start_secs,
+        duration_secs,
+    };
+    Ok(vap_io::trajectory::times_at_rate(
+        "rate", clock, rate_hz, order,
+    )?)
 }
 
 /// A clone of an encoding: the cloned points (same basis and endpoints, the original's error)

@@ -86,21 +86,7 @@ pub fn check_order(n: i64) -> Result<usize> {
     }
 }
 
-/// The most values of one basis matrix, m samples × (n+1) functions (2²⁴, 128 MiB of f64), as
-/// on the command line: it bounds the memory of an encoding, a decoding or a μ.
-pub const MAX_BASIS_VALUES: usize = 1 << 24;
-
-/// Refuses an m × (n+1) basis matrix over [`MAX_BASIS_VALUES`], saying what to change.
-pub fn check_basis_size(samples: usize, order: usize) -> std::result::Result<(), String> {
-    let values = samples.saturating_mul(order.saturating_add(1));
-    if values > MAX_BASIS_VALUES {
-        return Err(format!(
-            "order {order} on {samples} samples needs a basis matrix of {values} values, over \
-             the limit of {MAX_BASIS_VALUES}: lower the order or resample to fewer samples"
-        ));
-    }
-    Ok(())
-}
+pub use vap_io::limits::{MAX_BASIS_VALUES, check_basis_size};
 
 /// What to encode with (the options of `vap encode`).
 #[derive(Debug, Clone, Copy, PartialEq)]
