@@ -763,7 +763,7 @@ fn results_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     };
     ui.separator();
     ui.strong(format!(
-        "Optimised: {} iterations in {} frames ({:.0} ms busy, {:.0} ms wall), stop: {}",
+        "Optimised: {} iterations in {} slices ({:.0} ms busy, {:.0} ms wall), stop: {}",
         out.iterations, out.slices, out.busy_ms, out.wall_ms, out.stop
     ));
     let o = &out.optimized;

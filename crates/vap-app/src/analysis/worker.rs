@@ -85,7 +85,7 @@ pub struct Outcome {
     pub start: Terms,
     /// Iterations over all slices.
     pub iterations: usize,
-    /// Slices (frames) it took.
+    /// Slices it took (a frame's or, in the browser, a task's each).
     pub slices: usize,
     /// Wall time from start to end, ms (frames included).
     pub wall_ms: f64,
