@@ -39,8 +39,7 @@
 //! orders, `VAP_BENCH_TRIAL=grid=…` for the grid. The margin below it: 16 and 15 points also
 //! miss none of the 1680 LASA cases (21.4 and 20.5 subsample evaluations), but 15 fails the
 //! synthetic polynomial test here (its minimum sits on the grid's lower end), and 12 misses 4
-//! LASA cases at n = 40 (up to 3 % worse). 22 points (⅓ decade, the default until
-//! 2026-12-13) needed 26.9. Tried there before: no bisections, 7 misses at n = 25 and 40 (two
+//! LASA cases at n = 40 (up to 3 % worse). 22 points (⅓ decade) need 26.9. Tried there before: no bisections, 7 misses at n = 25 and 40 (two
 //! basins in one cell of the first grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at
 //! n = 40 (too few samples to rank basins at high order); 200 samples at n = 30 fails the
 //! noisy synthetic test (the noise makes a basin at δ ≈ 6 that the full data does not have).
