@@ -295,8 +295,8 @@ pub struct VapApp {
     /// JIGSAWS arm/group choice.
     pub jigsaws: Option<JigsawsSource>,
     /// Files picked or dropped, delivered asynchronously (web file picker).
-    file_rx: mpsc::Receiver<(String, Vec<u8>)>,
-    file_tx: mpsc::Sender<(String, Vec<u8>)>,
+    file_rx: mpsc::Receiver<crate::platform::Arrival>,
+    file_tx: mpsc::Sender<crate::platform::Arrival>,
     /// Files that arrived and wait to be opened, oldest first (see [`Opening`]).
     pub opening: std::collections::VecDeque<Opening>,
     /// Where handles were drawn last frame (screen points), for tests and the browser API.
@@ -1070,7 +1070,14 @@ impl VapApp {
     }
 
     fn poll_files(&mut self, ctx: &egui::Context) {
-        while let Ok((name, bytes)) = self.file_rx.try_recv() {
+        while let Ok((name, read)) = self.file_rx.try_recv() {
+            let bytes = match read {
+                Ok(bytes) => bytes,
+                Err(message) => {
+                    self.set_error(message);
+                    continue;
+                }
+            };
             self.opening.push_back(Opening {
                 name: shortened(&name, MAX_NAME_CHARS),
                 size: bytes.len(),

@@ -2,25 +2,38 @@
 
 use std::sync::mpsc::Sender;
 
+/// A file that arrived: its name, and its bytes or the one-line reason it was not read (too
+/// large to read, a read the browser or the system refused).
+pub type Arrival = (String, Result<Vec<u8>, String>);
+
 /// Where picked and dropped files go: a channel, and the context to wake when one arrives. The
 /// frame loop sleeps until an event, and a finished read is none: without the wake-up a file
 /// would wait for the next mouse move.
 #[derive(Debug, Clone)]
 pub struct FileSink {
-    tx: Sender<(String, Vec<u8>)>,
+    tx: Sender<Arrival>,
     ctx: Option<egui::Context>,
 }
 
 impl FileSink {
     /// Files go to `tx`; `ctx` (none in headless tests) is woken for each.
-    pub fn new(tx: Sender<(String, Vec<u8>)>, ctx: Option<egui::Context>) -> Self {
+    pub fn new(tx: Sender<Arrival>, ctx: Option<egui::Context>) -> Self {
         Self { tx, ctx }
     }
 
     /// Hands a file over and asks for a frame to take it.
     pub fn send(&self, name: String, bytes: Vec<u8>) {
+        self.arrive((name, Ok(bytes)));
+    }
+
+    /// Reports a file that was not read, with the message to show (it names the file).
+    pub fn refuse(&self, name: String, message: String) {
+        self.arrive((name, Err(message)));
+    }
+
+    fn arrive(&self, arrival: Arrival) {
         // A closed channel means the app is gone; there is no one left to tell.
-        let _ = self.tx.send((name, bytes));
+        let _ = self.tx.send(arrival);
         if let Some(ctx) = &self.ctx {
             ctx.request_repaint();
         }
@@ -56,8 +69,12 @@ fn pick(multiple: bool, types: &[&str], label: &str, sink: FileSink) {
             dialog.pick_file().await.into_iter().collect()
         };
         for file in files {
-            let bytes = file.read().await;
-            sink.send(folder_and_name(file.path()), bytes);
+            let name = folder_and_name(file.path());
+            let size = std::fs::metadata(file.path()).map_or(0, |m| m.len());
+            match vap_editor::limits::check_file_size(&name, size) {
+                Ok(()) => sink.send(name, file.read().await),
+                Err(message) => sink.refuse(name, message),
+            }
         }
     });
 }
@@ -103,9 +120,19 @@ fn pick(multiple: bool, types: &[&str], _label: &str, sink: FileSink) {
         wasm_bindgen_futures::spawn_local(async move {
             for file in files {
                 let name = file.name();
+                // The size is known before the contents: a file too large is never read into
+                // memory.
+                if let Err(message) = vap_editor::limits::check_file_size(&name, file.size() as u64)
+                {
+                    sink.refuse(name, message);
+                    continue;
+                }
                 match wasm_bindgen_futures::JsFuture::from(file.array_buffer()).await {
                     Ok(buffer) => sink.send(name, js_sys::Uint8Array::new(&buffer).to_vec()),
-                    Err(e) => log::error!("{name}: could not be read ({e:?})"),
+                    Err(e) => {
+                        let message = format!("{name}: the browser could not read it ({e:?})");
+                        sink.refuse(name, message);
+                    }
                 }
             }
         });
@@ -208,10 +235,19 @@ pub fn page_url_without_fragment() -> Option<String> {
 /// Reads a dropped file; its bytes arrive at `sink` (asynchronously in the browser).
 #[cfg(target_arch = "wasm32")]
 pub fn read_dropped(file: egui::DroppedFileHandle, name: String, sink: FileSink) {
+    // The size is known before the contents: a file too large is never read into memory.
+    let size = file.web_file().map_or(0.0, |f| f.size());
+    if let Err(message) = vap_editor::limits::check_file_size(&name, size as u64) {
+        sink.refuse(name, message);
+        return;
+    }
     wasm_bindgen_futures::spawn_local(async move {
         match file.bytes_async().await {
             Ok(bytes) => sink.send(name, bytes),
-            Err(e) => log::error!("{name}: {e}"),
+            Err(e) => {
+                let message = format!("{name}: the browser could not read it ({e})");
+                sink.refuse(name, message);
+            }
         }
     });
 }
@@ -219,9 +255,14 @@ pub fn read_dropped(file: egui::DroppedFileHandle, name: String, sink: FileSink)
 /// Reads a dropped file; its bytes arrive at `sink`.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn read_dropped(file: &egui::DroppedFileHandle, name: String, sink: &FileSink) {
+    let size = std::fs::metadata(file.path()).map_or(0, |m| m.len());
+    if let Err(message) = vap_editor::limits::check_file_size(&name, size) {
+        sink.refuse(name, message);
+        return;
+    }
     match file.bytes() {
         Ok(bytes) => sink.send(name, bytes),
-        Err(e) => log::error!("{name}: {e}"),
+        Err(e) => sink.refuse(name.clone(), format!("{name}: could not be read ({e})")),
     }
 }
 

@@ -94,6 +94,19 @@ pub fn read_limits() -> Limits {
     .capped()
 }
 
+/// Refuses a file of `bytes` the editor will not read, before it is read (the browser knows a
+/// picked or dropped file's size before its contents).
+pub fn check_file_size(name: &str, bytes: u64) -> Result<(), String> {
+    if bytes > MAX_EDITOR_INPUT_BYTES as u64 {
+        return Err(format!(
+            "{name}: too large for the editor, which opens files of at most \
+             {MAX_EDITOR_INPUT_BYTES} bytes (its largest VAP document); resample the data, or \
+             use the vap command line: {bytes} bytes"
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a file for the editor: its size first, then within [`read_limits`], and every
 /// demonstration within [`check_size`]. A bound the editor has and the command line has not
 /// says so.
@@ -102,14 +115,7 @@ pub fn read_file(
     bytes: &[u8],
     hints: &LoadHints,
 ) -> Result<(Loaded, Option<String>), String> {
-    if bytes.len() > MAX_EDITOR_INPUT_BYTES {
-        return Err(format!(
-            "{name}: too large for the editor, which opens files of at most \
-             {MAX_EDITOR_INPUT_BYTES} bytes (its largest VAP document); resample the data, or \
-             use the vap command line: {} bytes",
-            bytes.len()
-        ));
-    }
+    check_file_size(name, bytes.len() as u64)?;
     let (loaded, label) =
         vap_io::load_within(name, bytes, hints, &read_limits()).map_err(|e| match e {
             IoError::TooLarge { what, limit, .. } if is_editor_bound(what, limit) => format!(

@@ -134,3 +134,75 @@ fn files_in_line_open_one_after_the_other() {
     // One undo step: the refused file made none.
     assert_eq!(app.history_len().0, 1);
 }
+
+/// A dropped file on disk that counts how often its contents are read.
+#[derive(Debug)]
+struct OnDisk {
+    path: std::path::PathBuf,
+    reads: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl egui::DroppedFile for OnDisk {
+    fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        self.reads.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        std::fs::read(&self.path).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn a_dropped_file_over_the_editor_s_size_is_refused_unread() {
+    let dir = std::env::temp_dir().join(format!("vap-large-drop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A sparse file: 1 GiB by its size, no disk used.
+    let path = dir.join("huge.csv");
+    std::fs::File::create(&path)
+        .unwrap()
+        .set_len(1 << 30)
+        .unwrap();
+    let mut h = common::harness_sized(VapApp::with_document(None), SIZE);
+    let before = h.state().doc().clone();
+    let reads = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(OnDisk {
+            path: path.clone(),
+            reads: reads.clone(),
+        }));
+    h.step();
+    step_until(&mut h, |app| app.opening.is_empty());
+    h.step();
+    let app = h.state();
+    assert_eq!(
+        reads.load(std::sync::atomic::Ordering::SeqCst),
+        0,
+        "never read"
+    );
+    assert_eq!(*app.doc(), before, "the document is unchanged");
+    let status = app.status.clone().unwrap();
+    assert!(status.is_error);
+    assert!(
+        status.text.contains("huge.csv: too large for the editor")
+            && status.text.ends_with(": 1073741824 bytes"),
+        "{}",
+        status.text
+    );
+    // A small file dropped the same way opens.
+    let small = dir.join("walk.csv");
+    std::fs::write(&small, table(120)).unwrap();
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(OnDisk {
+            path: small,
+            reads: reads.clone(),
+        }));
+    h.step();
+    step_until(&mut h, |app| {
+        app.opening.is_empty() && app.doc().demo.t.len() == 120
+    });
+    assert_eq!(reads.load(std::sync::atomic::Ordering::SeqCst), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}

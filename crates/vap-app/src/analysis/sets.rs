@@ -84,8 +84,8 @@ pub struct SetState {
     /// The last error.
     pub error: Option<String>,
     dragging_sink: bool,
-    file_tx: mpsc::Sender<(String, Vec<u8>)>,
-    file_rx: mpsc::Receiver<(String, Vec<u8>)>,
+    file_tx: mpsc::Sender<crate::platform::Arrival>,
+    file_rx: mpsc::Receiver<crate::platform::Arrival>,
 }
 
 impl Default for SetState {
@@ -372,9 +372,9 @@ fn read_members(name: &str, bytes: &[u8]) -> Result<Vec<SetMember>, String> {
 pub fn poll(app: &mut VapApp) -> bool {
     let set = &mut app.analysis.set;
     let mut any = false;
-    while let Ok((name, bytes)) = set.file_rx.try_recv() {
+    while let Ok((name, read)) = set.file_rx.try_recv() {
         any = true;
-        if let Err(e) = set.add_file(&name, &bytes) {
+        if let Err(e) = read.and_then(|bytes| set.add_file(&name, &bytes)) {
             set.error = Some(e);
         }
     }
