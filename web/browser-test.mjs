@@ -675,6 +675,35 @@ try {
     await page.screenshot({ path: path.join(outDir, "07-dims.png") });
     await page.evaluate(() => window.vapStudio.showAnalysis("dims", false));
 
+    // Input beyond the editor's bounds is refused from its size or its counts, at once, with
+    // the page alive and the document as it was: a CSV of one 100 MB line and one of 1.6 million
+    // rows (each refused before any row is parsed).
+    {
+      const nameBefore = (await page.evaluate(() => window.vapStudio.document())).name;
+      for (const [label, kind] of [
+        ["one 100 MB line", "line"],
+        ["1.6 million rows", "rows"],
+      ]) {
+        const res = await page.evaluate((kind) => {
+          let text;
+          if (kind === "line") {
+            text = "t,x\n0," + "1".repeat(100 * 1024 * 1024);
+          } else {
+            const rows = ["t,x"];
+            for (let j = 0; j < 1600000; j++) rows.push(`${j},${j % 7}`);
+            text = rows.join("\n");
+          }
+          const t0 = performance.now();
+          const err = window.vapStudio.loadText("huge.csv", text);
+          return { err, ms: performance.now() - t0, name: window.vapStudio.document().name };
+        }, kind);
+        check(
+          typeof res.err === "string" && res.err.startsWith("huge.csv: ") && res.name === nameBefore && res.ms < 2000,
+          `a CSV of ${label} is refused in ${res.ms.toFixed(0)} ms, the document unchanged (${res.err})`,
+        );
+      }
+    }
+
     // A 100 000-sample demonstration stays interactive: drawn decimated, fitted on every sample.
     const big = await page.evaluate(() => {
       const rows = ["t,x,y"];

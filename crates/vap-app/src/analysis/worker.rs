@@ -249,10 +249,12 @@ pub mod pump {
 
     /// One task's slice, ms: the longest the page waits for input while a run goes on.
     pub const PUMP_SLICE_MS: f64 = 80.0;
-    /// The longest slice, ms, when the run has waited more than it has computed.
-    pub const MAX_PUMP_SLICE_MS: f64 = 250.0;
+    /// The longest slice, ms, when the run has waited more than it has computed: only where
+    /// frames themselves take hundreds of milliseconds (a software renderer on a busy machine)
+    /// does a slice grow this long.
+    pub const MAX_PUMP_SLICE_MS: f64 = 400.0;
     /// The run aims to have computed this many times as long as it has waited.
-    pub const WAIT_SHARE: f64 = 1.2;
+    pub const WAIT_SHARE: f64 = 1.3;
     /// The shortest compute between repaints, ms (the progress on screen moves about six times
     /// a second on a fast display).
     pub const PUMP_PAINT_MS: f64 = 150.0;
