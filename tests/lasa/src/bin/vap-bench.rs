@@ -151,7 +151,8 @@ fn fma_rate() -> f64 {
 }
 
 /// Keeps `v` a lone scalar in a register (x86-64); a no-op elsewhere.
-// The one unsafe block of the workspace: an empty asm! template, a measurement aid only.
+// One of the workspace's `#[allow(unsafe_code)]` sites, all listed with their safety argument in
+// ARCHITECTURE.md ("`unsafe` code"): an empty asm! template, a measurement aid only.
 #[allow(unsafe_code)]
 #[inline(always)]
 fn scalar_barrier(v: &mut f64) {
