@@ -1,5 +1,8 @@
-//! The canvas curve coloured by its curvature κ, and the colour scale beside it. A leaf: the
-//! canvas calls it with the Curvature window's results.
+//! The canvas curve coloured by its curvature κ, and the colour scale beside it. The canvas
+//! calls it with the Curvature window's results. Not a leaf: it takes the canvas's
+//! `canvas::CanvasState` (for the view transform) and pushes `figure::Prim`s into a
+//! `figure::Scene`, so `canvas` ↔ `kappa` is an import cycle (ARCHITECTURE.md, "vap-app's
+//! layers").
 
 use egui::{Align2, Color32, Pos2, Rect, pos2, vec2};
 use nalgebra::DMatrix;
