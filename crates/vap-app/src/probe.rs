@@ -25,8 +25,9 @@ pub struct SpeedProbe {
 
 /// Timed batches per encoding. A browser shares the machine with its own compositor and
 /// rasteriser threads, whose bursts land in some batches; the median leaves them out, as the
-/// native figures (median of rounds) do. One mean over all repetitions varied 0.23–0.36 ms
-/// for the same fixed-δ build in two runs.
+/// native figures (median of rounds) do. One mean over all repetitions varied widely between
+/// two runs of the same build (docs/performance.md, "Web build and editing large
+/// demonstrations").
 pub const BATCHES: usize = 10;
 
 /// Runs each encoding `reps` times (at least [`BATCHES`]) after one warm-up run, in

@@ -179,9 +179,10 @@ pub fn fit_demo(
 }
 
 /// Demonstrations searched in one batch from this many on share the δ grid's subsample fits
-/// when their time grids agree. At n = 20, m = 1000 (`probe`): the first search, building the
-/// designs it uses, takes ≈ 1.9 ms against 0.83 ms alone (building ≈ two searches); each later
-/// one 310 µs against 550 µs. Six break even.
+/// when their time grids agree. The break-even batch size: the first search on a shared grid
+/// also factors the designs it uses (costing about two searches alone), and each later one is
+/// cheaper than a search alone; measured with vap-core's `probe` example at n = 20, m = 1000,
+/// six demonstrations break even (figures in docs/performance.md, "Shared grid").
 const SHARE_FROM: usize = 6;
 
 /// The δ grid shared by a batch of automatic-δ, pinned N-Bernstein encodings, built on the time

@@ -46,13 +46,12 @@ pub(crate) struct BandWorkspace {
 }
 
 /// How much cheaper the banded solver must be, by its work estimate against the dense QR's,
-/// to be used. With both forced (`probe slope`, best of 7), the banded solver was faster in
-/// every case estimated at 1.2× or more but one, often by far: n = 20, m = 200, δ = 2200
-/// (1.67×) 17.7 against 31 µs; n = 10, m = 200, δ = 1500 (1.38×) 11.2 against 16.3 µs;
-/// n = 40, m = 250, δ = 1000 (1.51×) 48 against 73 µs; n = 75, m = 1000, δ = 100 (1.34×)
-/// 752 against 818 µs. The exception is n = 100, m = 1000, δ = 0.01 (1.38×): 1058 against
-/// 997 µs, where the dense QR's blocked products are at their most efficient. Below 1.2×
-/// the two were within a few per cent.
+/// to be used. Chosen where the banded solver is measured faster with both solvers forced
+/// (the `probe` example's `slope` case, best of 7): at an estimated gain of 1.2× or more it
+/// was faster in every case tried but one (n = 100, m = 1000, δ = 0.01, where the dense QR's
+/// blocked products are at their most efficient), often by far; below 1.2× the two were
+/// within a few per cent, so the dense QR, which also decides rank, keeps those. Cases and
+/// figures: docs/performance.md, "Banded", item 4.
 const MIN_GAIN: Real = 1.2;
 
 /// Solves min_X ‖B − M·X‖_F for the design M (`design`, m × k, column-major) and right-hand

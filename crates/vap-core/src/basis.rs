@@ -45,12 +45,14 @@
 //! constant per basis; downwards e^{−g_{top−1}} = D_{top−1}/e^{g_top}. Every factor is below 1
 //! in its direction, so nothing overflows, and a D_i that underflows only ends the walk where
 //! the values are negligible anyway. This costs one `exp` and a logarithm per sample instead
-//! of one `exp` per function (δ = 1e5, n = 30, m = 250: 22 µs instead of 39 µs for the matrix).
+//! of one `exp` per function, which is why it replaces the direct formula there
+//! (docs/performance.md, "Banded", item 2).
 //!
 //! On a sorted grid (every demonstration's, every decoding grid) the walk runs for all
 //! samples at once, a column at a time ([`Basis::sweep`]): each step is then a loop over
 //! contiguous samples that vectorises, and the matrix is written column by column instead of
-//! a strided row per sample — 35 µs instead of 62 µs for m = 1000, n = 30.
+//! a strided row per sample, which is faster than the per-sample walk (docs/performance.md,
+//! "Slopes + Krylov", item 2); its values equal the per-sample walk's to 64 ulp (tested).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};

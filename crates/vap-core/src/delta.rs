@@ -39,23 +39,27 @@
 //! orders, `VAP_BENCH_TRIAL=grid=…` for the grid. The margin below it: 16 and 15 points also
 //! miss none of the 1680 LASA cases (21.4 and 20.5 subsample evaluations), but 15 fails the
 //! synthetic polynomial test here (its minimum sits on the grid's lower end), and 12 misses 4
-//! LASA cases at n = 40 (up to 3 % worse). 22 points (⅓ decade) need 26.9. Tried there before: no bisections, 7 misses at n = 25 and 40 (two
-//! basins in one cell of the first grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at
-//! n = 40 (too few samples to rank basins at high order); 200 samples at n = 30 fails the
-//! noisy synthetic test (the noise makes a basin at δ ≈ 6 that the full data does not have).
+//! LASA cases at n = 40 (up to 3 % worse). 22 points (⅓ decade) need 26.9. Rejected for
+//! missing the reference: no bisections, 7 misses at n = 25 and 40 (two basins in one cell of
+//! the first grid); subsamples of 4·(n+1) or 6·(n+1), 9 and 3 misses at n = 40 (too few
+//! samples to rank basins at high order); 200 samples at n = 30 fails the noisy synthetic test
+//! (the noise makes a basin at δ ≈ 6 that the full data does not have).
 //!
 //! # Batches on one time grid
 //!
 //! The grid's points and its cells' midpoints are the same δ for every demonstration, and
 //! on the subsample of one time grid so is the design. [`SharedGrid`] factors those designs
 //! once for a batch (Householder QR; module `shared`), and a demonstration's evaluation there
-//! is then a projection onto the factored columns: about 5 µs instead of 16.5 µs at n = 20 on
-//! 200 samples, with no `exp`. [`encode_auto_batch`] builds one on the first demonstration's
-//! times and probes the grid points for the whole batch one design at a time;
+//! is then a projection onto the factored columns, with no basis evaluation (no `exp`) and no
+//! factorisation, so it is cheaper than a fit (measured by `vap-bench encode --shared 0|1|2`
+//! and the `probe` example's `shared` case; figures in docs/performance.md, "Shared grid").
+//! [`encode_auto_batch`] builds one on the first demonstration's times and probes the grid
+//! points for the whole batch one design at a time;
 //! [`search_delta_shared`] and [`encode_auto_shared`] take one per demonstration (the CLI does
 //! that from six demonstrations on). The refinement and the polish still fit each
-//! demonstration. On LASA's 210 demonstrations at n = 20 the compute takes 135 → 82 ms, with
-//! the same evaluations and results equal to rounding (Σ l2 to 1e-15, Σ log₁₀δ* to 3e-10).
+//! demonstration. On LASA's 210 demonstrations at n = 20 a shared grid takes the same
+//! evaluations as searching each demonstration alone, with results equal to rounding (Σ l2 to
+//! 1e-15, Σ log₁₀δ* to 3e-10).
 //!
 //! # Brent (the paper's endpoints)
 //!
@@ -64,11 +68,11 @@
 //! subsample's minimum, inside ±[`DeltaSearch::polish_bracket`] decades (widened to the whole
 //! cell if it stops against the bracket's edge). On LASA, pinned (`slopes: false`), it needs
 //! 5.95 full-data and 32.6 subsample evaluations per case with two bisected cells per side,
-//! no misses; one bisected cell per side also has none (5.74 and 30.3). Rejected there before:
-//! Brent on all samples after the grid (10.5 full evaluations, 4 misses — narrow basins
-//! between grid points); 2 or 3 polish evaluations or a ±0.01–0.02 bracket, 1–101 misses (the
-//! subsample's minimum lies up to 0.02 decades from the full-data one, and 1e-6 needs it
-//! within about 0.002).
+//! no misses; one bisected cell per side also has none (5.74 and 30.3). Rejected for more
+//! evaluations or misses: Brent on all samples after the grid (10.5 full evaluations, 4
+//! misses — narrow basins between grid points); 2 or 3 polish evaluations or a ±0.01–0.02
+//! bracket, 1–101 misses (the subsample's minimum lies up to 0.02 decades from the full-data
+//! one, and 1e-6 needs it within about 0.002).
 
 use nalgebra::DMatrix;
 

@@ -278,11 +278,12 @@ pub const KRYLOV_MAX_DELTA: Real = 1000.0;
 
 /// The Krylov solver is tried for data of at most this many dims. Each dim adds two passes
 /// over the samples per Lanczos step (a dot and an update) and one per column to the residual
-/// check, where Householder applies its reflectors to all dims in one blocked product: at
-/// n = 30, δ = 100 Krylov is 2.0× faster at d = 2, 1.04–1.11× at d = 8 and 0.92–0.94× at
-/// d = 12, at m = 250, 1000 and 5000 alike (`cargo run --profile bench -p vap-core --example
-/// dims`). Above it (motion capture with dozens of markers) Householder serves at once: at
-/// m = 5000, d = 76 an encoding takes 6.3 ms instead of 13.4 ms.
+/// check, where Householder applies its reflectors to all dims in one blocked product. The
+/// limit is where the two cross: Krylov is faster up to d = 8 and slower by d = 12, at
+/// n = 30, δ = 100 and m = 250, 1000 and 5000 alike (`cargo run --profile bench -p vap-core
+/// --example dims`). Above it (motion capture with dozens of markers) Householder serves at
+/// once, which the criterion case `encode m=5000 n=30 d=76 fixed delta` measures. Figures:
+/// docs/performance.md, "Fused Lanczos", item 7.
 pub const KRYLOV_MAX_DIMS: usize = 8;
 
 /// Below this many dims [`Encoder::residual_into`] subtracts column by column (a general
@@ -604,7 +605,8 @@ impl Encoder {
                 // Entries below 1e-20 (of a partition of unity) perturb A by far less than
                 // the QR's own rounding (‖ΔA‖ ≤ 1e-20·√(mk) against ε‖A‖), but zeroed they cost
                 // nothing: their products are no longer subnormal (x86 takes a microcode assist
-                // for each; fits at δ ≥ 1e4 ran 2.2× slower), and at large δ the design turns
+                // for each, and at δ ≥ 1e4 most entries are that small; docs/performance.md,
+                // "Slopes + Krylov", item 3), and at large δ the design turns
                 // banded. Rows that each touch a few columns fold into R in blocks
                 // ([`banded_least_squares`]); a design not banded enough for that, or
                 // rank-deficient, goes to the dense QR, which skips the zero rows it can.

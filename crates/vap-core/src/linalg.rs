@@ -943,10 +943,10 @@ fn lanczos_step_lanes<const L2: usize>(
         &b0[..m],
         &b1[..m],
     );
-    // Five sums of L2 lanes each: one AVX register apiece, or two SSE2 registers. Measured
-    // (`probe fixed`, SSE2 only, before the AVX2 path): two lanes 92 µs, four 95, an array of
-    // arrays 93.5, one lane loop for all seven updates 100. Four lanes keep both paths'
-    // results equal.
+    // Five sums of L2 lanes each: one AVX register apiece, or two SSE2 registers. Four lanes
+    // although two are a little faster in the SSE2 copy alone, because four keep the SSE2 and
+    // AVX2 copies' results equal to the bit; an array of arrays for the sums, or one lane loop
+    // for all seven updates, was slower (`probe fixed`; docs/performance.md, "AVX2").
     let (mut ww, mut xww, mut wq, mut wb0, mut wb1) =
         ([0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2], [0.0; L2]);
     for (((((((wc, qo), ps), xs), a0), a1), c0), c1) in w
@@ -1020,10 +1020,11 @@ fn resize(mat: &mut DMatrix<Real>, rows: usize, cols: usize) {
 /// `PANEL − 1` of them) from row `row` down: y ← y − v (vᵀy)/β.
 ///
 /// The dot products of all columns come from one pass over the rows (v read once, not once per
-/// column; the panel, m × 8, does not fit the first-level cache): 3–5 % faster encodings than a
-/// dot and an update per column. Fusing the updates the same way gained nothing. Each dot
-/// product keeps [`dot`]'s eight lanes and summation order, so the result is the same to the
-/// bit as one [`dot`] per column.
+/// column; the panel, m × 8, does not fit the first-level cache), measured faster than a dot
+/// and an update per column (docs/performance.md, "Smaller decisions"). Fusing the updates the
+/// same way gained nothing, so they stay one per column. Each dot product keeps [`dot`]'s
+/// eight lanes and summation order, so the result is the same to the bit as one [`dot`] per
+/// column.
 fn reflect_many(v: &[Real], cols: &mut [Real], m: usize, row: usize, beta: Real) {
     const MAX: usize = PANEL - 1;
     let count = cols.len() / m;

@@ -13,7 +13,7 @@
 //!
 //! A design whose QR finds a column close to dependent (|R_cc| ≤ 1e-11 of the largest, a
 //! hundred times the Householder rank rule's 1e-13) is not shared: there the rank rule may
-//! decide, so those points are fitted per demonstration as before. So is a demonstration whose
+//! decide, so those points are fitted per demonstration by the encoder. So is a demonstration whose
 //! data are so large or small that their squares leave the normal range.
 //!
 //! [`Encoder::l2_error_and_slope`]: crate::encode::Encoder::l2_error_and_slope
@@ -272,8 +272,9 @@ impl SharedFit {
     /// points x = R⁻¹γ, then the encoder's slope formula, Σ_i P_ci⟨z_i(t − i/n)², E⟩ −
     /// ⟨G ⊙ (S − E), E⟩ (see `Encoder::l2_slope_with_points`), with the columns z_i(t − i/n)²
     /// kept. (Expanding (t − i/n)² to read only Q instead, and dropping the terms that
-    /// vanish since E ⊥ Q, took 30 % less time on one demonstration but left 1e-4 of
-    /// rounding in the slope near a minimum at δ ≈ 100, where it is small.)
+    /// vanish since E ⊥ Q, is faster but leaves 1e-4 of rounding in the slope near a minimum
+    /// at δ ≈ 100, where it is small, against 1e-7 this way; docs/performance.md, "Shared
+    /// grid".)
     #[inline(always)]
     fn probe_lanes(&self, s: &DMatrix<Real>, work: &mut Vec<Real>) -> Option<(Real, Real)> {
         let ms = s.nrows();
@@ -553,7 +554,7 @@ mod tests {
                 .expect("shared search");
             if !(1e-150..1e150).contains(&scale) {
                 // Squares out of range: the probe declines, the encoder decides (its l2 there
-                // is 0 or ∞, as before).
+                // is 0 or ∞, as in the search alone).
                 assert_eq!(with, alone, "scale {scale:e}");
                 continue;
             }
