@@ -1,4 +1,7 @@
-//! The app: document + history + derived cache, and the frame function that lays out the views.
+//! The app: [`VapApp`], which holds the [`vap_editor::Editor`] (the document, its fit cache
+//! and the undo history, changed only through `Editor::apply`) with the view state and the
+//! host adapters (eframe storage as the model's `Store`, file channels, clipboard and
+//! screenshot requests), and the frame function that lays out the views.
 
 use std::sync::{Arc, mpsc};
 
