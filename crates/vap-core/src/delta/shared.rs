@@ -433,6 +433,43 @@ mod tests {
         }
     }
 
+    /// The probe's AVX2 copy gives the plain copy's ‖E‖ and slope to the bit, at every shared
+    /// slot, in 1 to 3 dims, on subsamples whose length is no multiple of the lanes. The
+    /// dispatching `probe` is compared too: on a CPU without AVX2 it runs the plain copy, so
+    /// there only that (trivial) equality is checked.
+    #[test]
+    #[allow(unsafe_code)]
+    fn probe_avx2_copy_gives_the_same_bits() {
+        let opts = DeltaSearch::default();
+        let bits = |p: Option<(Real, Real)>| p.map(|(e, s)| (e.to_bits(), s.to_bits()));
+        for (order, m) in [(2, 1000), (7, 997), (20, 1000), (30, 1001)] {
+            let (t, fs) = curves(m);
+            let grid = SharedGrid::new(order, &t, &opts).expect("shared grid");
+            let subs: Vec<_> = fs.iter().map(|f| grid.shifted_subsample(f)).collect();
+            let (mut w_plain, mut w_other) = (Vec::new(), Vec::new());
+            let mut compared = 0;
+            for i in 0..grid.slots.len() {
+                let Some(fit) = grid.fit(i) else { continue };
+                for (k, s) in subs.iter().enumerate() {
+                    let plain = fit.probe_lanes(s, &mut w_plain);
+                    let context = format!("n = {order}, m = {m}, slot {i}, demo {k}");
+                    assert_eq!(bits(plain), bits(fit.probe(s, &mut w_other)), "{context}");
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::linalg::avx2() {
+                        // SAFETY: the CPU has AVX2 (checked above).
+                        let avx = unsafe { fit.probe_avx2(s, &mut w_other) };
+                        assert_eq!(bits(plain), bits(avx), "{context}");
+                    }
+                    compared += usize::from(plain.is_some());
+                }
+            }
+            assert!(
+                compared >= grid.slots.len(),
+                "n = {order}, m = {m}: only {compared} probes compared"
+            );
+        }
+    }
+
     #[test]
     fn shared_search_finds_what_the_search_alone_finds() {
         let opts = DeltaSearch::default();
