@@ -1,6 +1,7 @@
 //! What every plot shares: tick labels in data units that stay readable at any magnitude and
 //! range, and a per-frame list of the plots on screen with their data rectangles, so that tests
-//! and probes can check each plot's axes. A leaf.
+//! and probes can check each plot's axes. A helper: it imports only `format` (for
+//! `tick_label`) of vap-app's modules.
 //!
 //! egui_plot's default grid steps by powers of ten: over 0…9·10⁴ its only labelled step that
 //! fits is 10⁵, so the axis shows "0" alone, and its default formatter rounds 2·10⁻⁵ to "0".
