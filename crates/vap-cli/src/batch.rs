@@ -39,7 +39,6 @@ use std::sync::{Arc, mpsc};
 use clap::Args;
 use serde::Serialize;
 
-use crate::cli::ReadArgs;
 use crate::error::{CliError, Result};
 use crate::input::{self, Held, Job, MAX_INPUT_BYTES, Pick};
 use crate::output::json_text;
@@ -157,7 +156,7 @@ impl Batch {
     pub fn new(
         files: &[PathBuf],
         args: &BatchArgs,
-        read: &ReadArgs,
+        hints: vap_io::LoadHints,
         pick: Pick,
     ) -> std::result::Result<Self, Vec<CliError>> {
         let mut inputs = Vec::new();
@@ -182,7 +181,7 @@ impl Batch {
         }
         Ok(Self {
             inputs,
-            hints: read.hints(),
+            hints,
             pick,
             keep_going: args.keep_going,
             jsonl: args.jsonl,

@@ -156,7 +156,7 @@ impl Work for CurvatureWork {
 pub fn run(args: &CurvatureArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
-    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let batch = Batch::new(&args.files, &args.batch, args.read.hints(), pick)?;
     let style = batch.style(args.json, args.all_demos, "");
     let json = !matches!(style, Style::Human { .. });
     let work = CurvatureWork {

@@ -1,6 +1,6 @@
 //! `vap decode`: the trajectory a VAP document's points decode to, at the times asked for, with
-//! velocities and accelerations, as CSV, JSON or NumPy's .npy; and `vap encode --document`,
-//! which writes such documents.
+//! velocities and accelerations, as CSV, JSON or NumPy's .npy (`vap encode --document` writes
+//! such documents).
 //!
 //! The columns are `t` (seconds, on the movement's own clock: from its first sample's time to
 //! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
@@ -15,14 +15,13 @@ use clap::{Args, ValueEnum};
 use nalgebra::DMatrix;
 use serde::Serialize;
 use vap_core::Real;
-use vap_io::encoded::{FitRecord, document_of, encoding_of};
+use vap_io::encoded::encoding_of;
 use vap_io::trajectory::{decode_trajectory, times_at_rate};
 
 use crate::args::{self, check_basis_size};
-use crate::encode::Outcome;
 use crate::error::{CliError, Result};
-use crate::input::{Job, MAX_INPUT_BYTES};
-use crate::output::{json_text, to_json};
+use crate::input::MAX_INPUT_BYTES;
+use crate::output::to_json;
 
 /// How `vap decode` writes the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -62,18 +61,6 @@ pub struct DecodeArgs {
     /// Write to this file instead of standard output.
     #[arg(long, short, value_name = "PATH")]
     pub output: Option<PathBuf>,
-}
-
-/// `vap encode --document`: the VAP document of one encoding, as JSON text (no line break).
-pub fn document(job: &Job, out: &Outcome) -> Result<String> {
-    let record = FitRecord {
-        fit: out.fit,
-        reach: Some(out.reach),
-        reach_limit: out.reach_limit,
-        delta_auto: out.delta_auto,
-    };
-    let doc = document_of(&job.demo, &out.encoding, &record).map_err(CliError::from)?;
-    json_text(&doc)
 }
 
 /// The JSON output of `vap decode --format json`.

@@ -180,7 +180,7 @@ impl Work for DmpWork {
 /// `vap dmp`: the text (JSON or summary) to print; with `--jsonl`, printed as it comes.
 pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
     let pick = Pick::new(args.demo, args.all_demos);
-    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let batch = Batch::new(&args.files, &args.batch, args.read.hints(), pick)?;
     let ks = args.weights.orders.clone();
     let style = batch.style(args.json, args.all_demos || !args.weights.single, "\n");
     let per_input = ks.len();

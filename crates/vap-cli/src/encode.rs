@@ -16,6 +16,7 @@ use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
+use vap_io::encoded::{FitRecord, document_of};
 
 use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
 use crate::batch::{self, Batch, Style, Work};
@@ -308,7 +309,7 @@ impl Work for EncodeWork {
                 }
                 json_text(&obj)
             }
-            Piece::Document => crate::decode::document(job, &out),
+            Piece::Document => document(job, &out),
         }
     }
 
@@ -321,7 +322,7 @@ impl Work for EncodeWork {
 pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let pick = Pick::new(args.demo, args.all_demos);
-    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let batch = Batch::new(&args.files, &args.batch, args.read.hints(), pick)?;
     let style = batch.style(args.json || args.document, args.all_demos, "\n");
     let piece = match style {
         _ if args.document => Piece::Document,
@@ -536,4 +537,16 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
         let _ = writeln!(out, "μ = inf: {SINGULAR_NOTE}");
     }
     Ok(out)
+}
+
+/// `vap encode --document`: the VAP document of one encoding, as JSON text (no line break).
+pub fn document(job: &Job, out: &Outcome) -> Result<String> {
+    let record = FitRecord {
+        fit: out.fit,
+        reach: Some(out.reach),
+        reach_limit: out.reach_limit,
+        delta_auto: out.delta_auto,
+    };
+    let doc = document_of(&job.demo, &out.encoding, &record).map_err(CliError::from)?;
+    json_text(&doc)
 }

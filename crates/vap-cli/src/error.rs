@@ -67,7 +67,7 @@ impl CliError {
     /// The message as one line for a terminal, whatever the parts held: every control character
     /// (a line break, ESC, BEL) is shown as its escape, e.g. `\u{1b}`.
     pub fn one_line(&self) -> String {
-        crate::output::shown(&self.to_string()).into_owned()
+        crate::escape::shown(&self.to_string()).into_owned()
     }
 }
 

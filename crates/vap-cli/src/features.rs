@@ -185,7 +185,7 @@ pub fn run(args: &FeaturesArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
     let opts = options(args);
     let pick = Pick::new(args.demo, args.all_demos);
-    let batch = Batch::new(&args.files, &args.batch, &args.read, pick)?;
+    let batch = Batch::new(&args.files, &args.batch, args.read.hints(), pick)?;
     // The rows are written as they come only where nothing needs the whole set.
     let streamed = batch.jsonl() && args.embed.is_none();
     let style = if streamed {

@@ -13,6 +13,7 @@ mod decode;
 mod dmp;
 mod encode;
 mod error;
+mod escape;
 mod example;
 mod features;
 mod input;

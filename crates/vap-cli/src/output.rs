@@ -1,12 +1,12 @@
 //! Formatting and writing what the commands print.
 
-use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::io::Write as _;
 
 use serde::Serialize;
 
 use crate::error::CliError;
+pub use crate::escape::{shown, shown_list, terminal_text};
 
 /// Compact JSON on one line (f64 in shortest round-trip form; non-finite numbers as `null`),
 /// with no control character left raw (see [`json_controls_escaped`]), and a line break.
@@ -42,44 +42,6 @@ pub fn json_controls_escaped(json: String) -> String {
         }
     }
     out
-}
-
-/// `s` with every control character (C0, DEL, C1: ESC, BEL, CR, line breaks, tabs…) shown as
-/// its Rust escape, e.g. `\u{1b}`: a name from a file shown to people can neither drive the
-/// terminal nor forge a line of output.
-pub fn shown(s: &str) -> Cow<'_, str> {
-    escaped_except(s, None)
-}
-
-/// Names shown as by [`shown`], comma-separated.
-pub fn shown_list(names: &[String]) -> String {
-    names
-        .iter()
-        .map(|n| shown(n))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// `s` with every control character but `keep` escaped as in [`shown`].
-fn escaped_except(s: &str, keep: Option<char>) -> Cow<'_, str> {
-    let escape = |c: char| c.is_control() && Some(c) != keep;
-    if !s.chars().any(escape) {
-        return Cow::Borrowed(s);
-    }
-    let mut out = String::with_capacity(s.len() + 16);
-    for c in s.chars() {
-        if escape(c) {
-            out.extend(c.escape_unicode());
-        } else {
-            out.push(c);
-        }
-    }
-    Cow::Owned(out)
-}
-
-/// Text for a terminal: every control character but the line break escaped as in [`shown`].
-pub fn terminal_text(s: &str) -> Cow<'_, str> {
-    escaped_except(s, Some('\n'))
 }
 
 /// What stands beside a μ of `null` (+∞) in JSON, and in words in a summary.
@@ -142,6 +104,8 @@ pub fn write_stdout(text: &str) -> Result<(), CliError> {
 
 #[cfg(test)]
 mod tests {
+    use std::borrow::Cow;
+
     use super::*;
 
     #[test]
