@@ -26,6 +26,13 @@ pub struct DemoData {
 }
 
 impl DemoData {
+    /// Refuses a demonstration the editor cannot hold live or export within the largest VAP
+    /// document ([`crate::limits::check_size`]); `source` names it in the message.
+    pub fn check_size(&self, source: &str) -> Result<(), String> {
+        let name_bytes = self.name.len() + self.dims.iter().map(String::len).sum::<usize>();
+        crate::limits::check_size(source, self.t.len(), self.dims.len(), name_bytes)
+    }
+
     /// The bounding-box diagonal of the samples (0 for none).
     pub fn extent(&self) -> f64 {
         let d = self.dims.len();
@@ -138,8 +145,7 @@ pub struct Document {
     pub clone: Option<CloneState>,
 }
 
-/// The largest order the editor offers (the core accepts more; beyond this the UI is unusable).
-pub const MAX_EDITOR_ORDER: usize = 60;
+pub use crate::limits::MAX_EDITOR_ORDER;
 
 /// A change to the document. Built by the views, applied by [`Document::apply`].
 #[derive(Debug, Clone, PartialEq)]
@@ -245,7 +251,7 @@ impl Document {
     pub fn apply_drag(&mut self, command: Command, drag: Option<&DragBase>) -> Result<(), String> {
         match command {
             Command::LoadDemo(demo) => {
-                crate::limits::check_demo(&demo.name, &demo)?;
+                demo.check_size(&demo.name)?;
                 demo.to_demo()?;
                 let order = self.order.min(demo.t.len().saturating_sub(1)).max(1);
                 self.view_dims = if self.view_dims.iter().all(|&v| v < demo.dims.len()) {
@@ -258,7 +264,7 @@ impl Document {
                 self.clear_edits();
             }
             Command::LoadDocument(doc) => {
-                crate::limits::check_demo(&doc.demo.name, &doc.demo)?;
+                doc.demo.check_size(&doc.demo.name)?;
                 doc.demo.to_demo()?;
                 doc.check_points()?;
                 *self = *doc;

@@ -3,8 +3,9 @@
 //! and exports to a VAP document that it, and `vap`, reads back — never larger than
 //! [`MAX_DOCUMENT_BYTES`].
 //!
-//! One place decides: [`check_demo`] for a demonstration from anywhere (a file, a link, a
-//! stroke, a restored session — [`crate::Document::apply`] calls it for every load), and
+//! One place decides: [`check_size`] for a demonstration from anywhere (a file, a link, a
+//! stroke, a restored session — [`crate::Document::apply`] calls it, through
+//! [`crate::document::DemoData::check_size`], for every load), and
 //! [`read_limits`] for the readers, so a file over these bounds is refused from its size and
 //! its row count before it is parsed or inflated. What is refused here the command line still
 //! reads: the messages say so.
@@ -12,7 +13,8 @@
 use vap_io::limits::{Limits, MAX_DOCUMENT_BYTES};
 use vap_io::{IoError, LoadHints, Loaded};
 
-use crate::document::{DemoData, MAX_EDITOR_ORDER};
+/// The largest order the editor offers (the core accepts more; beyond this the UI is unusable).
+pub const MAX_EDITOR_ORDER: usize = 60;
 
 /// Most samples of the editor's demonstration, whatever its dims: twice what the browser test
 /// drags at interactive frame rates.
@@ -52,14 +54,9 @@ pub fn max_samples(dims: usize, name_bytes: usize) -> usize {
     MAX_EDITOR_SAMPLES.min(room / worst_export_bytes_per_sample(dims))
 }
 
-/// Refuses a demonstration the editor cannot hold live or export within
-/// [`MAX_DOCUMENT_BYTES`]; `source` names it in the message (a file, "share link").
-pub fn check_demo(source: &str, demo: &DemoData) -> Result<(), String> {
-    let name_bytes = demo.name.len() + demo.dims.iter().map(String::len).sum::<usize>();
-    check_size(source, demo.t.len(), demo.dims.len(), name_bytes)
-}
-
-/// [`check_demo`] from the counts alone: `samples` of `dims` dims, names of `name_bytes`.
+/// Refuses a demonstration of `samples` of `dims` dims, names of `name_bytes`, that the editor
+/// cannot hold live or export within [`MAX_DOCUMENT_BYTES`]; `source` names it in the message
+/// (a file, "share link").
 pub fn check_size(
     source: &str,
     samples: usize,
@@ -163,7 +160,7 @@ mod tests {
 
     use super::*;
     use crate::derived::Derived;
-    use crate::document::{Command, Document};
+    use crate::document::{Command, DemoData, Document};
 
     /// `m` samples of `d` dims whose numbers are long (17 significant digits).
     fn long_numbers(m: usize, d: usize) -> DemoData {
