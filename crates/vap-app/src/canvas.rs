@@ -361,7 +361,8 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             app.analysis.curvature.log_range,
         )
     {
-        crate::kappa::paint_curve(&mut scene, &view, curve, [dx, dy], kappa, range);
+        let to_screen = |p: [f64; 2]| view.screen_from_world(p);
+        crate::kappa::paint_curve(&mut scene, to_screen, curve, [dx, dy], kappa, range);
         crate::kappa::paint_scale(&mut scene, range, pal.text, pal.background);
     }
 

@@ -1,13 +1,10 @@
 //! The canvas curve coloured by its curvature κ, and the colour scale beside it. The canvas
-//! calls it with the Curvature window's results. Not a leaf: it takes the canvas's
-//! `canvas::CanvasState` (for the view transform) and pushes `figure::Prim`s into a
-//! `figure::Scene`, so `canvas` ↔ `kappa` is an import cycle (ARCHITECTURE.md, "vap-app's
-//! layers").
+//! calls it with the Curvature window's results and its own view transform; it pushes
+//! `figure::Prim`s into a `figure::Scene` and knows nothing of the canvas.
 
 use egui::{Align2, Color32, Pos2, Rect, pos2, vec2};
 use nalgebra::DMatrix;
 
-use crate::canvas::CanvasState;
 use crate::figure::{Prim, Scene};
 use crate::format::short_num;
 
@@ -42,10 +39,11 @@ fn position(k: f64, (lo, hi): (f64, f64)) -> f32 {
 }
 
 /// The decoded `curve` (d × m, the display grid) drawn in segments coloured by `kappa` (m
-/// values), dims `view_dims` shown; into the scene, so the SVG figure carries it too.
+/// values), dims `view_dims` shown at `to_screen` of their world coordinates; into the scene,
+/// so the SVG figure carries it too.
 pub fn paint_curve(
     scene: &mut Scene,
-    view: &CanvasState,
+    to_screen: impl Fn([f64; 2]) -> Pos2,
     curve: &DMatrix<f64>,
     [dx, dy]: [usize; 2],
     kappa: &[f64],
@@ -54,7 +52,7 @@ pub fn paint_curve(
     if kappa.len() != curve.ncols() || dx >= curve.nrows() || dy >= curve.nrows() {
         return;
     }
-    let at = |j: usize| -> Pos2 { view.screen_from_world([curve[(dx, j)], curve[(dy, j)]]) };
+    let at = |j: usize| -> Pos2 { to_screen([curve[(dx, j)], curve[(dy, j)]]) };
     for j in 1..curve.ncols() {
         let k = 0.5 * (kappa[j - 1] + kappa[j]);
         scene.push(Prim::Line {
