@@ -486,8 +486,8 @@ impl WebHandle {
         r
     }
 
-    /// Clones the set and starts the optimisation with this iteration budget (it then runs a
-    /// time slice per frame); returns the error message, or `None`.
+    /// Clones the set and starts the optimisation with this iteration budget (it then runs in
+    /// time slices between frames); returns the error message, or `None`.
     #[wasm_bindgen(js_name = startOptimize)]
     pub fn start_optimize(&self, iterations: usize) -> Option<String> {
         let r = self

@@ -185,7 +185,7 @@ type Pairs = VecDeque<(Vec<Real>, Vec<Real>, Real)>;
 /// A minimisation that can pause and go on: [`Lbfgs::run`] returns [`Stop::Cancelled`] when
 /// the progress callback breaks, and the next `run` continues from there with the curvature
 /// memory and the counters intact. A run split into any number of calls takes exactly the
-/// steps of one uninterrupted run (the editor runs one slice per frame this way).
+/// steps of one uninterrupted run (the editor runs the optimisation in slices this way).
 ///
 /// Every call must pass the same objective.
 #[derive(Debug, Clone)]

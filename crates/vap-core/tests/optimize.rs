@@ -471,7 +471,7 @@ fn min_speed_leaves_slow_samples_out_of_max_curvature() {
     }
 }
 
-/// The editor runs the optimisation one slice per frame: a run in pieces must be the one-shot
+/// The editor runs the optimisation in slices: a run in pieces must be the one-shot
 /// run, step for step (L-BFGS keeps its memory across pieces).
 #[test]
 fn a_run_in_pieces_is_the_one_shot_run() {

@@ -6,8 +6,9 @@
 //!   by κ;
 //! - [`sets`]: a set of demonstrations (several files, or every demo of a LASA `.mat`), cloned
 //!   to a common source and sink and optimised together (docs/method.md §9);
-//! - [`worker`]: the optimisation, time-sliced in the frame function so that it runs the same
-//!   way natively and in the browser (no threads on wasm32) without freezing the UI;
+//! - [`worker`]: the optimisation, time-sliced (no threads on wasm32): natively a slice of each
+//!   frame, in the browser slices in tasks of their own between frames, so that slow frames
+//!   do not starve it; the UI never freezes;
 //! - [`skills`]: the skill features of a set embedded in 2-D (PCA, t-SNE on request);
 //! - [`dims`]: small multiples of every dim over time, and the pair of dims the canvas shows;
 //! - [`orbit`]: three dims in an orbit view, the handles draggable in the view plane.
