@@ -103,7 +103,9 @@ pub fn frame_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let mut busy = false;
     busy |= sets::poll(app);
     // Natively (and in the headless tests) the run takes a slice of each frame; in the browser
-    // it runs in tasks of its own between frames (`worker::pump`), which ask for the repaints.
+    // it runs in tasks of its own between frames (`worker::pump`), which ask for the repaints;
+    // `start_optimize` starts them, and a frame restarts them should they have stopped while
+    // the app was borrowed.
     #[cfg(not(target_arch = "wasm32"))]
     {
         busy |= worker::step(app);
