@@ -704,6 +704,103 @@ try {
       }
     }
 
+    // A large table dropped on the canvas is parsed between frames: the status bar says how much
+    // is read while frames go on, Cancel leaves the document as it was, and a second drop opens
+    // it (the read ends without any input event: nothing moves the mouse here).
+    {
+      await page.evaluate(() => {
+        const lines = ["t,x,y"];
+        const rows = 150000;
+        for (let j = 0; j < rows; j++) {
+          const s = j / rows;
+          lines.push(`${j / 1000},${40 * s + 3 * Math.sin(25 * s)},${10 * Math.sin(6 * s)}`);
+        }
+        window.__dropped = new File([lines.join("\n")], "dropped.csv", { type: "text/csv" });
+      });
+      // Drops the file, then samples what the status bar says at every animation frame until
+      // the opening is over (or `cancelAt` of it is read: then presses Cancel).
+      const dropAndWatch = (cancelAt) =>
+        page.evaluate(
+          (cancelAt) =>
+            new Promise((resolve) => {
+              const dt = new DataTransfer();
+              dt.items.add(window.__dropped);
+              const target = document.getElementById("vap_canvas");
+              for (const type of ["dragenter", "dragover", "drop"]) {
+                target.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+              }
+              const seen = [];
+              const t0 = performance.now();
+              let cancelled = false;
+              const tick = () => {
+                const now = performance.now() - t0;
+                const opening = window.vapStudio.opening();
+                const text = opening?.status ?? null;
+                seen.push([now, text, opening]);
+                const read = /(\d+)% read/.exec(text ?? "");
+                if (cancelAt !== null && !cancelled && read && Number(read[1]) >= cancelAt) {
+                  window.vapStudio.cancelOpening();
+                  cancelled = true;
+                }
+                const started = seen.some(([, t]) => t !== null);
+                if ((started && text === null) || now > 30000) {
+                  resolve({ seen, status: window.vapStudio.status(), samples: window.vapStudio.demoLength() });
+                } else {
+                  requestAnimationFrame(tick);
+                }
+              };
+              requestAnimationFrame(tick);
+            }),
+          cancelAt,
+        );
+      const before = await page.evaluate(() => ({
+        samples: window.vapStudio.demoLength(),
+        name: window.vapStudio.document().name,
+      }));
+      const cancelled = await dropAndWatch(20);
+      const afterCancel = await page.evaluate(() => window.vapStudio.document().name);
+      check(
+        cancelled.samples === before.samples && afterCancel === before.name && cancelled.status === "Did not open dropped.csv.",
+        `Cancel while a dropped table is read leaves the document as it was (${cancelled.status})`,
+      );
+      const opened = await dropAndWatch(null);
+      const reading = opened.seen.filter(([, t]) => /% read/.test(t ?? ""));
+      const percents = reading.map(([, t]) => Number(/(\d+)% read/.exec(t)[1]));
+      let gap = 0;
+      for (let k = 1; k < reading.length; k++) gap = Math.max(gap, reading[k][0] - reading[k - 1][0]);
+      const fitting = opened.seen.some(([, t]) => /fitting/.test(t ?? ""));
+      const last = opened.seen.filter(([, , o]) => o !== null).pop()[2];
+      const total = opened.seen[opened.seen.length - 1][0];
+      // The fit itself is one frame's work, as every refit at this size is.
+      const fitAt = opened.seen.findLastIndex(([, t]) => /fitting/.test(t ?? ""));
+      const fitMs = fitAt >= 0 && fitAt + 1 < opened.seen.length ? opened.seen[fitAt + 1][0] - opened.seen[fitAt][0] : NaN;
+      report.dropped_table = {
+        slices: last.slices,
+        longest_slice_ms: last.longest_slice_ms,
+        frames_seen_reading: reading.length,
+        longest_frame_gap_ms: gap,
+        fit_frame_ms: fitMs,
+        total_ms: total,
+      };
+      console.log(
+        `dropped 150 000-row table: ${last.slices} slices (longest ${last.longest_slice_ms.toFixed(1)} ms), ` +
+          `${reading.length} frames seen while reading (longest gap ${gap.toFixed(0)} ms), ` +
+          `the fit's frame ${fitMs.toFixed(0)} ms, opened ${total.toFixed(0)} ms after the drop`,
+      );
+      check(
+        opened.samples === 150000 && opened.status === "Opened dropped.csv." && fitting,
+        `a dropped 150 000-row table opens, "fitting" shown before the fit (${opened.status}, ${opened.samples} samples)`,
+      );
+      // Each slice stops at 30 ms (one step of 2000 rows may overrun it); the frames between
+      // them are SwiftShader's to draw, so their gaps are reported, not bounded.
+      check(
+        last.slices >= 3 && last.longest_slice_ms <= 60 && reading.length >= 3 &&
+          percents.every((p, k) => k === 0 || p >= percents[k - 1]),
+        `while it is read, frames go on with the progress (${last.slices} slices of at most ` +
+          `${last.longest_slice_ms.toFixed(1)} ms, ${percents[0]}% to ${percents[percents.length - 1]}% seen)`,
+      );
+    }
+
     // A 100 000-sample demonstration stays interactive: drawn decimated, fitted on every sample.
     const big = await page.evaluate(() => {
       const rows = ["t,x,y"];

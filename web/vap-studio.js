@@ -97,6 +97,13 @@ async function main() {
     gallery: () => JSON.parse(handle.gallery()),
     /** Opens a bundled example by name; returns an error message or null. */
     openExample: (name) => notString("openExample", "the name", name) ?? handle.openExample(name) ?? null,
+    /** The file being opened (picked or dropped), or null: {status, slices, longest_slice_ms}. */
+    opening: () => {
+      const o = handle.opening();
+      return o ? JSON.parse(o) : null;
+    },
+    /** Presses the status bar's Cancel while a file is being opened. */
+    cancelOpening: () => handle.cancelOpening(),
     /** Samples in the current demonstration. */
     demoLength: () => handle.demoLength(),
     /** Draw mode on or off (a stroke on the canvas becomes the demonstration). */

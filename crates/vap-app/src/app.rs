@@ -234,9 +234,12 @@ pub struct Status {
 ///
 /// Reading can take a while (a large table is parsed, a `.mat` inflated), so a file is first
 /// announced: the status bar shows "Opening …" with a Cancel button. Natively it is then read
-/// on a thread while frames go on, and the thread wakes the frame loop when it is done; in the
-/// browser (no threads) it is read at the frame after the announcement, which the announcement
-/// asks for — no input event is needed either way. Only a file read without error reaches the
+/// on a thread while frames go on, and the thread wakes the frame loop when it is done. The
+/// browser has one thread: there a table's rows are parsed in slices of at most
+/// [`READ_SLICE_SECS`], one per frame, and the status bar shows how much is read; other formats
+/// (bounded lower, see [`vap_editor::limits`]) are read at the frame after the announcement.
+/// What was read is fitted at the frame after the status bar says so. No input event is needed
+/// at any step: each asks for the next frame. Only a file read without error reaches the
 /// document, as one command; Cancel drops it, and the files queued behind it, and the document
 /// does not change.
 #[derive(Debug)]
@@ -245,7 +248,38 @@ pub struct Opening {
     pub name: String,
     /// Its size in bytes.
     pub size: usize,
+    /// Slices of a table's rows parsed so far, one per frame (in the browser).
+    pub slices: usize,
+    /// The longest of them, in milliseconds.
+    pub longest_slice_ms: f64,
     state: OpeningState,
+}
+
+/// Longest slice of a table's rows parsed in one browser frame.
+#[cfg(target_arch = "wasm32")]
+pub const READ_SLICE_SECS: f64 = 0.03;
+
+/// Rows parsed between two looks at the clock.
+#[cfg(target_arch = "wasm32")]
+const READ_STEP_ROWS: usize = 2000;
+
+/// The bytes of a file being opened in the browser, shared by the reading and the opening that
+/// follows it (a JIGSAWS source keeps them).
+#[cfg(target_arch = "wasm32")]
+#[derive(Debug, Clone)]
+struct SharedBytes(std::rc::Rc<Vec<u8>>);
+
+#[cfg(target_arch = "wasm32")]
+impl AsRef<[u8]> for SharedBytes {
+    fn as_ref(&self) -> &[u8] {
+        &self.0
+    }
+}
+
+/// The bytes back from a reading that is done (copied only if something still shares them).
+#[cfg(target_arch = "wasm32")]
+fn unshare(bytes: SharedBytes) -> Vec<u8> {
+    std::rc::Rc::try_unwrap(bytes.0).unwrap_or_else(|shared| shared.as_ref().clone())
 }
 
 /// Where an [`Opening`] is.
@@ -258,10 +292,35 @@ enum OpeningState {
     /// Being read on a thread (natively); the bytes come back with the result.
     #[cfg(not(target_arch = "wasm32"))]
     Reading(mpsc::Receiver<(Vec<u8>, ReadResult)>),
+    /// A table's rows being parsed, a slice per frame (in the browser).
+    #[cfg(target_arch = "wasm32")]
+    Parsing(Box<vap_editor::limits::TableReading<SharedBytes>>),
+    /// Read: the status bar says it is being fitted, and the next frame opens it.
+    Read(Vec<u8>, Box<ReadResult>),
 }
 
 /// What [`vap_editor::limits::read_file`] gives.
-type ReadResult = Result<(Loaded, Option<String>), String>;
+type ReadResult = vap_editor::limits::ReadResult;
+
+impl Opening {
+    /// What the status bar says about it.
+    pub fn describe(&self) -> String {
+        let (name, size) = (&self.name, crate::format::byte_size(self.size));
+        match &self.state {
+            #[cfg(target_arch = "wasm32")]
+            OpeningState::Parsing(table) => {
+                format!(
+                    "Opening {name} ({size})… {:.0}% read",
+                    100.0 * table.progress()
+                )
+            }
+            OpeningState::Read(_, read) if read.is_ok() => {
+                format!("Opening {name} ({size})… fitting")
+            }
+            _ => format!("Opening {name} ({size})…"),
+        }
+    }
+}
 
 /// Several demonstrations from one file (a LASA `.mat`): the user picks one.
 #[derive(Debug, Clone)]
@@ -1084,6 +1143,8 @@ impl VapApp {
             self.opening.push_back(Opening {
                 name: shortened(&name, MAX_NAME_CHARS),
                 size: bytes.len(),
+                slices: 0,
+                longest_slice_ms: 0.0,
                 state: OpeningState::Arrived(bytes),
             });
         }
@@ -1149,19 +1210,11 @@ impl VapApp {
                 });
                 first.state = OpeningState::Reading(rx);
             }
-            #[cfg(target_arch = "wasm32")]
-            OpeningState::Announced(bytes) => {
-                let name = first.name.clone();
-                self.opening.pop_front();
-                let read = vap_editor::limits::read_file(&name, &bytes, &LoadHints::default());
-                self.finish_opening(&name, &bytes, read, ctx);
-            }
             #[cfg(not(target_arch = "wasm32"))]
             OpeningState::Reading(rx) => match rx.try_recv() {
                 Ok((bytes, read)) => {
-                    let name = first.name.clone();
-                    self.opening.pop_front();
-                    self.finish_opening(&name, &bytes, read, ctx);
+                    first.state = OpeningState::Read(bytes, Box::new(read));
+                    ctx.request_repaint();
                 }
                 Err(mpsc::TryRecvError::Empty) => first.state = OpeningState::Reading(rx),
                 Err(mpsc::TryRecvError::Disconnected) => {
@@ -1170,6 +1223,45 @@ impl VapApp {
                     self.set_error(format!("{name}: the reading stopped unexpectedly"));
                 }
             },
+            #[cfg(target_arch = "wasm32")]
+            OpeningState::Announced(bytes) => {
+                use vap_editor::limits::{Reading, start_reading};
+                let bytes = SharedBytes(std::rc::Rc::new(bytes));
+                first.state = match start_reading(&first.name, bytes.clone(), &LoadHints::default())
+                {
+                    Reading::Done(read) => OpeningState::Read(unshare(bytes), Box::new(read)),
+                    Reading::Table(table) => OpeningState::Parsing(Box::new(table)),
+                };
+                ctx.request_repaint();
+            }
+            #[cfg(target_arch = "wasm32")]
+            OpeningState::Parsing(table) => {
+                use vap_editor::limits::Reading;
+                let started = vap_editor::derived::now_secs();
+                let bytes = table.bytes().clone();
+                let mut reading = Reading::Table(*table);
+                while let Reading::Table(table) = reading {
+                    if vap_editor::derived::now_secs() - started >= READ_SLICE_SECS {
+                        reading = Reading::Table(table);
+                        break;
+                    }
+                    reading = table.step(READ_STEP_ROWS);
+                }
+                first.slices += 1;
+                let slice_ms = 1000.0 * (vap_editor::derived::now_secs() - started);
+                first.longest_slice_ms = first.longest_slice_ms.max(slice_ms);
+                first.state = match reading {
+                    Reading::Done(read) => OpeningState::Read(unshare(bytes), Box::new(read)),
+                    Reading::Table(table) => OpeningState::Parsing(Box::new(table)),
+                };
+                ctx.request_repaint();
+            }
+            // Fitted at the frame after the status bar said so.
+            OpeningState::Read(bytes, read) => {
+                let name = first.name.clone();
+                self.opening.pop_front();
+                self.finish_opening(&name, &bytes, *read, ctx);
+            }
         }
     }
 

@@ -60,6 +60,15 @@ pub fn tick_label(v: f64, step: f64) -> String {
     }
 }
 
+/// A size in bytes for a person: `812 bytes`, `4.2 MB`.
+pub fn byte_size(bytes: usize) -> String {
+    match bytes {
+        0..1_000 => format!("{bytes} bytes"),
+        1_000..1_000_000 => format!("{:.1} kB", bytes as f64 / 1e3),
+        _ => format!("{:.1} MB", bytes as f64 / 1e6),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -300,7 +300,7 @@ pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     egui::Panel::bottom("status_bar").show(ui, |ui| {
         ui.horizontal(|ui| {
             if let Some(first) = app.opening.front() {
-                let text = format!("Opening {} ({})…", first.name, byte_size(first.size));
+                let text = first.describe();
                 app.announce_opening();
                 ui.spinner();
                 ui.label(text);
@@ -335,15 +335,6 @@ pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             }
         });
     });
-}
-
-/// A size in bytes for a person: `812 bytes`, `4.2 MB`.
-fn byte_size(bytes: usize) -> String {
-    match bytes {
-        0..1_000 => format!("{bytes} bytes"),
-        1_000..1_000_000 => format!("{:.1} kB", bytes as f64 / 1e3),
-        _ => format!("{:.1} MB", bytes as f64 / 1e6),
-    }
 }
 
 /// The controls: data, basis, order, δ, endpoints, readouts.

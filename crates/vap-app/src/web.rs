@@ -293,6 +293,31 @@ impl WebHandle {
         r
     }
 
+    /// The file being opened (a picked or dropped one), or `None`: JSON
+    /// `{status, slices, longest_slice_ms}` — what the status bar says, and the slices of a
+    /// table's rows parsed so far, one per frame.
+    #[wasm_bindgen]
+    pub fn opening(&self) -> Option<String> {
+        self.with_app(|a| {
+            a.opening.front().map(|o| {
+                serde_json::json!({
+                    "status": o.describe(),
+                    "slices": o.slices,
+                    "longest_slice_ms": o.longest_slice_ms,
+                })
+                .to_string()
+            })
+        })
+        .flatten()
+    }
+
+    /// Presses the status bar's Cancel: the files being opened are dropped, the document stays.
+    #[wasm_bindgen(js_name = cancelOpening)]
+    pub fn cancel_opening(&self) {
+        self.with_app(VapApp::cancel_opening);
+        self.repaint();
+    }
+
     /// Number of samples of the current demonstration.
     #[wasm_bindgen(js_name = demoLength)]
     pub fn demo_length(&self) -> usize {

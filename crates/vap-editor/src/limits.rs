@@ -104,30 +104,118 @@ pub fn check_file_size(name: &str, bytes: u64) -> Result<(), String> {
     Ok(())
 }
 
+/// What [`read_file`] gives: what was read and a table's label, or the message for the user.
+pub type ReadResult = Result<(Loaded, Option<String>), String>;
+
 /// Reads a file for the editor: its size first, then within [`read_limits`], and every
 /// demonstration within [`check_size`]. A bound the editor has and the command line has not
-/// says so.
-pub fn read_file(
-    name: &str,
-    bytes: &[u8],
-    hints: &LoadHints,
-) -> Result<(Loaded, Option<String>), String> {
-    check_file_size(name, bytes.len() as u64)?;
-    let (loaded, label) =
-        vap_io::load_within(name, bytes, hints, &read_limits()).map_err(|e| match e {
-            IoError::TooLarge { what, limit, .. } if is_editor_bound(what, limit) => format!(
-                "{e} (the editor's limit: resample the data, or use the vap command line, \
-                 which reads more)"
+/// says so. It is [`start_reading`] run to its end in one go.
+pub fn read_file(name: &str, bytes: &[u8], hints: &LoadHints) -> ReadResult {
+    let mut reading = start_reading(name, bytes, hints);
+    loop {
+        match reading {
+            Reading::Done(result) => return result,
+            Reading::Table(table) => reading = table.step(usize::MAX),
+        }
+    }
+}
+
+/// A file being read for the editor by [`start_reading`].
+// One value per file being read, moved a few times: boxing would only add an allocation.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum Reading<B> {
+    /// Read, or refused.
+    Done(ReadResult),
+    /// A table whose rows are still to parse: [`TableReading::step`] goes on.
+    Table(TableReading<B>),
+}
+
+/// A table within the editor's cheap bounds (size, line lengths, rows and numbers counted
+/// after the header), its rows parsed a slice at a time so that the browser's one thread can
+/// draw frames — with the progress and a Cancel button — between the slices.
+#[derive(Debug)]
+pub struct TableReading<B> {
+    name: String,
+    parse: vap_io::TableParse<B>,
+}
+
+impl<B: AsRef<[u8]>> TableReading<B> {
+    /// Parses up to `max_rows` more rows: the reading goes on, or is done (with every check of
+    /// [`read_file`] made).
+    pub fn step(mut self, max_rows: usize) -> Reading<B> {
+        match self.parse.step(max_rows) {
+            Ok(false) => Reading::Table(self),
+            Ok(true) => Reading::Done(
+                self.parse
+                    .finish()
+                    .map(|(demo, label)| (Loaded::Demos(vec![demo]), label))
+                    .map_err(editor_message)
+                    .and_then(|read| checked(&self.name, read)),
             ),
-            e => e.to_string(),
-        })?;
-    if let Loaded::Demos(demos) = &loaded {
+            Err(e) => Reading::Done(Err(editor_message(e))),
+        }
+    }
+
+    /// The share of the table read, 0 to 1.
+    pub fn progress(&self) -> f64 {
+        self.parse.progress()
+    }
+
+    /// The file's bytes.
+    pub fn bytes(&self) -> &B {
+        self.parse.bytes()
+    }
+}
+
+/// Starts reading a file for the editor, as [`read_file`] does: every format but tables is read
+/// (or refused) here; a table comes back with its cheap bounds checked and its header read.
+pub fn start_reading<B: AsRef<[u8]>>(name: &str, bytes: B, hints: &LoadHints) -> Reading<B> {
+    if let Err(e) = check_file_size(name, bytes.as_ref().len() as u64) {
+        return Reading::Done(Err(e));
+    }
+    match vap_io::start_load(name, bytes, hints, &read_limits()) {
+        vap_io::Load::Done(result) => Reading::Done(
+            result
+                .map_err(editor_message)
+                .and_then(|r| checked(name, r)),
+        ),
+        vap_io::Load::Table(parse) => {
+            // The parse finds at least the rows counted, and names of at least the dims'
+            // lengths: a count over the bound here is a demonstration refused after the parse.
+            let dims = parse.dims();
+            let name_bytes = dims.iter().map(String::len).sum();
+            match check_size(name, parse.counted_rows(), dims.len(), name_bytes) {
+                Ok(()) => Reading::Table(TableReading {
+                    name: name.to_owned(),
+                    parse,
+                }),
+                Err(e) => Reading::Done(Err(e)),
+            }
+        }
+    }
+}
+
+/// A reader's error as the editor says it: a bound the command line does not have says so.
+fn editor_message(e: IoError) -> String {
+    match e {
+        IoError::TooLarge { what, limit, .. } if is_editor_bound(what, limit) => format!(
+            "{e} (the editor's limit: resample the data, or use the vap command line, \
+             which reads more)"
+        ),
+        e => e.to_string(),
+    }
+}
+
+/// What was read, if every demonstration in it is within [`check_size`].
+fn checked(name: &str, read: (Loaded, Option<String>)) -> ReadResult {
+    if let Loaded::Demos(demos) = &read.0 {
         for demo in demos {
             let name_bytes = demo.name().len() + demo.dims().iter().map(String::len).sum::<usize>();
             check_size(name, demo.sample_count(), demo.dims().len(), name_bytes)?;
         }
     }
-    Ok((loaded, label))
+    Ok(read)
 }
 
 /// Whether a "too large" refusal (`what` over `limit`) comes from a bound of the editor's that
@@ -322,6 +410,62 @@ mod tests {
             e.ends_with(&format!(": {} bytes", MAX_EDITOR_INPUT_BYTES + 1)),
             "{e}"
         );
+    }
+
+    /// Reads `text` as the browser does: a slice of `rows` at a time, counting the slices.
+    fn read_in_slices(name: &str, text: &[u8], rows: usize) -> (ReadResult, usize) {
+        let mut reading = start_reading(name, text, &LoadHints::default());
+        let mut slices = 0;
+        loop {
+            match reading {
+                Reading::Done(result) => return (result, slices),
+                Reading::Table(table) => {
+                    slices += 1;
+                    reading = table.step(rows);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_table_read_in_slices_is_the_file_read_at_once() {
+        use std::fmt::Write as _;
+        let mut good = String::from("t,x,y\n");
+        for j in 0..2500 {
+            let _ = writeln!(good, "{j},{},{}", j % 7, j % 3);
+        }
+        // A bad number near the end: found in the last slices, with its line.
+        let mut bad = good.clone();
+        bad.push_str("2500,1,x\n");
+        // Within the readers' counts, but too many samples at 2000 dims for the export bound:
+        // refused from the count, before a row is parsed.
+        let header: Vec<String> = (0..2000).map(|k| format!("q{k}")).collect();
+        let mut wide = format!("t,{}\n", header.join(","));
+        let row = vec!["1"; 2000].join(",");
+        for j in 0..(max_samples(2000, 0) + 1) {
+            let _ = writeln!(wide, "{j},{row}");
+        }
+        for (name, text, slices) in [
+            ("good.csv", &good, 26),
+            ("bad.csv", &bad, 26),
+            ("wide.csv", &wide, 0),
+        ] {
+            let at_once = read_file(name, text.as_bytes(), &LoadHints::default());
+            let (stepped, taken) = read_in_slices(name, text.as_bytes(), 100);
+            assert_eq!(stepped, at_once, "{name}");
+            assert_eq!(taken, slices, "{name}");
+        }
+        assert!(read_file("good.csv", good.as_bytes(), &LoadHints::default()).is_ok());
+        assert_eq!(
+            read_file("bad.csv", bad.as_bytes(), &LoadHints::default()).unwrap_err(),
+            "bad.csv: line 2502, column 3: not a number: \"x\""
+        );
+        let e = read_file("wide.csv", wide.as_bytes(), &LoadHints::default()).unwrap_err();
+        assert!(e.starts_with("wide.csv: too large for the editor"), "{e}");
+        // Other formats are read (or refused) at the start, in no slice.
+        let (json, taken) = read_in_slices("doc.json", b"{", 100);
+        assert!(json.is_err());
+        assert_eq!(taken, 0);
     }
 
     #[test]

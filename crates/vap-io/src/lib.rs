@@ -64,7 +64,7 @@ pub use jigsaws::{Arm, Group, JigsawsSelection, read_jigsaws};
 pub use lasa::read_lasa;
 pub use limits::Limits;
 pub use mat::{MatValue, read_mat};
-pub use table::{TableOptions, read_table, read_table_labelled};
+pub use table::{TableOptions, TableParse, read_table, read_table_labelled};
 
 use vap_core::Demonstration;
 
@@ -137,42 +137,91 @@ pub fn load_within(
     hints: &LoadHints,
     limits: &Limits,
 ) -> Result<(Loaded, Option<String>)> {
+    start_load(source_name, bytes, hints, limits).run()
+}
+
+/// A file being read by [`start_load`]: read already, or a table whose rows are parsed in
+/// steps ([`TableParse`]).
+// One value per file being read, moved a few times: boxing would only add an allocation.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum Load<B> {
+    /// Read (or refused) in one go: every format but tables.
+    Done(Result<(Loaded, Option<String>)>),
+    /// A table past its cheap bounds and its header; its rows are parsed by
+    /// [`TableParse::step`], and [`TableParse::finish`] gives one demonstration.
+    Table(TableParse<B>),
+}
+
+impl<B: AsRef<[u8]>> Load<B> {
+    /// Reads what is left in one go.
+    pub fn run(self) -> Result<(Loaded, Option<String>)> {
+        match self {
+            Self::Done(result) => result,
+            Self::Table(mut parse) => {
+                while !parse.step(usize::MAX)? {}
+                parse
+                    .finish()
+                    .map(|(demo, label)| (Loaded::Demos(vec![demo]), label))
+            }
+        }
+    }
+}
+
+/// [`load_within`] for a host that parses a large table a slice at a time: the format is
+/// chosen and the cheap bounds checked as there, and a table comes back as a [`TableParse`]
+/// with its header read. [`Load::run`] finishes it in one go; `load_within` is exactly that.
+pub fn start_load<B: AsRef<[u8]>>(
+    source_name: &str,
+    bytes: B,
+    hints: &LoadHints,
+    limits: &Limits,
+) -> Load<B> {
     let limits = limits.capped();
-    if bytes.len() > limits.input_bytes {
-        return Err(error::too_large(
+    let all = bytes.as_ref();
+    if all.len() > limits.input_bytes {
+        return Load::Done(Err(error::too_large(
             source_name,
             "input size in bytes",
             limits.input_bytes,
-            Some(bytes.len()),
-        ));
+            Some(all.len()),
+        )));
     }
     let format = match extension(source_name).as_deref() {
         Some("csv" | "tsv") => Format::Table,
         Some("mat") => Format::Mat,
         Some("json") => Format::Document,
-        Some("txt") => sniff_text(bytes).unwrap_or(Format::Table),
-        _ => sniff(bytes).ok_or_else(|| IoError::UnknownFormat {
-            source_name: error::display_name(source_name),
-            detail: match extension(source_name) {
-                Some(ext) => format!("extension .{ext} and content not recognised"),
-                None => "no extension, and content not recognised".to_owned(),
-            },
-        })?,
+        Some("txt") => sniff_text(all).unwrap_or(Format::Table),
+        _ => match sniff(all) {
+            Some(format) => format,
+            None => {
+                return Load::Done(Err(IoError::UnknownFormat {
+                    source_name: error::display_name(source_name),
+                    detail: match extension(source_name) {
+                        Some(ext) => format!("extension .{ext} and content not recognised"),
+                        None => "no extension, and content not recognised".to_owned(),
+                    },
+                }));
+            }
+        },
     };
     let unlabelled = |loaded| (loaded, None);
-    match format {
-        Format::Table => table::read_table_within(source_name, bytes, &hints.table, &limits)
-            .map(|(d, label)| (Loaded::Demos(vec![d]), label)),
-        Format::Jigsaws => {
-            jigsaws::read_jigsaws_within(source_name, bytes, &hints.jigsaws, &limits)
-                .map(|d| unlabelled(Loaded::Demos(vec![d])))
+    Load::Done(match format {
+        Format::Table => {
+            return match TableParse::start(source_name, bytes, &hints.table, &limits) {
+                Ok(parse) => Load::Table(parse),
+                Err(e) => Load::Done(Err(e)),
+            };
         }
-        Format::Mat => lasa::read_lasa_within(source_name, bytes, &limits)
-            .map(|d| unlabelled(Loaded::Demos(d))),
+        Format::Jigsaws => jigsaws::read_jigsaws_within(source_name, all, &hints.jigsaws, &limits)
+            .map(|d| unlabelled(Loaded::Demos(vec![d]))),
+        Format::Mat => {
+            lasa::read_lasa_within(source_name, all, &limits).map(|d| unlabelled(Loaded::Demos(d)))
+        }
         Format::Document => {
-            read_document(source_name, bytes).map(|d| unlabelled(Loaded::Document(d)))
+            read_document(source_name, all).map(|d| unlabelled(Loaded::Document(d)))
         }
-    }
+    })
 }
 
 /// The lower-case extension of the name's last path component.

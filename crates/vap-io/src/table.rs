@@ -79,160 +79,319 @@ pub fn read_table_labelled(
 /// The cheap bounds come first: the input's size, then every line's length, then — once the
 /// header is read — the count of data rows and of numbers (rows × dims), from one pass over
 /// the bytes that allocates nothing. Only a table within all of them is parsed, into storage
-/// sized from that count.
+/// sized from that count. It is [`TableParse`] run to its end in one go.
 pub fn read_table_within(
     source_name: &str,
     bytes: &[u8],
     opts: &TableOptions,
     limits: &Limits,
 ) -> Result<(Demonstration, Option<String>)> {
-    let limits = limits.capped();
-    let text = decode_lines(source_name, bytes, limits.input_bytes)?;
-    let name = || display_name(source_name);
-    let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .delimiter(sniff_delimiter(header_line))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut record = csv::StringRecord::new();
-    let mut lines = LineTracker::new(text.as_bytes());
+    let mut parse = TableParse::start(source_name, bytes, opts, limits)?;
+    while !parse.step(usize::MAX)? {}
+    parse.finish()
+}
 
-    // The header: the first non-blank record.
-    let header_at = loop {
-        if !read_record(source_name, &mut reader, &mut record, &mut lines)? {
-            return Err(IoError::Empty {
-                source_name: name(),
-            });
-        }
-        if !is_blank(&record) {
-            break lines.record_line(&record);
-        }
-    };
-    let layout = Layout::from_header(source_name, &record, header_at, opts)?;
-    let columns = layout.columns;
-    let d = layout.dims.len();
+/// A table being read a slice of rows at a time, for a host that must not block for the whole
+/// parse (the browser, which has one thread): [`start`](Self::start) checks the cheap bounds
+/// and reads the header, each [`step`](Self::step) parses up to a given number of rows, and
+/// [`finish`](Self::finish) makes the demonstration. Run to its end it gives exactly what
+/// [`read_table_within`] gives — that function is this one — whatever the slices.
+///
+/// The parse owns (or borrows) the bytes and remembers the reader's position between steps;
+/// an error ends it (further steps repeat nothing and are not meant to be taken).
+///
+/// ```
+/// use vap_io::{limits::Limits, table::{TableOptions, TableParse}};
+/// let text = b"t,x\n0,1\n1,2\n2,4\n".to_vec();
+/// let mut parse = TableParse::start("walk.csv", text, &TableOptions::default(), &Limits::DEFAULT)?;
+/// assert!(!parse.step(2)?); // two rows read, one to go
+/// assert!(parse.step(2)?);
+/// assert_eq!(parse.progress(), 1.0);
+/// let (demo, _) = parse.finish()?;
+/// assert_eq!(demo.sample_count(), 3);
+/// # Ok::<(), vap_io::IoError>(())
+/// ```
+pub struct TableParse<B> {
+    source_name: String,
+    bytes: B,
+    /// The text's byte range in `bytes` (without a byte-order mark); checked to be UTF-8.
+    text: std::ops::Range<usize>,
+    delimiter: u8,
+    /// Where the next record starts.
+    position: csv::Position,
+    lines: LinePlace,
+    layout: Layout,
+    header_at: usize,
+    counted_rows: usize,
+    limits: Limits,
+    sample_rate_hz: Option<f64>,
+    times: Vec<f64>,
+    data: Vec<f64>,
+    previous: Option<f64>,
+    label: Option<String>,
+    done: bool,
+}
 
-    // Rows and numbers from a scan of the rest of the text, before any of it is parsed. The
-    // scan counts the records that have any non-blank byte, so it never counts more rows than
-    // the parse below finds (a record of tabs between tab delimiters is one it may count less).
-    let body_start = usize::try_from(reader.position().byte()).unwrap_or(usize::MAX);
-    let rows = count_records(text.as_bytes().get(body_start..).unwrap_or_default());
-    if rows > limits.rows {
-        return Err(too_large(source_name, "data rows", limits.rows, Some(rows)));
-    }
-    let values = rows.saturating_mul(d);
-    if values > limits.values {
-        return Err(too_large(
-            source_name,
-            "numbers (rows × dims)",
-            limits.values,
-            Some(values),
-        ));
-    }
+impl<B: AsRef<[u8]>> TableParse<B> {
+    /// Checks the cheap bounds (size, line lengths, then rows and numbers counted after the
+    /// header) and reads the header; no data row is parsed yet.
+    pub fn start(
+        source_name: &str,
+        bytes: B,
+        opts: &TableOptions,
+        limits: &Limits,
+    ) -> Result<Self> {
+        let limits = limits.capped();
+        let all = bytes.as_ref();
+        let text = decode_lines(source_name, all, limits.input_bytes)?;
+        // `text` is a slice of `all`: its offset is where the byte-order mark (if any) ends.
+        let start = (text.as_ptr() as usize).saturating_sub(all.as_ptr() as usize);
+        let range = start..start + text.len();
+        let header_line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+        let delimiter = sniff_delimiter(header_line);
+        let mut reader = table_reader(delimiter, text.as_bytes());
+        let mut record = csv::StringRecord::new();
+        let mut lines = LineTracker::new(text.as_bytes());
 
-    let mut times = Vec::with_capacity(if layout.time.is_some() { rows } else { 0 });
-    let mut data = Vec::with_capacity(values);
-    let mut previous: Option<f64> = None;
-    let mut label: Option<String> = None;
-    while read_record(source_name, &mut reader, &mut record, &mut lines)? {
-        if is_blank(&record) {
-            continue;
+        // The header: the first non-blank record.
+        let header_at = loop {
+            if !read_record(source_name, &mut reader, &mut record, &mut lines)? {
+                return Err(IoError::Empty {
+                    source_name: display_name(source_name),
+                });
+            }
+            if !is_blank(&record) {
+                break lines.record_line(&record);
+            }
+        };
+        let layout = Layout::from_header(source_name, &record, header_at, opts)?;
+        let d = layout.dims.len();
+
+        // Rows and numbers from a scan of the rest of the text, before any of it is parsed. The
+        // scan counts the records that have any non-blank byte, so it never counts more rows
+        // than the parse finds (a record of tabs between tab delimiters is one it may count
+        // less).
+        let position = reader.position().clone();
+        let body_start = usize::try_from(position.byte()).unwrap_or(usize::MAX);
+        let rows = count_records(text.as_bytes().get(body_start..).unwrap_or_default());
+        if rows > limits.rows {
+            return Err(too_large(source_name, "data rows", limits.rows, Some(rows)));
         }
-        let line = lines.record_line(&record);
-        if record.len() != columns {
-            return Err(IoError::WrongFieldCount {
-                source_name: name(),
-                line,
-                expected: columns,
-                got: record.len(),
-            });
-        }
-        // The scan above bounds these already; they stay as the parse's own guarantee.
-        if data.len() / d >= limits.rows {
-            return Err(too_large(source_name, "data rows", limits.rows, None));
-        }
-        if data.len() + d > limits.values {
+        let values = rows.saturating_mul(d);
+        if values > limits.values {
             return Err(too_large(
                 source_name,
                 "numbers (rows × dims)",
                 limits.values,
-                None,
+                Some(values),
             ));
         }
-        for (index, field) in record.iter().enumerate() {
-            let column = index + 1;
-            if layout.label == Some(index) {
-                let first = label.get_or_insert_with(|| field.to_owned());
-                if field.is_empty() || field != first.as_str() {
-                    return Err(IoError::LabelChanges {
-                        source_name: name(),
-                        line,
-                        column,
-                        first: snippet(first),
-                        value: snippet(field),
-                    });
-                }
-                continue;
-            }
-            let value = parse_f64(field)
-                .map_err(|problem| number_error(source_name, line, column, field, problem))?;
-            match layout.time {
-                Some((time_index, scale)) if time_index == index => {
-                    let t = value * scale;
-                    if let Some(previous) = previous.filter(|&p| t <= p) {
-                        return Err(IoError::TimeNotIncreasing {
-                            source_name: name(),
-                            line,
-                            column,
-                            previous,
-                            value: t,
-                        });
-                    }
-                    previous = Some(t);
-                    times.push(t);
-                }
-                _ => data.push(value),
-            }
-        }
+        let lines = lines.place();
+        let times = Vec::with_capacity(if layout.time.is_some() { rows } else { 0 });
+        Ok(Self {
+            source_name: source_name.to_owned(),
+            bytes,
+            text: range,
+            delimiter,
+            position,
+            lines,
+            layout,
+            header_at,
+            counted_rows: rows,
+            limits,
+            sample_rate_hz: opts.sample_rate_hz,
+            times,
+            data: Vec::with_capacity(values),
+            previous: None,
+            label: None,
+            done: false,
+        })
     }
 
-    let rows = data.len() / d;
-    match rows {
-        0 => {
-            return Err(IoError::NoDataRows {
-                source_name: name(),
-                line: header_at,
-            });
+    /// Parses up to `max_rows` more data rows; true once every row is read.
+    pub fn step(&mut self, max_rows: usize) -> Result<bool> {
+        if self.done {
+            return Ok(true);
         }
-        1 => {
-            return Err(IoError::TooFewRows {
-                source_name: name(),
-                got: 1,
-            });
+        let source_name = self.source_name.as_str();
+        let text = self
+            .bytes
+            .as_ref()
+            .get(self.text.clone())
+            .unwrap_or_default();
+        let mut reader = table_reader(self.delimiter, std::io::Cursor::new(text));
+        reader
+            .seek(self.position.clone())
+            .map_err(|e| IoError::MalformedTable {
+                source_name: display_name(source_name),
+                line: self.lines.line,
+                message: e.to_string(),
+            })?;
+        let mut lines = LineTracker::at(text, self.lines);
+        let mut record = csv::StringRecord::new();
+        let layout = &self.layout;
+        let d = layout.dims.len();
+        let mut read = 0usize;
+        while read < max_rows {
+            if !read_record(source_name, &mut reader, &mut record, &mut lines)? {
+                self.done = true;
+                break;
+            }
+            if is_blank(&record) {
+                continue;
+            }
+            read += 1;
+            let line = lines.record_line(&record);
+            if record.len() != layout.columns {
+                return Err(IoError::WrongFieldCount {
+                    source_name: display_name(source_name),
+                    line,
+                    expected: layout.columns,
+                    got: record.len(),
+                });
+            }
+            // The scan in `start` bounds these already; they stay as the parse's own guarantee.
+            if self.data.len() / d >= self.limits.rows {
+                return Err(too_large(source_name, "data rows", self.limits.rows, None));
+            }
+            if self.data.len() + d > self.limits.values {
+                return Err(too_large(
+                    source_name,
+                    "numbers (rows × dims)",
+                    self.limits.values,
+                    None,
+                ));
+            }
+            for (index, field) in record.iter().enumerate() {
+                let column = index + 1;
+                if layout.label == Some(index) {
+                    let first = self.label.get_or_insert_with(|| field.to_owned());
+                    if field.is_empty() || field != first.as_str() {
+                        return Err(IoError::LabelChanges {
+                            source_name: display_name(source_name),
+                            line,
+                            column,
+                            first: snippet(first),
+                            value: snippet(field),
+                        });
+                    }
+                    continue;
+                }
+                let value = parse_f64(field)
+                    .map_err(|problem| number_error(source_name, line, column, field, problem))?;
+                match layout.time {
+                    Some((time_index, scale)) if time_index == index => {
+                        let t = value * scale;
+                        if let Some(previous) = self.previous.filter(|&p| t <= p) {
+                            return Err(IoError::TimeNotIncreasing {
+                                source_name: display_name(source_name),
+                                line,
+                                column,
+                                previous,
+                                value: t,
+                            });
+                        }
+                        self.previous = Some(t);
+                        self.times.push(t);
+                    }
+                    _ => self.data.push(value),
+                }
+            }
         }
-        _ => {}
+        self.position = reader.position().clone();
+        self.lines = lines.place();
+        Ok(self.done)
     }
-    // Sample-major data is exactly the column-major storage of the d × m matrix.
-    let positions = DMatrix::from_vec(d, rows, data);
-    let demo_name = crate::file_stem(source_name);
-    let demo = match (layout.time, opts.sample_rate_hz) {
-        (Some(_), _) => Demonstration::new(demo_name, layout.dims, times, positions),
-        (None, Some(rate)) => Demonstration::uniform(demo_name, layout.dims, rate, positions),
-        // Layout::from_header refuses a table with neither.
-        (None, None) => {
-            return Err(IoError::NoTimeColumn {
-                source_name: name(),
-                found: String::new(),
-            });
+
+    /// The data rows counted by [`start`](Self::start): the parse finds at least these.
+    pub fn counted_rows(&self) -> usize {
+        self.counted_rows
+    }
+
+    /// The dims' names, from the header.
+    pub fn dims(&self) -> &[String] {
+        &self.layout.dims
+    }
+
+    /// The share of the text read so far, 0 to 1.
+    pub fn progress(&self) -> f64 {
+        if self.done || self.text.is_empty() {
+            return 1.0;
         }
-    };
-    demo.map(|demo| (demo, label))
-        .map_err(|source| IoError::Core {
-            source_name: name(),
-            source,
-        })
+        let read = usize::try_from(self.position.byte()).unwrap_or(usize::MAX);
+        (read as f64 / self.text.len() as f64).clamp(0.0, 1.0)
+    }
+
+    /// The bytes the table is read from.
+    pub fn bytes(&self) -> &B {
+        &self.bytes
+    }
+
+    /// The demonstration and the label column's text, once [`step`](Self::step) has said every
+    /// row is read (before that, the rows read so far).
+    pub fn finish(self) -> Result<(Demonstration, Option<String>)> {
+        let name = || display_name(&self.source_name);
+        let d = self.layout.dims.len();
+        let rows = self.data.len() / d;
+        match rows {
+            0 => {
+                return Err(IoError::NoDataRows {
+                    source_name: name(),
+                    line: self.header_at,
+                });
+            }
+            1 => {
+                return Err(IoError::TooFewRows {
+                    source_name: name(),
+                    got: 1,
+                });
+            }
+            _ => {}
+        }
+        // Sample-major data is exactly the column-major storage of the d × m matrix.
+        let positions = DMatrix::from_vec(d, rows, self.data);
+        let demo_name = crate::file_stem(&self.source_name);
+        let dims = self.layout.dims;
+        let demo = match (self.layout.time, self.sample_rate_hz) {
+            (Some(_), _) => Demonstration::new(demo_name, dims, self.times, positions),
+            (None, Some(rate)) => Demonstration::uniform(demo_name, dims, rate, positions),
+            // Layout::from_header refuses a table with neither.
+            (None, None) => {
+                return Err(IoError::NoTimeColumn {
+                    source_name: name(),
+                    found: String::new(),
+                });
+            }
+        };
+        demo.map(|demo| (demo, self.label))
+            .map_err(|source| IoError::Core {
+                source_name: name(),
+                source,
+            })
+    }
+}
+
+impl<B> std::fmt::Debug for TableParse<B> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TableParse")
+            .field("source_name", &self.source_name)
+            .field("text_bytes", &self.text.len())
+            .field("read", &self.position.byte())
+            .field("rows", &self.data.len().checked_div(self.layout.dims.len()))
+            .field("done", &self.done)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The reader every table is parsed with: no header row (the header is found by hand), rows of
+/// any length (the count is checked with the line's number), fields trimmed.
+fn table_reader<R: std::io::Read>(delimiter: u8, input: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(delimiter)
+        .trim(csv::Trim::All)
+        .from_reader(input)
 }
 
 /// Writes a demonstration as CSV: a header `t,<dims…>` and one row per sample, every number in
@@ -505,12 +664,31 @@ struct LineTracker<'a> {
     line: usize,
 }
 
+/// Where a [`LineTracker`] is: the byte it has counted up to and that byte's line.
+#[derive(Debug, Clone, Copy)]
+struct LinePlace {
+    pos: usize,
+    line: usize,
+}
+
 impl<'a> LineTracker<'a> {
     fn new(text: &'a [u8]) -> Self {
+        Self::at(text, LinePlace { pos: 0, line: 1 })
+    }
+
+    /// A tracker that goes on from `place` (of the same text).
+    fn at(text: &'a [u8], place: LinePlace) -> Self {
         Self {
             text,
-            pos: 0,
-            line: 1,
+            pos: place.pos,
+            line: place.line,
+        }
+    }
+
+    fn place(&self) -> LinePlace {
+        LinePlace {
+            pos: self.pos,
+            line: self.line,
         }
     }
 
@@ -540,9 +718,9 @@ impl<'a> LineTracker<'a> {
 }
 
 /// The next record into `record`; false at the end.
-fn read_record(
+fn read_record<R: std::io::Read>(
     source_name: &str,
-    reader: &mut csv::Reader<&[u8]>,
+    reader: &mut csv::Reader<R>,
     record: &mut csv::StringRecord,
     lines: &mut LineTracker<'_>,
 ) -> Result<bool> {
@@ -1122,6 +1300,55 @@ mod tests {
                 bits(demo.positions().as_slice()),
                 "{}", text
             );
+        }
+
+        /// A table parsed a few rows at a time gives what one go gives: the same
+        /// demonstration, or the same error with the same line and column; its progress only
+        /// grows and ends at 1.
+        #[test]
+        fn a_table_parsed_in_steps_is_the_table_parsed_at_once(
+            bom in any::<bool>(),
+            crlf in any::<bool>(),
+            header in prop::sample::select(vec![
+                "t,x,y", "time (ms);x;y", "x\ty\tt", "t,\"x, mm\",label", "t,x,x",
+            ]),
+            rows in proptest::collection::vec(prop::sample::select(vec![
+                "", "  ", "0.5,1,2", "1.5,3,4", "2.5,-1e-3,.5", "3.5,\"7\",8", "4.5,nan,1",
+                "0.1,1", "9,1,2,3", "5.5,1,a", "5,1,2", "6.5,\"2\n\",3",
+            ]), 0..24),
+            step in 1usize..5,
+        ) {
+            let end = if crlf { "\r\n" } else { "\n" };
+            // Rows numbered so that times increase unless a row repeats or goes back.
+            let mut text = String::from(if bom { "\u{feff}" } else { "" });
+            text.push_str(header);
+            text.push_str(end);
+            for (k, row) in rows.iter().enumerate() {
+                let row = if header.starts_with("x\t") {
+                    row.replace(',', "\t")
+                } else if header.contains(';') {
+                    row.replace(',', ";")
+                } else {
+                    (*row).to_owned()
+                };
+                text.push_str(&row.replacen('5', &format!("{k}5"), 1));
+                text.push_str(end);
+            }
+            let opts = TableOptions::default();
+            let at_once = read_table_within("s.csv", text.as_bytes(), &opts, &Limits::DEFAULT);
+            let stepped = (|| {
+                let mut parse =
+                    TableParse::start("s.csv", text.as_bytes(), &opts, &Limits::DEFAULT)?;
+                let mut last = parse.progress();
+                while !parse.step(step)? {
+                    let now = parse.progress();
+                    assert!(now >= last, "{now} after {last}");
+                    last = now;
+                }
+                assert_eq!(parse.progress(), 1.0);
+                parse.finish()
+            })();
+            prop_assert_eq!(stepped, at_once, "{:?}", text);
         }
     }
 }
