@@ -15,6 +15,7 @@ use crate::derived::{Derived, now_secs};
 use crate::document::{Command, DemoData, Document, Family};
 use crate::figure::{PlotColors, Scene, Series};
 use crate::gallery::GALLERY;
+use crate::view::{Intent, Intents, Model};
 use crate::{draw, export, figure, share};
 use vap_editor::Editor;
 pub use vap_editor::autosave::{
@@ -40,23 +41,7 @@ pub fn qualified_name(file: &str, demo_name: &str) -> String {
 /// Screens narrower than this (points) start with the controls folded.
 pub const NARROW_SCREEN: f32 = 900.0;
 
-/// `window` placed in the free area `free` (right of the controls, below the toolbar, above
-/// the status bar): at most `size`, never larger than the area, and never out of it.
-pub fn in_free_area(
-    window: egui::Window<'_>,
-    free: egui::Rect,
-    size: egui::Vec2,
-) -> egui::Window<'_> {
-    if !free.is_positive() {
-        return window.default_size(size);
-    }
-    let room = (free.size() - egui::vec2(16.0, 16.0)).max(egui::vec2(160.0, 120.0));
-    // No default position: egui cascades new windows, and the constraint keeps them in the area.
-    window
-        .constrain_to(free)
-        .default_size(size.min(room))
-        .max_size(room)
-}
+pub use crate::view::in_free_area;
 
 /// The longest file name the editor keeps, in characters.
 pub const MAX_NAME_CHARS: usize = 120;
@@ -976,6 +961,46 @@ impl VapApp {
         }
     }
 
+    /// Applies what the views asked for this frame, in order (see [`crate::view`]).
+    pub fn apply_intents(&mut self, intents: Intents) {
+        for intent in intents.0 {
+            match intent {
+                Intent::Run {
+                    command,
+                    continuing,
+                } => self.run(command, continuing),
+                Intent::EndGesture => self.end_gesture(),
+                Intent::OpenDocument(doc) => match self.apply(Command::LoadDocument(doc)) {
+                    Ok(()) => {
+                        self.canvas.fit_requested = true;
+                        self.choice = None;
+                        self.jigsaws = None;
+                    }
+                    Err(e) => self.set_error(e),
+                },
+                Intent::FitView => self.canvas.fit_requested = true,
+                Intent::SaveDocument(name) => match self.export_json() {
+                    Ok(json) => self.save_bytes(&name, "application/json", json.into_bytes()),
+                    Err(e) => self.set_error(e),
+                },
+                Intent::Info(text) => self.set_info(text),
+                Intent::Error(text) => self.set_error(text),
+            }
+        }
+    }
+
+    /// What the views read this frame.
+    pub fn model(&self) -> Model<'_> {
+        Model {
+            editor: &self.editor,
+            free_rect: self.free_rect,
+            file_demos: self
+                .choice
+                .as_ref()
+                .map(|c| (c.file.as_str(), c.demos.as_slice())),
+        }
+    }
+
     // ----- files -----
 
     /// Opens a file's bytes. On failure the document is unchanged and the error is returned
@@ -1331,7 +1356,16 @@ impl VapApp {
         crate::panels::controls_ui(self, ui);
         self.free_rect = ui.available_rect_before_wrap();
         crate::panels::basis_panel_ui(self, ui);
-        crate::analysis::frame_ui(self, ui);
+        let model = Model {
+            editor: &self.editor,
+            free_rect: self.free_rect,
+            file_demos: self
+                .choice
+                .as_ref()
+                .map(|c| (c.file.as_str(), c.demos.as_slice())),
+        };
+        let intents = crate::analysis::frame_ui(&mut self.analysis, &model, ui);
+        self.apply_intents(intents);
         egui::CentralPanel::no_frame().show(ui, |ui| {
             crate::canvas::canvas_ui(self, ui);
         });

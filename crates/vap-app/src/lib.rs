@@ -25,6 +25,8 @@ mod panels;
 mod platform;
 pub mod plots;
 pub mod probe;
+pub mod style;
+pub mod view;
 pub use vap_editor::{derived, document, export, gallery, share};
 #[cfg(target_arch = "wasm32")]
 pub mod web;

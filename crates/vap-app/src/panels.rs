@@ -112,7 +112,7 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             if was_drawing && !app.draw_mode {
                 app.stroke = None;
             }
-            crate::analysis::menu_ui(app, ui);
+            crate::analysis::menu_ui(&mut app.analysis, ui);
             let mut labels = app.prefs.labels;
             ui.checkbox(&mut labels, "Labels")
                 .on_hover_text("Write source, sink and VAP 1, 2, … next to the points on the canvas");

@@ -92,7 +92,13 @@ impl WebHandle {
                 Box::new(|cc| Ok(Box::new(VapApp::new(cc)))),
             )
             .await?;
-        crate::analysis::worker::pump::set_runner(self.runner.clone());
+        let runner = self.runner.clone();
+        crate::analysis::worker::pump::set_access(Box::new(move |f| {
+            runner
+                .app_mut::<VapApp>()
+                .map(|mut app| f(&mut *app))
+                .is_some()
+        }));
         Ok(())
     }
 
@@ -493,19 +499,7 @@ impl WebHandle {
     #[wasm_bindgen(js_name = showAnalysis)]
     pub fn show_analysis(&self, window: &str, open: bool) -> Option<String> {
         let r = self
-            .with_app(|a| {
-                let w = &mut a.analysis.open;
-                match window {
-                    "compare" => w.compare = open,
-                    "curvature" => w.curvature = open,
-                    "set" => w.set = open,
-                    "skills" => w.skills = open,
-                    "dims" => w.dims = open,
-                    "orbit" => w.orbit = open,
-                    other => return Some(format!("no analysis window {other:?}")),
-                }
-                None
-            })
+            .with_app(|a| a.analysis.set_open(window, open).err())
             .unwrap_or_else(|| Some("the editor is not running".into()));
         self.repaint();
         r
@@ -518,7 +512,11 @@ impl WebHandle {
         let r = self
             .with_app(|a| {
                 a.analysis.set.iterations = iterations.max(1);
-                a.analysis.set.start_optimize().err()
+                let err = a.analysis.set.start_optimize().err();
+                if a.analysis.set.is_running() {
+                    crate::analysis::worker::pump::ensure_running();
+                }
+                err
             })
             .unwrap_or_else(|| Some("the editor is not running".into()));
         self.repaint();
@@ -623,4 +621,18 @@ async fn hardware_webgpu_adapter() -> bool {
         log::info!("the browser's WebGPU adapter is a software fallback: drawing with WebGL2");
     }
     !fallback
+}
+
+impl crate::analysis::worker::pump::Host for VapApp {
+    fn set(&mut self) -> &mut vap_editor::set::SetState {
+        &mut self.analysis.set
+    }
+
+    fn apply(&mut self, intents: crate::view::Intents) {
+        self.apply_intents(intents);
+    }
+
+    fn repaint(&self) {
+        self.request_repaint();
+    }
 }

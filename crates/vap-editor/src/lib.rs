@@ -14,7 +14,9 @@
 //! - [`share`]: the document in a link (`#v1.…`, see `vap_io::share`);
 //! - [`export`]: the VAP document, both ways;
 //! - [`fingerprint`]: stable hashes (the autosave's key);
-//! - [`autosave`]: the document in a key-value store, restored on the next start.
+//! - [`autosave`]: the document in a key-value store, restored on the next start;
+//! - [`set`]: a set of demonstrations, cloned to a common source and sink and optimised
+//!   together; [`run`]: that optimisation a time slice at a time.
 
 pub mod autosave;
 pub mod derived;
@@ -24,6 +26,8 @@ pub mod export;
 pub mod fingerprint;
 pub mod gallery;
 pub mod limits;
+pub mod run;
+pub mod set;
 pub mod share;
 
 pub use derived::{Derived, set_clock};

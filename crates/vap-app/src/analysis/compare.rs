@@ -17,10 +17,11 @@ use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability, manipulabili
 use vap_core::near::Fit;
 use vap_core::{Encoder, Endpoints, ErrorMeasures, Real};
 
-use super::{FRAME_BUDGET_MS, decimated, demo_fingerprint, run_budgeted};
-use crate::app::VapApp;
+use super::common::{AnalysisWindow, FRAME_BUDGET_MS, Shared, decimated, run_budgeted};
 use crate::document::{Command, Document};
 use crate::format::short_num;
+use crate::view::{Intent, Intents, Model};
+use vap_editor::fingerprint::demo_fingerprint;
 
 /// Points of the δ-error curve, uniform in log₁₀ δ over the search interval [1e-2, 1e5].
 pub const DELTA_CURVE_POINTS: usize = 57;
@@ -178,16 +179,15 @@ pub fn delta_curve_log10(k: usize) -> Real {
 }
 
 /// Brings the comparison up to date; true while work remains.
-pub fn update(app: &mut VapApp) -> bool {
-    let doc = &app.editor.doc();
+pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bool {
+    let doc = &model.editor.doc();
     let key = key_of(doc);
-    let st = &mut app.analysis.compare;
     if st.fits.as_ref().is_none_or(|f| f.key != key) {
         match compute_fits(doc) {
             Ok(f) => st.fits = Some(f),
             Err(e) => {
                 st.fits = None;
-                app.set_error(e);
+                out.error(e);
                 return false;
             }
         }
@@ -210,7 +210,7 @@ pub fn update(app: &mut VapApp) -> bool {
     if st.is_complete() {
         return false;
     }
-    let Some(derived) = app.editor.derived().as_ref() else {
+    let Some(derived) = model.editor.derived().as_ref() else {
         return false;
     };
     let (t_norm, f) = (&derived.t_norm, derived.demo.positions());
@@ -274,32 +274,49 @@ const COLOURS: [Color32; 3] = [
     Color32::from_rgb(40, 160, 70),
 ];
 
-/// The Compare window.
-pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
-    let mut open = app.analysis.open.compare;
-    let free = app.free_rect;
-    crate::app::in_free_area(
-        egui::Window::new("Compare bases"),
-        free,
-        egui::Vec2::from([460.0, 620.0]),
-    )
-    .open(&mut open)
-    .vscroll(true)
-    .show(ctx, |ui| contents_ui(app, ui));
-    app.analysis.open.compare = open;
+impl AnalysisWindow for CompareState {
+    fn title(&self) -> &'static str {
+        "Compare bases"
+    }
+
+    fn hover(&self) -> &'static str {
+        "N-Bernstein, Bernstein and DMP at the same n; δ-error curve; manipulability"
+    }
+
+    fn size(&self) -> [f32; 2] {
+        [460.0, 620.0]
+    }
+
+    fn scrolls(&self) -> bool {
+        true
+    }
+
+    fn update(&mut self, model: &Model<'_>, _shared: &mut Shared<'_>, out: &mut Intents) -> bool {
+        update(self, model, out)
+    }
+
+    fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        model: &Model<'_>,
+        _shared: &mut Shared<'_>,
+        out: &mut Intents,
+    ) {
+        contents_ui(self, model, out, ui);
+    }
 }
 
-fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let Some(fits) = app.analysis.compare.fits.clone() else {
+fn contents_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let Some(fits) = st.fits.clone() else {
         ui.label("computing…");
         return;
     };
     ui.label(format!(
         "n = {} (DMP: K = {} weights per dim), δ = {}, {} endpoints",
-        app.editor.doc().order,
+        model.editor.doc().order,
         fits.weights,
         short_num(fits.delta),
-        app.editor.doc().endpoints.name()
+        model.editor.doc().endpoints.name()
     ));
     egui::Grid::new("compare_errors")
         .num_columns(4)
@@ -328,13 +345,13 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.weak(format!("fits computed in {:.1} ms", fits.compute_ms));
 
     // The three reconstructions over the samples, in the canvas dims.
-    let [dx, dy] = app.editor.doc().view_dims;
+    let [dx, dy] = model.editor.doc().view_dims;
     let compare_overlay = crate::plots::readable(Plot::new("compare_overlay"))
         .height(220.0)
         .data_aspect(1.0)
         .legend(Legend::default())
         .show(ui, |plot| {
-            if let Some(d) = &app.editor.derived() {
+            if let Some(d) = &model.editor.derived() {
                 let f = d.demo.positions();
                 let pts: PlotPoints = decimated(f.ncols(), 2000)
                     .map(|j| [f[(dx, j)], f[(dy, j)]])
@@ -356,14 +373,14 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
     crate::plots::record(ui, "compare_overlay", &compare_overlay);
 
-    delta_curve_ui(app, ui);
-    manip_ui(app, ui);
+    delta_curve_ui(st, model, out, ui);
+    manip_ui(st, model, ui);
 }
 
-fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn delta_curve_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     ui.separator();
     ui.label("N-Bernstein error against δ (click or drag to set δ)");
-    let Some(curve) = app.analysis.compare.delta_curve.clone() else {
+    let Some(curve) = st.delta_curve.clone() else {
         return;
     };
     if curve.points.len() < DELTA_CURVE_POINTS {
@@ -372,10 +389,10 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             curve.points.len()
         ));
     }
-    let current = app.editor.doc().delta.log10();
+    let current = model.editor.doc().delta.log10();
     // The near fit's δ and its own error there (the curve is the free fit's error).
-    let near = (app.editor.doc().fit == Fit::Near)
-        .then_some(app.editor.derived().as_ref())
+    let near = (model.editor.doc().fit == Fit::Near)
+        .then_some(model.editor.derived().as_ref())
         .flatten()
         .and_then(|d| Some((d.basis.kind().delta()?, d.fitted_error.l2)))
         .filter(|(delta, l2)| delta.is_finite() && *delta > 0.0 && l2.is_finite());
@@ -426,7 +443,7 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
     crate::plots::record(ui, "delta_curve", &response);
     let r = &response.response;
-    app.analysis.compare.delta_plot_rect = Some(*response.transform.frame());
+    st.delta_plot_rect = Some(*response.transform.frame());
     if let Some((delta, l2)) = near {
         ui.weak(format!(
             "near fit: δ = {}, l2 {} (the curve is the free fit's l2)",
@@ -437,8 +454,8 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     if let Some(a) = curve.auto.filter(|a| a.is_finite()) {
         ui.horizontal(|ui| {
             ui.weak(format!("automatic δ* = {}", short_num(a)));
-            if !app.editor.doc().delta_auto && ui.small_button("use automatic δ").clicked() {
-                app.run(Command::SetDeltaAuto, false);
+            if !model.editor.doc().delta_auto && ui.small_button("use automatic δ").clicked() {
+                out.run(Command::SetDeltaAuto, false);
             }
         });
     }
@@ -446,20 +463,20 @@ fn delta_curve_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         && let Some(p) = response.inner
     {
         let delta = 10f64.powf(p.x.clamp(-2.0, 5.0));
-        app.run(Command::SetDelta(delta), r.dragged() && !r.drag_started());
+        out.run(Command::SetDelta(delta), r.dragged() && !r.drag_started());
     }
     if r.drag_stopped() {
-        app.end_gesture();
+        out.push(Intent::EndGesture);
     }
 }
 
-fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
+fn manip_ui(st: &CompareState, model: &Model<'_>, ui: &mut egui::Ui) {
     ui.separator();
     ui.label(format!(
         "Manipulability μ = s_max/s_min against n (log10; N-Bernstein at δ = {})",
-        short_num(app.editor.doc().delta)
+        short_num(model.editor.doc().delta)
     ));
-    let Some(m) = &app.analysis.compare.manip else {
+    let Some(m) = &st.manip else {
         return;
     };
     if m.rows.len() < MANIP_MAX_ORDER {
@@ -484,7 +501,7 @@ fn manip_ui(app: &VapApp, ui: &mut egui::Ui) {
             plot.line(Line::new("N-Bernstein", series(|r| r.1)).color(COLOURS[0]));
             plot.line(Line::new("Bernstein", series(|r| r.2)).color(COLOURS[1]));
             plot.line(Line::new("DMP (K = n + 1)", series(|r| r.3)).color(COLOURS[2]));
-            plot.vline(VLine::new("n", app.editor.doc().order as f64).color(Color32::GRAY));
+            plot.vline(VLine::new("n", model.editor.doc().order as f64).color(Color32::GRAY));
         });
     crate::plots::record(ui, "manip_plot", &manip_plot);
 }

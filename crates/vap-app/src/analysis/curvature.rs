@@ -8,8 +8,9 @@ use egui_plot::{Legend, Line, Plot, PlotPoints};
 use vap_core::geometry::{curvature, finite_differences};
 use vap_core::{Encoding, ErrorMeasures, Real};
 
-use super::{decimated, demo_fingerprint, matrix_fingerprint};
-use crate::app::VapApp;
+use super::common::{AnalysisWindow, Shared, decimated};
+use crate::view::{Intents, Model};
+use vap_editor::fingerprint::{demo_fingerprint, matrix_fingerprint};
 
 /// κ of the current demo and encoding.
 #[derive(Debug)]
@@ -37,12 +38,11 @@ impl Default for CurvatureState {
 }
 
 /// Brings κ up to date with the demo and the current points.
-pub fn update(app: &mut VapApp) {
-    let Some(d) = app.editor.derived().as_ref() else {
+pub fn update_state(st: &mut CurvatureState, model: &Model<'_>) {
+    let Some(d) = model.editor.derived().as_ref() else {
         return;
     };
-    let st = &mut app.analysis.curvature;
-    let raw_key = demo_fingerprint(&app.editor.doc().demo);
+    let raw_key = demo_fingerprint(&model.editor.doc().demo);
     if st.raw_key != Some(raw_key) {
         st.raw = finite_differences(d.demo.times_secs(), d.demo.positions())
             .and_then(|(d1, d2)| curvature(&d1, &d2))
@@ -56,7 +56,7 @@ pub fn update(app: &mut VapApp) {
     if st.enc_key != Some(enc_key) {
         st.encoded = Encoding::from_points(
             d.basis.clone(),
-            app.editor.doc().endpoints,
+            model.editor.doc().endpoints,
             d.points.clone(),
             ErrorMeasures::default(),
         )
@@ -84,23 +84,49 @@ fn log_percentiles(kappa: &[Real]) -> Option<(Real, Real)> {
 }
 
 /// The Curvature window.
-pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
-    let mut open = app.analysis.open.curvature;
-    let free = app.free_rect;
-    crate::app::in_free_area(
-        egui::Window::new("Curvature"),
-        free,
-        egui::Vec2::from([460.0, 300.0]),
-    )
-    .open(&mut open)
-    .show(ctx, |ui| contents_ui(app, ui));
-    app.analysis.open.curvature = open;
+impl AnalysisWindow for CurvatureState {
+    fn title(&self) -> &'static str {
+        "Curvature"
+    }
+
+    fn hover(&self) -> &'static str {
+        "κ along the trajectory, raw vs encoded"
+    }
+
+    fn size(&self) -> [f32; 2] {
+        [460.0, 300.0]
+    }
+
+    // The canvas colours its curve by κ whether or not the window is open.
+    fn needs_update(&self, open: bool, shared: &Shared<'_>) -> bool {
+        open || *shared.colour_by_kappa
+    }
+
+    fn update(&mut self, model: &Model<'_>, _shared: &mut Shared<'_>, _out: &mut Intents) -> bool {
+        update_state(self, model);
+        false
+    }
+
+    fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        model: &Model<'_>,
+        shared: &mut Shared<'_>,
+        _out: &mut Intents,
+    ) {
+        contents_ui(self, model, shared, ui);
+    }
 }
 
-fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    ui.checkbox(&mut app.analysis.colour_by_kappa, "Colour curve by κ")
+fn contents_ui(
+    st: &mut CurvatureState,
+    model: &Model<'_>,
+    shared: &mut Shared<'_>,
+    ui: &mut egui::Ui,
+) {
+    ui.checkbox(shared.colour_by_kappa, "Colour curve by κ")
         .on_hover_text("Colour the encoded curve on the canvas by log κ (blue low, red high)");
-    let (Some(d), st) = (app.editor.derived().as_ref(), &app.analysis.curvature) else {
+    let (Some(d), st) = (model.editor.derived().as_ref(), &*st) else {
         return;
     };
     if let Err(e) = &st.encoded {

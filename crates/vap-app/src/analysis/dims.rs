@@ -5,10 +5,11 @@
 
 use egui::{Align2, Color32, Pos2, Rect, Sense, Shape, Stroke, pos2, vec2};
 
-use super::demo_fingerprint;
-use crate::app::VapApp;
+use super::common::{AnalysisWindow, Shared};
 use crate::document::Command;
 use crate::format::short_num;
+use crate::view::{Intent, Intents, Model};
+use vap_editor::fingerprint::demo_fingerprint;
 
 /// Buckets of the decimated raw series (two points each: min and max).
 const BUCKETS: usize = 300;
@@ -25,13 +26,12 @@ pub struct DimsState {
     pub range: Vec<(f64, f64)>,
 }
 
-fn refresh(app: &mut VapApp) {
-    let key = demo_fingerprint(&app.editor.doc().demo);
-    let st = &mut app.analysis.dims;
+fn refresh(st: &mut DimsState, model: &Model<'_>) {
+    let key = demo_fingerprint(&model.editor.doc().demo);
     if st.key == Some(key) {
         return;
     }
-    let Some(d) = app.editor.derived().as_ref() else {
+    let Some(d) = model.editor.derived().as_ref() else {
         return;
     };
     let f = d.demo.positions();
@@ -70,32 +70,46 @@ fn refresh(app: &mut VapApp) {
     st.key = Some(key);
 }
 
-/// The window of small multiples.
-pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
-    refresh(app);
-    let mut open = app.analysis.open.dims;
-    let free = app.free_rect;
-    crate::app::in_free_area(
-        egui::Window::new("All dims"),
-        free,
-        egui::Vec2::from([420.0, 520.0]),
-    )
-    .open(&mut open)
-    .show(ctx, |ui| contents_ui(app, ui));
-    app.analysis.open.dims = open;
+impl AnalysisWindow for DimsState {
+    fn title(&self) -> &'static str {
+        "All dims"
+    }
+
+    fn hover(&self) -> &'static str {
+        "Every dim over time with the encoding; pick the canvas dims"
+    }
+
+    fn size(&self) -> [f32; 2] {
+        [420.0, 520.0]
+    }
+
+    fn update(&mut self, model: &Model<'_>, _shared: &mut Shared<'_>, _out: &mut Intents) -> bool {
+        refresh(self, model);
+        false
+    }
+
+    fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        model: &Model<'_>,
+        _shared: &mut Shared<'_>,
+        out: &mut Intents,
+    ) {
+        contents_ui(self, model, out, ui);
+    }
 }
 
-fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let d = app.editor.doc().dim_count();
-    let [vx, vy] = app.editor.doc().view_dims;
+fn contents_ui(st: &mut DimsState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let d = model.editor.doc().dim_count();
+    let [vx, vy] = model.editor.doc().view_dims;
     ui.label(format!(
         "{d} dims × {} samples; canvas shows {} (x) and {} (y)",
-        app.editor.doc().demo.t.len(),
-        app.editor.doc().demo.dims[vx],
-        app.editor.doc().demo.dims[vy]
+        model.editor.doc().demo.t.len(),
+        model.editor.doc().demo.dims[vx],
+        model.editor.doc().demo.dims[vy]
     ));
     let mut pick = None;
-    let names = app.editor.doc().demo.dims.clone();
+    let names = model.editor.doc().demo.dims.clone();
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .show_rows(ui, ROW_HEIGHT, d, |ui, rows| {
@@ -123,27 +137,32 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     });
                     let size = vec2(ui.available_width().max(60.0), ROW_HEIGHT - 6.0);
                     let (rect, _) = ui.allocate_exact_size(size, Sense::hover());
-                    paint_cell(app, ui, rect, c);
+                    paint_cell(st, model, ui, rect, c);
                 });
             }
         });
     if let Some(dims) = pick {
-        app.run(Command::SetViewDims(dims), false);
-        app.canvas.fit_requested = true;
+        out.run(Command::SetViewDims(dims), false);
+        out.push(Intent::FitView);
     }
 }
 
-fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
+fn paint_cell(st: &DimsState, model: &Model<'_>, ui: &egui::Ui, rect: Rect, c: usize) {
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, ui.visuals().extreme_bg_color);
-    let st = &app.analysis.dims;
     let (Some(raw), Some(&(lo, hi))) = (st.raw.get(c), st.range.get(c)) else {
         return;
     };
     let span = if hi > lo { hi - lo } else { 1.0 };
     // Axes: the value range at the left, the time in seconds below.
     let plot = Rect::from_min_max(rect.min + vec2(46.0, 3.0), rect.max - vec2(6.0, 13.0));
-    let name = app.editor.doc().demo.dims.get(c).map_or("", String::as_str);
+    let name = model
+        .editor
+        .doc()
+        .demo
+        .dims
+        .get(c)
+        .map_or("", String::as_str);
     crate::plots::record_rect(ui, &format!("All dims: {name}"), plot);
     let weak = ui.visuals().weak_text_color();
     let font = egui::FontId::proportional(10.0);
@@ -162,7 +181,7 @@ fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
             weak,
         );
     }
-    let t = &app.editor.doc().demo.t;
+    let t = &model.editor.doc().demo.t;
     let duration = match (t.first(), t.last()) {
         (Some(a), Some(b)) => b - a,
         _ => 0.0,
@@ -191,7 +210,7 @@ fn paint_cell(app: &VapApp, ui: &egui::Ui, rect: Rect, c: usize) {
     };
     let pts: Vec<Pos2> = raw.iter().map(|p| to_screen(p[0], p[1])).collect();
     painter.add(Shape::line(pts, Stroke::new(1.0, Color32::GRAY)));
-    if let Some(d) = &app.editor.derived() {
+    if let Some(d) = &model.editor.derived() {
         let curve = &d.curve;
         let stride = (curve.ncols() / BUCKETS).max(1);
         let pts: Vec<Pos2> = (0..curve.ncols())

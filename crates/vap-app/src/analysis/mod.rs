@@ -13,14 +13,20 @@
 //! - [`dims`]: small multiples of every dim over time, and the pair of dims the canvas shows;
 //! - [`orbit`]: three dims in an orbit view, the handles draggable in the view plane.
 //!
-//! Everything here reads the app and vap-core; the single-demo document only changes through
+//! Everything here reads the model and vap-core; the single-demo document only changes through
 //! [`crate::document::Command`]s (δ from the curve, an optimised set opened as a document). The
 //! set itself lives outside the undo document: it is input data like the loaded file, not an
 //! edit, and keeping it out keeps undo snapshots and autosave small.
 //!
 //! Heavy work is cached by its inputs and done incrementally under a per-frame time budget
-//! ([`FRAME_BUDGET_MS`]), with a "computing…" state until it is complete.
+//! ([`common::FRAME_BUDGET_MS`]), with a "computing…" state until it is complete.
+//!
+//! Each window is one file implementing [`common::AnalysisWindow`], registered by one line of
+//! `analysis_windows!` below: the line gives it its open flag, its place in the Analysis menu
+//! and in [`Analysis::set_open`]'s names. Windows read the model ([`crate::view::Model`]) and
+//! return [`crate::view::Intent`]s; none imports the app.
 
+pub mod common;
 pub mod compare;
 pub mod curvature;
 pub mod dims;
@@ -29,157 +35,138 @@ pub mod sets;
 pub mod skills;
 pub mod worker;
 
-use crate::app::VapApp;
+pub use common::{FRAME_BUDGET_MS, decimated, label_colour, run_budgeted};
+pub use vap_editor::fingerprint::{demo_fingerprint, matrix_fingerprint};
 
-/// Milliseconds of incremental analysis work per frame (curves, manipulability, features).
-pub const FRAME_BUDGET_MS: f64 = 6.0;
+use common::{AnalysisWindow, Shared};
+use vap_editor::set::SetState;
 
-/// Which analysis windows are open.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct OpenWindows {
-    /// Compare bases.
-    pub compare: bool,
-    /// Curvature.
-    pub curvature: bool,
-    /// Demonstration set and optimisation.
-    pub set: bool,
-    /// Skill embedding.
-    pub skills: bool,
-    /// Every dim over time.
-    pub dims: bool,
-    /// Three dims in 3-D.
-    pub orbit: bool,
+use crate::view::{Intents, Model};
+
+/// Declares the analysis windows, one line each (`name / field: State`, in menu order): the
+/// window's open flag `OpenWindows::name`, its state `Analysis::field`, its name for
+/// [`Analysis::set_open`].
+macro_rules! analysis_windows {
+    ($($name:ident / $field:ident: $ty:ty),* $(,)?) => {
+        /// Which analysis windows are open.
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+        pub struct OpenWindows {
+            $(
+                #[doc = concat!("The `", stringify!($name), "` window.")]
+                pub $name: bool,
+            )*
+        }
+
+        /// All analysis state of the app (not part of the undo document): which windows are
+        /// open, each window's state, and what they share.
+        #[derive(Debug, Default)]
+        pub struct Analysis {
+            /// Open windows.
+            pub open: OpenWindows,
+            /// The demonstration set (input data like the loaded file; not in undo).
+            pub set: SetState,
+            /// Colour the canvas curve by κ.
+            pub colour_by_kappa: bool,
+            $(
+                #[doc = concat!("The `", stringify!($name), "` window's state.")]
+                pub $field: $ty,
+            )*
+        }
+
+        impl Analysis {
+            /// The names of the windows, in menu order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($name)),*];
+
+            /// Every window with its open flag, in menu order, and what they share.
+            fn windows(&mut self) -> (Vec<(&mut bool, &mut dyn AnalysisWindow)>, Shared<'_>) {
+                let windows: Vec<(&mut bool, &mut dyn AnalysisWindow)> =
+                    vec![$((&mut self.open.$name, &mut self.$field)),*];
+                let shared = Shared {
+                    set: &mut self.set,
+                    colour_by_kappa: &mut self.colour_by_kappa,
+                };
+                (windows, shared)
+            }
+
+            /// Opens or closes the window `name` (one of [`Self::NAMES`]).
+            pub fn set_open(&mut self, name: &str, open: bool) -> Result<(), String> {
+                match name {
+                    $(stringify!($name) => self.open.$name = open,)*
+                    other => return Err(format!(
+                        "no analysis window {other:?}: one of {}",
+                        Self::NAMES.join(", ")
+                    )),
+                }
+                Ok(())
+            }
+        }
+    };
 }
 
-/// All analysis state of the app (not part of the undo document).
-#[derive(Debug, Default)]
-pub struct Analysis {
-    /// Open windows.
-    pub open: OpenWindows,
-    /// Colour the canvas curve by κ.
-    pub colour_by_kappa: bool,
-    /// The comparison of bases.
-    pub compare: compare::CompareState,
-    /// Curvature of the current encoding.
-    pub curvature: curvature::CurvatureState,
-    /// The demonstration set.
-    pub set: sets::SetState,
-    /// The skill embedding of the set.
-    pub skills: skills::SkillsState,
-    /// Small multiples.
-    pub dims: dims::DimsState,
-    /// The 3-D view.
-    pub orbit: orbit::OrbitState,
+analysis_windows! {
+    compare / compare: compare::CompareState,
+    curvature / curvature: curvature::CurvatureState,
+    set / set_window: sets::SetWindow,
+    skills / skills: skills::SkillsState,
+    dims / dims: dims::DimsState,
+    orbit / orbit: orbit::OrbitState,
 }
 
-/// The "Analysis" menu of the top bar.
-pub fn menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+/// The "Analysis" menu of the top bar: one entry per window, then the κ colouring.
+pub fn menu_ui(analysis: &mut Analysis, ui: &mut egui::Ui) {
     ui.menu_button("Analysis", |ui| {
-        let open = &mut app.analysis.open;
-        ui.checkbox(&mut open.compare, "Compare bases")
-            .on_hover_text(
-                "N-Bernstein, Bernstein and DMP at the same n; δ-error curve; manipulability",
-            );
-        ui.checkbox(&mut open.curvature, "Curvature")
-            .on_hover_text("κ along the trajectory, raw vs encoded");
-        ui.checkbox(&mut open.set, "Demonstration set")
-            .on_hover_text("Several demonstrations: clone to a common sink, optimise together");
-        ui.checkbox(&mut open.skills, "Skill embedding")
-            .on_hover_text("The set's skill features in 2-D (PCA or t-SNE)");
-        ui.checkbox(&mut open.dims, "All dims")
-            .on_hover_text("Every dim over time with the encoding; pick the canvas dims");
-        ui.checkbox(&mut open.orbit, "3-D view")
-            .on_hover_text("Three dims under an orbit camera; drag handles in the view plane");
+        let (windows, shared) = analysis.windows();
+        for (open, window) in windows {
+            ui.checkbox(open, window.title())
+                .on_hover_text(window.hover());
+        }
         ui.separator();
-        ui.checkbox(&mut app.analysis.colour_by_kappa, "Colour curve by κ")
+        ui.checkbox(shared.colour_by_kappa, "Colour curve by κ")
             .on_hover_text("Colour the encoded curve on the canvas by its curvature (log scale)");
     });
 }
 
-/// One frame of analysis: bring the caches up to date within the time budget, advance the
-/// optimisation by one slice, and show the open windows.
-pub fn frame_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+/// One frame of analysis: advance the optimisation by one slice, bring the windows' caches up
+/// to date within the time budget, and show the open windows. Returns what they asked for.
+pub fn frame_ui(analysis: &mut Analysis, model: &Model<'_>, ui: &mut egui::Ui) -> Intents {
     let ctx = ui.ctx().clone();
+    let mut out = Intents::default();
     let mut busy = false;
-    busy |= sets::poll(app);
     // Natively (and in the headless tests) the run takes a slice of each frame; in the browser
     // it runs in tasks of its own between frames (`worker::pump`), which ask for the repaints;
-    // `start_optimize` starts them, and a frame restarts them should they have stopped while
-    // the app was borrowed.
+    // a frame starts them, or restarts them should they have stopped while the app was
+    // borrowed.
     #[cfg(not(target_arch = "wasm32"))]
     {
-        busy |= worker::step(app);
+        busy |= worker::step(&mut analysis.set, &mut out);
     }
     #[cfg(target_arch = "wasm32")]
-    if app.analysis.set.job.is_some() {
+    if analysis.set.job.is_some() {
         worker::pump::ensure_running();
     }
-    if app.analysis.open.compare {
-        busy |= compare::update(app);
+    let (windows, mut shared) = analysis.windows();
+    let mut windows = windows;
+    for (open, window) in &mut windows {
+        if window.needs_update(**open, &shared) {
+            busy |= window.update(model, &mut shared, &mut out);
+        }
     }
-    if app.analysis.open.curvature || app.analysis.colour_by_kappa {
-        curvature::update(app);
-    }
-    if app.analysis.open.skills {
-        busy |= skills::update(app);
-    }
-    if app.analysis.open.compare {
-        compare::window_ui(app, &ctx);
-    }
-    if app.analysis.open.curvature {
-        curvature::window_ui(app, &ctx);
-    }
-    if app.analysis.open.set {
-        sets::window_ui(app, &ctx);
-    }
-    if app.analysis.open.skills {
-        skills::window_ui(app, &ctx);
-    }
-    if app.analysis.open.dims {
-        dims::window_ui(app, &ctx);
-    }
-    if app.analysis.open.orbit {
-        orbit::window_ui(app, &ctx);
+    for (open, window) in windows {
+        if !*open {
+            continue;
+        }
+        let [w, h] = window.size();
+        crate::view::in_free_area(
+            egui::Window::new(window.title()),
+            model.free_rect,
+            egui::vec2(w, h),
+        )
+        .open(open)
+        .vscroll(window.scrolls())
+        .show(&ctx, |ui| window.ui(ui, model, &mut shared, &mut out));
     }
     if busy {
         ctx.request_repaint();
     }
-}
-
-pub use vap_editor::fingerprint::{demo_fingerprint, matrix_fingerprint};
-
-/// Every `stride`-th index of 0..len, the last one included.
-pub fn decimated(len: usize, max: usize) -> impl Iterator<Item = usize> {
-    let stride = len.div_ceil(max.max(1)).max(1);
-    (0..len)
-        .step_by(stride)
-        .chain((len > 0 && !(len - 1).is_multiple_of(stride)).then(|| len - 1))
-}
-
-/// A colour for label `k` of `count` (distinct hues, readable on light and dark).
-pub fn label_colour(k: usize) -> egui::Color32 {
-    const HUES: [egui::Color32; 8] = [
-        egui::Color32::from_rgb(31, 119, 180),
-        egui::Color32::from_rgb(255, 127, 14),
-        egui::Color32::from_rgb(44, 160, 44),
-        egui::Color32::from_rgb(214, 39, 40),
-        egui::Color32::from_rgb(148, 103, 189),
-        egui::Color32::from_rgb(140, 86, 75),
-        egui::Color32::from_rgb(227, 119, 194),
-        egui::Color32::from_rgb(23, 190, 207),
-    ];
-    HUES[k % HUES.len()]
-}
-
-/// Runs `step` until it returns false or `budget_ms` has passed; true if work remains.
-pub fn run_budgeted(budget_ms: f64, mut step: impl FnMut() -> bool) -> bool {
-    let start = crate::derived::now_secs();
-    loop {
-        if !step() {
-            return false;
-        }
-        if (crate::derived::now_secs() - start) * 1000.0 >= budget_ms {
-            return true;
-        }
-    }
+    out
 }

@@ -12,10 +12,11 @@ use std::f64::consts::FRAC_PI_2;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Vec2, pos2, vec2};
 use glam::{DMat3, DVec3};
 
-use crate::app::VapApp;
-use crate::canvas::{HANDLE_RADIUS, HandleOnScreen, palette, point_label};
+use super::common::{AnalysisWindow, Shared};
 use crate::document::Command;
 use crate::format::short_num;
+use crate::style::{HANDLE_RADIUS, HandleOnScreen, palette, point_label};
+use crate::view::{Intent, Intents, Model};
 
 /// The view when the window opens: a three-quarter view from above.
 pub const DEFAULT_YAW: f64 = -0.6;
@@ -138,32 +139,41 @@ impl OrbitState {
     }
 }
 
-/// The window.
-pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
-    let mut open = app.analysis.open.orbit;
-    let free = app.free_rect;
-    crate::app::in_free_area(
-        egui::Window::new("3-D view"),
-        free,
-        egui::Vec2::from([460.0, 460.0]),
-    )
-    .open(&mut open)
-    .show(ctx, |ui| contents_ui(app, ui));
-    app.analysis.open.orbit = open;
+impl AnalysisWindow for OrbitState {
+    fn title(&self) -> &'static str {
+        "3-D view"
+    }
+
+    fn hover(&self) -> &'static str {
+        "Three dims under an orbit camera; drag handles in the view plane"
+    }
+
+    fn size(&self) -> [f32; 2] {
+        [460.0, 460.0]
+    }
+
+    fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        model: &Model<'_>,
+        _shared: &mut Shared<'_>,
+        out: &mut Intents,
+    ) {
+        contents_ui(self, model, out, ui);
+    }
 }
 
-fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let d = app.editor.doc().dim_count();
+fn contents_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let d = model.editor.doc().dim_count();
     if d < 3 {
         ui.label(format!(
             "The 3-D view needs three dims; this demonstration has {d}. Open one with 3 or more \
              (the gallery's \"A suturing loop in 3-D\", or a JIGSAWS file)."
         ));
-        app.analysis.orbit.handles_on_screen.clear();
+        st.handles_on_screen.clear();
         return;
     }
-    let names = app.editor.doc().demo.dims.clone();
-    let st = &mut app.analysis.orbit;
+    let names = model.editor.doc().demo.dims.clone();
     if st.dims.iter().any(|&k| k >= d) {
         st.dims = [0, 1, 2];
     }
@@ -183,20 +193,20 @@ fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         }
     });
     ui.weak("Drag: orbit · wheel: zoom · drag a handle: move it in the view plane");
-    view_ui(app, ui);
+    view_ui(st, model, out, ui);
 }
 
-fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn view_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     let size = ui.available_size().max(vec2(240.0, 240.0));
     let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
     let rect = response.rect;
-    app.analysis.orbit.rect = rect;
+    st.rect = rect;
     let pal = palette(ui);
     painter.rect_filled(rect, 0.0, pal.background);
-    let Some(derived) = app.editor.derived().as_ref() else {
+    let Some(derived) = model.editor.derived().as_ref() else {
         return;
     };
-    let dims = app.analysis.orbit.dims;
+    let dims = st.dims;
     let f = derived.demo.positions();
     let m = f.ncols();
     let world = |c: usize| DVec3::new(f[(dims[0], c)], f[(dims[1], c)], f[(dims[2], c)]);
@@ -208,7 +218,6 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     let radius = (0.5 * (hi - lo).length()).max(1e-12);
 
     // Orbit, zoom and reset (the camera of a handle drag stays frozen).
-    let st = &mut app.analysis.orbit;
     if st.drag.is_none() && response.dragged() {
         st.orbit(response.drag_delta());
     }
@@ -263,7 +272,7 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             Align2::LEFT_BOTTOM,
             format!(
                 "{} {} … {}",
-                app.editor.doc().demo.dims[dims[axis]],
+                model.editor.doc().demo.dims[dims[axis]],
                 short_num(a),
                 short_num(b)
             ),
@@ -358,7 +367,6 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 pal.text,
             );
         }
-        let st = &mut app.analysis.orbit;
         if r.drag_started() {
             let press = ui
                 .input(|inp| inp.pointer.press_origin())
@@ -393,20 +401,20 @@ fn view_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             Align2::LEFT_BOTTOM,
             format!(
                 "yaw {:.0}°  pitch {:.0}°",
-                app.analysis.orbit.yaw.to_degrees(),
-                app.analysis.orbit.pitch.to_degrees()
+                st.yaw.to_degrees(),
+                st.pitch.to_degrees()
             ),
             FontId::proportional(11.0),
             hint,
         );
     }
-    app.analysis.orbit.handles_on_screen = on_screen;
+    st.handles_on_screen = on_screen;
     if let Some((cmd, continuing)) = command {
-        app.run(cmd, continuing);
+        out.run(cmd, continuing);
     }
     if drag_ended {
-        app.analysis.orbit.drag = None;
-        app.end_gesture();
+        st.drag = None;
+        out.push(Intent::EndGesture);
     }
 }
 

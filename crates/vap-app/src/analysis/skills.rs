@@ -12,8 +12,8 @@ use vap_core::Real;
 use vap_core::embed::{PcaOptions, Scaling, TsneOptions, pca_2d, tsne_2d};
 use vap_core::features::{FeatureOptions, FeatureVector, feature_matrix, features};
 
-use super::{FRAME_BUDGET_MS, label_colour, run_budgeted};
-use crate::app::VapApp;
+use super::common::{AnalysisWindow, FRAME_BUDGET_MS, Shared, label_colour, run_budgeted};
+use crate::view::{Intents, Model};
 
 /// The embedding method.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -86,9 +86,9 @@ pub fn embed(rows: &[FeatureVector], method: Method) -> Result<Vec<[Real; 2]>, S
 }
 
 /// Computes features (a few per frame) and then the embedding; true while work remains.
-pub fn update(app: &mut VapApp) -> bool {
-    let set = &app.analysis.set;
-    let st = &mut app.analysis.skills;
+/// Brings the features and the embedding up to date with the set; true while work remains.
+pub fn update_state(st: &mut SkillsState, shared: &Shared<'_>) -> bool {
+    let set = &*shared.set;
     if st.generation != Some(set.generation) {
         st.generation = Some(set.generation);
         st.features.clear();
@@ -125,13 +125,13 @@ pub fn update(app: &mut VapApp) -> bool {
         }
     }
     if st.embedding.as_ref().is_none_or(|e| e.method != st.method) {
-        let start = crate::derived::now_secs();
+        let start = vap_editor::derived::now_secs();
         match embed(&st.features, st.method) {
             Ok(coords) => {
                 st.embedding = Some(Embedding {
                     method: st.method,
                     coords,
-                    compute_ms: (crate::derived::now_secs() - start) * 1000.0,
+                    compute_ms: (vap_editor::derived::now_secs() - start) * 1000.0,
                 });
             }
             Err(e) => st.error = Some(e),
@@ -140,23 +140,36 @@ pub fn update(app: &mut VapApp) -> bool {
     false
 }
 
-/// The skill embedding window.
-pub fn window_ui(app: &mut VapApp, ctx: &egui::Context) {
-    let mut open = app.analysis.open.skills;
-    let free = app.free_rect;
-    crate::app::in_free_area(
-        egui::Window::new("Skill embedding"),
-        free,
-        egui::Vec2::from([420.0, 420.0]),
-    )
-    .open(&mut open)
-    .show(ctx, |ui| contents_ui(app, ui));
-    app.analysis.open.skills = open;
+impl AnalysisWindow for SkillsState {
+    fn title(&self) -> &'static str {
+        "Skill embedding"
+    }
+
+    fn hover(&self) -> &'static str {
+        "The set's skill features in 2-D (PCA or t-SNE)"
+    }
+
+    fn size(&self) -> [f32; 2] {
+        [420.0, 420.0]
+    }
+
+    fn update(&mut self, _model: &Model<'_>, shared: &mut Shared<'_>, _out: &mut Intents) -> bool {
+        update_state(self, shared)
+    }
+
+    fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        _model: &Model<'_>,
+        shared: &mut Shared<'_>,
+        _out: &mut Intents,
+    ) {
+        contents_ui(self, shared, ui);
+    }
 }
 
-fn contents_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let set = &app.analysis.set;
-    let st = &mut app.analysis.skills;
+fn contents_ui(st: &mut SkillsState, shared: &Shared<'_>, ui: &mut egui::Ui) {
+    let set = &*shared.set;
     if set.members.is_empty() {
         ui.weak("Load a demonstration set first (Analysis, Demonstration set).");
         return;
