@@ -78,6 +78,8 @@ check_deps vap-core "${ui_crates}|vap-io|vap-cli|vap-app"
 check_deps vap-io "${ui_crates}|vap-cli|vap-app"
 check_deps vap-editor "${ui_crates}|js-sys|vap-cli|vap-app"
 check_deps vap-py "${ui_crates}|vap-cli|vap-app|vap-editor"
+# No two modules of a crate import each other, however indirectly.
+python3 scripts/import-cycles.py
 set -x
 
 cargo clippy --workspace --all-targets -- -D warnings

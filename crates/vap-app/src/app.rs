@@ -10,12 +10,13 @@ use serde::{Deserialize, Serialize};
 use vap_core::Demonstration;
 use vap_io::{JigsawsSelection, LoadHints, Loaded};
 
-use crate::canvas::{CanvasState, HandleOnScreen};
-use crate::derived::{Derived, now_secs};
+use crate::derived::Derived;
 use crate::document::{Command, DemoData, Document, Family};
 use crate::figure::{PlotColors, Scene, Series};
 use crate::gallery::GALLERY;
+use crate::style::HandleOnScreen;
 use crate::view::{Intent, Intents, Model};
+use crate::viewport::CanvasState;
 use crate::{draw, export, figure, share};
 use vap_editor::Editor;
 pub use vap_editor::autosave::{
@@ -378,7 +379,7 @@ pub struct VapApp {
     pub last_link: Option<String>,
     /// Theme and overlay.
     pub prefs: Prefs,
-    prefs_dirty: bool,
+    pub(crate) prefs_dirty: bool,
     /// The samples autosaved last (they are rewritten only when the document's differ).
     autosaved_demo: Option<Arc<DemoData>>,
     /// Samples found too large to autosave (not tried again).
@@ -410,7 +411,7 @@ pub struct VapApp {
     /// Analysis windows and their caches (outside the undo document).
     pub analysis: crate::analysis::Analysis,
     /// Whether [`crate::fonts`] is installed in the context.
-    fonts_installed: bool,
+    pub(crate) fonts_installed: bool,
 }
 
 impl std::fmt::Debug for VapApp {
@@ -790,7 +791,7 @@ impl VapApp {
     }
 
     /// Sends what the last commands asked of the context: clipboard text, a screenshot.
-    fn flush_requests(&mut self, ctx: &egui::Context) {
+    pub(crate) fn flush_requests(&mut self, ctx: &egui::Context) {
         if let Some(text) = self.clipboard_pending.take() {
             ctx.copy_text(text);
         }
@@ -805,7 +806,7 @@ impl VapApp {
         }
     }
 
-    fn poll_screenshots(&mut self, ctx: &egui::Context) {
+    pub(crate) fn poll_screenshots(&mut self, ctx: &egui::Context) {
         while let Ok(image) = self.shot_rx.try_recv() {
             let Some((figure, save)) = self.pending_png.take() else {
                 continue;
@@ -1156,7 +1157,7 @@ impl VapApp {
             .collect()
     }
 
-    fn poll_files(&mut self, ctx: &egui::Context) {
+    pub(crate) fn poll_files(&mut self, ctx: &egui::Context) {
         while let Ok((name, read)) = self.file_rx.try_recv() {
             let bytes = match read {
                 Ok(bytes) => bytes,
@@ -1192,7 +1193,7 @@ impl VapApp {
         }
     }
 
-    fn shortcuts(&mut self, ctx: &egui::Context) {
+    pub(crate) fn shortcuts(&mut self, ctx: &egui::Context) {
         let redo_a = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
         let redo_b = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
         let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
@@ -1337,97 +1338,9 @@ impl VapApp {
         }
     }
 
-    /// One frame of the whole UI (used by eframe and by the headless tests).
-    pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
-        let ctx = ui.ctx().clone();
-        if !self.fonts_installed {
-            // Hosts that did not go through `new` (the headless tests) get them here.
-            crate::fonts::install(&ctx);
-            self.fonts_installed = true;
-        }
-        self.dark = ui.visuals().dark_mode;
-        self.poll_files(&ctx);
-        self.poll_screenshots(&ctx);
-        self.shortcuts(&ctx);
-        crate::plots::begin_frame(&ctx);
-        let start = now_secs();
-        crate::panels::top_bar_ui(self, ui);
-        crate::panels::status_bar_ui(self, ui);
-        crate::panels::controls_ui(self, ui);
-        self.free_rect = ui.available_rect_before_wrap();
-        crate::panels::basis_panel_ui(self, ui);
-        let model = Model {
-            editor: &self.editor,
-            free_rect: self.free_rect,
-            file_demos: self
-                .choice
-                .as_ref()
-                .map(|c| (c.file.as_str(), c.demos.as_slice())),
-        };
-        let intents = crate::analysis::frame_ui(&mut self.analysis, &model, ui);
-        self.apply_intents(intents);
-        egui::CentralPanel::no_frame().show(ui, |ui| {
-            crate::canvas::canvas_ui(self, ui);
-        });
-        crate::panels::gallery_ui(self, ui);
-        crate::panels::link_ui(self, ui);
-        self.flush_requests(&ctx);
-        let frame_ms = (now_secs() - start) * 1000.0;
-        if let Some(d) = &self.editor.derived() {
-            self.timings.push((d.decode_ms, frame_ms));
-            if self.timings.len() > 240 {
-                self.timings.remove(0);
-            }
-        }
-        self.ready = true;
-    }
-
     /// Whether the document changed since the last call (for autosave).
     pub fn take_dirty(&mut self) -> bool {
         std::mem::take(&mut self.dirty)
-    }
-}
-
-impl eframe::App for VapApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        assert!(
-            !self.panic_requested,
-            "debugPanic(): a panic the page asked for, to test the panic message"
-        );
-        self.frame_ui(ui);
-        // Autosave every committed change at once, not only every 30 s: a reload mid-drag must
-        // keep the work.
-        let doc_dirty = self.take_dirty();
-        let prefs_dirty = std::mem::take(&mut self.prefs_dirty);
-        if (doc_dirty || prefs_dirty)
-            && let Some(storage) = frame.storage_mut()
-        {
-            if doc_dirty {
-                self.autosave(storage);
-            }
-            if prefs_dirty {
-                store_json(storage, PREFS_KEY, &self.prefs);
-            }
-            storage.flush();
-        }
-    }
-
-    fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        self.autosave(storage);
-        store_json(storage, PREFS_KEY, &self.prefs);
-    }
-
-    fn auto_save_interval(&self) -> std::time::Duration {
-        std::time::Duration::from_secs(5)
-    }
-
-    fn persist_egui_memory(&self) -> bool {
-        false
-    }
-
-    #[cfg(target_arch = "wasm32")]
-    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
-        Some(&mut *self)
     }
 }
 

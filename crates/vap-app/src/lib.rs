@@ -20,6 +20,7 @@ pub mod draw;
 pub mod figure;
 pub mod fonts;
 pub mod format;
+pub mod frame;
 pub mod kappa;
 mod panels;
 mod platform;
@@ -27,6 +28,7 @@ pub mod plots;
 pub mod probe;
 pub mod style;
 pub mod view;
+pub mod viewport;
 pub use vap_editor::{derived, document, export, gallery, share};
 #[cfg(target_arch = "wasm32")]
 pub mod web;

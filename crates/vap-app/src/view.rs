@@ -2,7 +2,7 @@
 //!
 //! A view (an analysis window, and the panels and canvas as they move over) reads the model
 //! through a [`Model`] and its own state, and says what should change as [`Intent`]s; the app
-//! applies them once the view has drawn ([`crate::app::VapApp::apply_intents`]). A view never
+//! applies them once the view has drawn (`VapApp::apply_intents`). A view never
 //! holds the app, so the app imports the views and no view imports the app. A leaf: it
 //! imports only the model crate and egui.
 

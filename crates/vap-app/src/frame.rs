@@ -1,0 +1,99 @@
+//! One frame of the editor: the host's inputs (files, screenshots, shortcuts), then every view
+//! in its place — the top bar, the status bar, the controls, the basis panel, the analysis
+//! windows, the canvas, the gallery and link windows — and the autosave. The only module that
+//! knows every view: the app's state (`app`) knows none of them, so no view and the app import
+//! each other.
+
+use crate::app::{PREFS_KEY, VapApp, store_json};
+use crate::derived::now_secs;
+use crate::view::Model;
+
+impl VapApp {
+    /// One frame of the whole UI (used by eframe and by the headless tests).
+    pub fn frame_ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        if !self.fonts_installed {
+            // Hosts that did not go through `new` (the headless tests) get them here.
+            crate::fonts::install(&ctx);
+            self.fonts_installed = true;
+        }
+        self.dark = ui.visuals().dark_mode;
+        self.poll_files(&ctx);
+        self.poll_screenshots(&ctx);
+        self.shortcuts(&ctx);
+        crate::plots::begin_frame(&ctx);
+        let start = now_secs();
+        crate::panels::top_bar_ui(self, ui);
+        crate::panels::status_bar_ui(self, ui);
+        crate::panels::controls_ui(self, ui);
+        self.free_rect = ui.available_rect_before_wrap();
+        crate::panels::basis_panel_ui(self, ui);
+        let model = Model {
+            editor: &self.editor,
+            free_rect: self.free_rect,
+            file_demos: self
+                .choice
+                .as_ref()
+                .map(|c| (c.file.as_str(), c.demos.as_slice())),
+        };
+        let intents = crate::analysis::frame_ui(&mut self.analysis, &model, ui);
+        self.apply_intents(intents);
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            crate::canvas::canvas_ui(self, ui);
+        });
+        crate::panels::gallery_ui(self, ui);
+        crate::panels::link_ui(self, ui);
+        self.flush_requests(&ctx);
+        let frame_ms = (now_secs() - start) * 1000.0;
+        if let Some(d) = &self.editor.derived() {
+            self.timings.push((d.decode_ms, frame_ms));
+            if self.timings.len() > 240 {
+                self.timings.remove(0);
+            }
+        }
+        self.ready = true;
+    }
+}
+
+impl eframe::App for VapApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        assert!(
+            !self.panic_requested,
+            "debugPanic(): a panic the page asked for, to test the panic message"
+        );
+        self.frame_ui(ui);
+        // Autosave every committed change at once, not only every 30 s: a reload mid-drag must
+        // keep the work.
+        let doc_dirty = self.take_dirty();
+        let prefs_dirty = std::mem::take(&mut self.prefs_dirty);
+        if (doc_dirty || prefs_dirty)
+            && let Some(storage) = frame.storage_mut()
+        {
+            if doc_dirty {
+                self.autosave(storage);
+            }
+            if prefs_dirty {
+                store_json(storage, PREFS_KEY, &self.prefs);
+            }
+            storage.flush();
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.autosave(storage);
+        store_json(storage, PREFS_KEY, &self.prefs);
+    }
+
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(5)
+    }
+
+    fn persist_egui_memory(&self) -> bool {
+        false
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(&mut *self)
+    }
+}
