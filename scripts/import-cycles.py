@@ -3,9 +3,10 @@
 
 For each crate under crates/, every `.rs` file under src/ is a module (`mod.rs`, `lib.rs` and
 `main.rs` name their folder). A module imports another where its code (tests and comments
-left out) names `crate::<module>…`, `crate::{<module>, …}`, `super::<module>` or
-`super::{<module>, …}`; a path into a module's child counts as an import of the child, and a
-module's own children do not count. Any strongly connected group of two or more modules is
+left out) names `crate::<module>…`, `crate::{<module>, …}`, `super::<module>`,
+`super::{<module>, …}`, an item of its parent (`super::<item>`), or a child of its own
+(`<child>::…`, which is how a parent uses its children); a path into a module's child counts as
+an import of the child. Any strongly connected group of two or more modules is
 printed and the script exits 1.
 
     python3 scripts/import-cycles.py            # every crate
@@ -57,9 +58,20 @@ def imports(mods):
             supers += re.findall(r"\b([a-z_][a-z_0-9]*)\b", group)
         for n in supers:
             cand = f"{parent}::{n}" if parent else n
-            found.append(cand if cand in names else (parent if parent in names else None))
+            if cand in names:
+                found.append(cand)
+            elif re.search(rf"\b(fn|struct|enum|type|trait|const|static)\s+{n}\b", code):
+                # An inline module of this file naming an item of the file itself.
+                continue
+            else:
+                found.append(parent if parent in names else None)
+        # Paths relative to this module: `child::item` for a child module of its own.
+        prefix = f"{m}::" if m else ""
+        for n in re.findall(r"(?<![:\w])([a-z_][a-z_0-9]*)::", code):
+            if prefix + n in names:
+                found.append(prefix + n)
         for t in found:
-            if t is not None and t != m and not t.startswith(m + "::"):
+            if t is not None and t != m:
                 edges[m].add(t)
     return edges
 

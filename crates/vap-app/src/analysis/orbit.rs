@@ -12,7 +12,7 @@ use std::f64::consts::FRAC_PI_2;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Vec2, pos2, vec2};
 use glam::{DMat3, DVec3};
 
-use super::common::{AnalysisWindow, Shared};
+use super::common::{AnalysisWindow, Shared, decimated};
 use crate::document::Command;
 use crate::format::short_num;
 use crate::style::{HANDLE_RADIUS, HandleOnScreen, palette, point_label};
@@ -281,7 +281,7 @@ fn view_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut e
         );
     }
 
-    let sample_pts: Vec<Pos2> = super::decimated(m, MAX_DRAWN_SAMPLES)
+    let sample_pts: Vec<Pos2> = decimated(m, MAX_DRAWN_SAMPLES)
         .map(|j| camera.project(world(j)).0)
         .collect();
     painter.add(Shape::line(sample_pts, Stroke::new(1.5, pal.samples)));

@@ -29,7 +29,7 @@ use vap_core::near::extent;
 use vap_core::optimize::{OptimizeOptions, SetProblem};
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
-use super::{median, num, pct};
+use super::stats::{median, num, pct};
 use crate::error::{CliError, Result};
 
 /// The order of the optimisation and of the clones (`vap optimize`'s default).

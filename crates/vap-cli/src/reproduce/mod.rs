@@ -32,10 +32,13 @@
 
 mod evidence;
 mod plot;
+mod stats;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+use stats::{median, num, pct};
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -432,21 +435,6 @@ fn measure_demo(d: &Demo) -> vap_core::Result<DemoResult> {
         dmp_default,
         dmp_traj_default,
     })
-}
-
-/// The median of finite values (NaN for none).
-fn median(mut v: Vec<Real>) -> Real {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return Real::NAN;
-    }
-    v.sort_by(Real::total_cmp);
-    let k = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[k]
-    } else {
-        0.5 * (v[k - 1] + v[k])
-    }
 }
 
 fn medians(rows: &[&DemoResult], o: usize) -> Medians {
@@ -921,14 +909,6 @@ fn fig_sharp(s: &SharpTurn) -> Result<String> {
         zoom,
     ];
     draw(&panels, 2, (620, 560))
-}
-
-fn pct(v: Real) -> String {
-    format!("{v:.1}%")
-}
-
-fn num(v: Real) -> String {
-    crate::output::fmt_num(v)
 }
 
 /// Plain words for a comparison.

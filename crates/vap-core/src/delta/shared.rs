@@ -22,7 +22,7 @@ use std::sync::OnceLock;
 
 use nalgebra::DMatrix;
 
-use super::{DeltaSearch, log_grid, subsample_indices};
+use super::settings::{DeltaSearch, log_grid, subsample_indices};
 use crate::basis::Basis;
 use crate::encode::NEGLIGIBLE;
 use crate::linalg::{dot, lane_sum8};
