@@ -189,24 +189,11 @@ fn rejected_at_end(col: &[Real], keep: impl Fn(Real) -> bool) -> usize {
         .map_or(col.len(), |p| col.len() - p - 1)
 }
 
-/// Folds the block (its design columns lo..hi loaded, zero elsewhere) into R: one reflector
-/// per column, each acting on R's row c and the block's rows. A row of R that reaches past the
-/// window fills the block in further columns, which are then folded too.
-fn fold_block(ws: &mut BandWorkspace, k: usize, lo: usize, hi: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::linalg::avx2() {
-        #[allow(unsafe_code)]
-        // SAFETY: `fold_block_avx2` only needs AVX2, which the CPU was just found to have.
-        return unsafe { fold_block_avx2(ws, k, lo, hi) };
-    }
-    fold_block_lanes(ws, k, lo, hi);
-}
-
-/// [`fold_block`] compiled for AVX2: the same operations in the same order, so the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn fold_block_avx2(ws: &mut BandWorkspace, k: usize, lo: usize, hi: usize) {
-    fold_block_lanes(ws, k, lo, hi);
+crate::simd::avx2_dispatch! {
+    /// Folds the block (its design columns lo..hi loaded, zero elsewhere) into R: one reflector
+    /// per column, each acting on R's row c and the block's rows. A row of R that reaches past
+    /// the window fills the block in further columns, which are then folded too.
+    fn fold_block(ws: &mut BandWorkspace, k: usize, lo: usize, hi: usize) = fold_block_lanes
 }
 
 #[inline(always)]
@@ -335,10 +322,9 @@ mod tests {
     /// The AVX2 copy of the block fold gives the SSE2 copy's results to the bit (on a CPU
     /// without AVX2 there is only one copy to run).
     #[test]
-    #[allow(unsafe_code)]
     fn fold_block_avx2_copy_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if crate::linalg::avx2() {
+        if crate::simd::avx2() {
             let (k, r) = (12, 2);
             let width = k + r;
             let value = |i: usize| ((i * 37 + 11) as Real * 0.173).sin();
@@ -354,8 +340,8 @@ mod tests {
             }
             let mut plain = ws.clone();
             fold_block_lanes(&mut plain, k, lo, hi);
-            // SAFETY: the CPU has AVX2 (checked above).
-            unsafe { fold_block_avx2(&mut ws, k, lo, hi) };
+            // On this CPU (it has AVX2) the dispatching function runs the AVX2 copy.
+            fold_block(&mut ws, k, lo, hi);
             let bits = |w: &BandWorkspace| {
                 let block = w.block.iter().flatten();
                 w.r.iter()

@@ -337,21 +337,7 @@ impl Basis {
     /// the compiler vectorises. The values are those of [`Basis::softmax_walk`] up to the
     /// order of rounding (products of the same factors, a sum in another order).
     fn sweep(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::linalg::avx2() {
-            #[allow(unsafe_code)]
-            // SAFETY: `sweep_avx2` only needs AVX2, which the CPU was just found to have.
-            return unsafe { self.sweep_avx2(q, data, m, j0) };
-        }
-        self.sweep_lanes(q, data, m, j0);
-    }
-
-    /// [`Basis::sweep`] compiled for AVX2 (four lanes per vector instead of two). Every value
-    /// is the same product as with SSE2, so the results are the same to the bit.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn sweep_avx2(&self, q: &[Real], data: &mut [Real], m: usize, j0: usize) {
-        self.sweep_lanes(q, data, m, j0);
+        sweep_columns(self, q, data, m, j0);
     }
 
     #[inline(always)]
@@ -905,6 +891,12 @@ fn check_grid(t: &[Real]) -> Result<()> {
     Ok(())
 }
 
+crate::simd::avx2_dispatch! {
+    /// [`Basis::sweep`], compiled for AVX2 where the CPU has it.
+    fn sweep_columns(basis: &Basis, q: &[Real], data: &mut [Real], m: usize, j0: usize) =
+        Basis::sweep_lanes
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -912,10 +904,9 @@ mod tests {
     /// The column sweep's AVX2 copy writes the SSE2 copy's values to the bit, over orders and
     /// δ where the sweep serves and grids whose length is no multiple of the lanes.
     #[test]
-    #[allow(unsafe_code)]
     fn sweep_avx2_copy_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if crate::linalg::avx2() {
+        if crate::simd::avx2() {
             for &(n, delta, m) in &[
                 (1, 10.0, 9),
                 (2, 1.0, 250),
@@ -928,8 +919,8 @@ mod tests {
                 let mut plain = vec![0.0; m * (n + 1)];
                 let mut avx = plain.clone();
                 b.sweep_lanes(&q, &mut plain, m, j0);
-                // SAFETY: the CPU has AVX2 (checked above).
-                unsafe { b.sweep_avx2(&q, &mut avx, m, j0) };
+                // On this CPU (it has AVX2) the sweep runs its AVX2 copy.
+                b.sweep(&q, &mut avx, m, j0);
                 let bits = |a: &[Real]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&plain), bits(&avx), "n = {n}, δ = {delta}, m = {m}");
             }

@@ -782,38 +782,18 @@ pub fn encode(demo: &Demonstration, basis: &Basis, endpoints: Endpoints) -> Resu
     Encoder::new().encode(basis, endpoints, &demo.t_norm(), demo.positions())
 }
 
-/// Σ_j w_j·e0_j and Σ_j w_j·e1_j with w_j = z_j(t_j − c)², also adding w to `g` when
-/// `ADD` is set; eight lanes each (so the loop vectorises and pipelines; the sums are
-/// reassociated).
-fn slope_dots<const ADD: bool>(
-    z: &[Real],
-    t: &[Real],
-    c: Real,
-    g: &mut [Real],
-    e0: &[Real],
-    e1: &[Real],
-) -> (Real, Real) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::linalg::avx2() {
-        #[allow(unsafe_code)]
-        // SAFETY: `slope_dots_avx2` only needs AVX2, which the CPU was just found to have.
-        return unsafe { slope_dots_avx2::<ADD>(z, t, c, g, e0, e1) };
-    }
-    slope_dots_lanes::<ADD>(z, t, c, g, e0, e1)
-}
-
-/// [`slope_dots`] compiled for AVX2 (the same eight-lane sums, so the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn slope_dots_avx2<const ADD: bool>(
-    z: &[Real],
-    t: &[Real],
-    c: Real,
-    g: &mut [Real],
-    e0: &[Real],
-    e1: &[Real],
-) -> (Real, Real) {
-    slope_dots_lanes::<ADD>(z, t, c, g, e0, e1)
+crate::simd::avx2_dispatch! {
+    /// Σ_j w_j·e0_j and Σ_j w_j·e1_j with w_j = z_j(t_j − c)², also adding w to `g` when
+    /// `ADD` is set; eight lanes each (so the loop vectorises and pipelines; the sums are
+    /// reassociated).
+    fn slope_dots<const ADD: bool>(
+        z: &[Real],
+        t: &[Real],
+        c: Real,
+        g: &mut [Real],
+        e0: &[Real],
+        e1: &[Real],
+    ) -> (Real, Real) = slope_dots_lanes::<ADD>
 }
 
 #[inline(always)]
@@ -934,10 +914,9 @@ mod tests {
 
     /// The slope's AVX2 copy gives the SSE2 copy's sums and G to the bit.
     #[test]
-    #[allow(unsafe_code)]
     fn slope_dots_avx2_copy_gives_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if crate::linalg::avx2() {
+        if crate::simd::avx2() {
             let m = 1001;
             let v = |k: usize| -> Vec<Real> {
                 (0..m)
@@ -947,8 +926,8 @@ mod tests {
             let (z, t, e0, e1) = (v(1), v(2), v(3), v(4));
             let (mut g_plain, mut g_avx) = (v(5), v(5));
             let plain = slope_dots_lanes::<true>(&z, &t, 0.4, &mut g_plain, &e0, &e1);
-            // SAFETY: the CPU has AVX2 (checked above).
-            let avx = unsafe { slope_dots_avx2::<true>(&z, &t, 0.4, &mut g_avx, &e0, &e1) };
+            // On this CPU (it has AVX2) the dispatching function runs the AVX2 copy.
+            let avx = slope_dots::<true>(&z, &t, 0.4, &mut g_avx, &e0, &e1);
             assert_eq!(
                 (plain.0.to_bits(), plain.1.to_bits()),
                 (avx.0.to_bits(), avx.1.to_bits())

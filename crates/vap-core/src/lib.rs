@@ -25,6 +25,7 @@ pub mod manipulability;
 pub mod near;
 pub mod optimize;
 pub mod promp;
+mod simd;
 pub mod synth;
 
 pub use basis::{Basis, BasisKind};

@@ -680,38 +680,18 @@ pub(crate) fn subtract_columns(
     coef: impl Fn(usize, usize) -> Real,
 ) {
     let order: Vec<usize> = order.clone().collect();
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        #[allow(unsafe_code)]
-        // SAFETY: `subtract_columns_avx2` only needs AVX2, which the CPU was just found to have.
-        unsafe {
-            subtract_columns_avx2(e, m, cols, &order, &coef);
-        }
-        return;
-    }
-    subtract_columns_lanes(e, m, cols, &order, &coef);
+    subtract_ordered_columns(e, m, cols, &order, &coef);
 }
 
-/// Whether the CPU has AVX2 (x86-64 only; std caches the answer). The hottest loops have a
-/// copy compiled for it, with four lanes per vector instead of SSE2's two; each computes
-/// every value with the same operations in the same order as the SSE2 copy, so the results
-/// are the same to the bit.
-#[cfg(target_arch = "x86_64")]
-pub(crate) fn avx2() -> bool {
-    std::is_x86_feature_detected!("avx2")
-}
-
-/// [`subtract_columns`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn subtract_columns_avx2(
-    e: &mut [Real],
-    m: usize,
-    cols: &[Real],
-    order: &[usize],
-    coef: &dyn Fn(usize, usize) -> Real,
-) {
-    subtract_columns_lanes(e, m, cols, order, coef);
+crate::simd::avx2_dispatch! {
+    /// [`subtract_columns`] over the columns `order`, compiled for AVX2 where the CPU has it.
+    fn subtract_ordered_columns(
+        e: &mut [Real],
+        m: usize,
+        cols: &[Real],
+        order: &[usize],
+        coef: &dyn Fn(usize, usize) -> Real,
+    ) = subtract_columns_lanes
 }
 
 #[inline(always)]
@@ -832,82 +812,25 @@ fn lanczos_first(
     sums
 }
 
-/// One Lanczos step over the samples (see [`krylov_least_squares`]): q = scale·w (written),
-/// p_c += g_c·q for the two projections, then w ← x⊙q − β·q_prev − α·q in place; returns
-/// the new w's sums (wᵀw, wᵀ(x⊙w), wᵀq, wᵀb₀, wᵀb₁).
-///
-/// Compiled for AVX2 too, taken where the CPU has it ([`avx2`]). Both run the same four-lane
-/// sums, so they give the same bits.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn lanczos_step(
-    w: &mut [Real],
-    scale: Real,
-    q: &mut [Real],
-    q_prev: &[Real],
-    x: &[Real],
-    [alpha, beta]: [Real; 2],
-    [g0, g1]: [Real; 2],
-    [p0, p1]: [&mut [Real]; 2],
-    [b0, b1]: [&[Real]; 2],
-) -> [Real; 5] {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        #[allow(unsafe_code)]
-        // SAFETY: `lanczos_step_avx2` only needs AVX2, which the CPU was just found to have.
-        return unsafe {
-            lanczos_step_avx2(
-                w,
-                scale,
-                q,
-                q_prev,
-                x,
-                [alpha, beta],
-                [g0, g1],
-                [p0, p1],
-                [b0, b1],
-            )
-        };
-    }
-    lanczos_step_lanes::<4>(
-        w,
-        scale,
-        q,
-        q_prev,
-        x,
-        [alpha, beta],
-        [g0, g1],
-        [p0, p1],
-        [b0, b1],
-    )
-}
-
-/// [`lanczos_step_lanes`] with four lanes, compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn lanczos_step_avx2(
-    w: &mut [Real],
-    scale: Real,
-    q: &mut [Real],
-    q_prev: &[Real],
-    x: &[Real],
-    [alpha, beta]: [Real; 2],
-    [g0, g1]: [Real; 2],
-    [p0, p1]: [&mut [Real]; 2],
-    [b0, b1]: [&[Real]; 2],
-) -> [Real; 5] {
-    lanczos_step_lanes::<4>(
-        w,
-        scale,
-        q,
-        q_prev,
-        x,
-        [alpha, beta],
-        [g0, g1],
-        [p0, p1],
-        [b0, b1],
-    )
+crate::simd::avx2_dispatch! {
+    /// One Lanczos step over the samples (see [`krylov_least_squares`]): q = scale·w
+    /// (written), p_c += g_c·q for the two projections, then w ← x⊙q − β·q_prev − α·q in
+    /// place, with `ab` = [α, β], `g` = [g₀, g₁], `p` the projections and `b` the right-hand
+    /// sides; returns the new w's sums (wᵀw, wᵀ(x⊙w), wᵀq, wᵀb₀, wᵀb₁). Four lanes, compiled
+    /// for AVX2 where the CPU has it (the same sums, so the same bits).
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn lanczos_step(
+        w: &mut [Real],
+        scale: Real,
+        q: &mut [Real],
+        q_prev: &[Real],
+        x: &[Real],
+        ab: [Real; 2],
+        g: [Real; 2],
+        p: [&mut [Real]; 2],
+        b: [&[Real]; 2],
+    ) -> [Real; 5] = lanczos_step_lanes::<4>
 }
 
 /// The sum of a register's lanes in the order the register holds them (see [`lane_sum`]).
@@ -1105,10 +1028,9 @@ mod tests {
     /// The AVX2 copies of the Lanczos step and of `subtract_columns` give the SSE2 copies'
     /// results to the bit (on a CPU without AVX2 there is only one copy to run).
     #[test]
-    #[allow(unsafe_code)]
     fn avx2_copies_give_the_same_bits() {
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
+        if crate::simd::avx2() {
             let m = 1003; // not a multiple of the lanes
             let v = |k: usize| -> Vec<Real> {
                 (0..m)
@@ -1120,20 +1042,18 @@ mod tests {
                 let (mut w, mut q, mut p0, mut p1) = (v(5), vec![0.0; m], v(6), v(7));
                 let args = ([0.3, 0.7], [1.5, -0.25]);
                 let sums = if avx {
-                    // SAFETY: the CPU has AVX2 (checked above).
-                    unsafe {
-                        lanczos_step_avx2(
-                            &mut w,
-                            0.9,
-                            &mut q,
-                            &q_prev,
-                            &x,
-                            args.0,
-                            args.1,
-                            [&mut p0, &mut p1],
-                            [&b0, &b1],
-                        )
-                    }
+                    // On this CPU (it has AVX2) the dispatching function runs the AVX2 copy.
+                    lanczos_step(
+                        &mut w,
+                        0.9,
+                        &mut q,
+                        &q_prev,
+                        &x,
+                        args.0,
+                        args.1,
+                        [&mut p0, &mut p1],
+                        [&b0, &b1],
+                    )
                 } else {
                     lanczos_step_lanes::<4>(
                         &mut w,
@@ -1152,8 +1072,7 @@ mod tests {
                 let order = [5, 0, 3, 1, 2, 4];
                 let coef = |i: usize, c: usize| (i as Real + 1.0) * (c as Real - 0.5);
                 if avx {
-                    // SAFETY: as above.
-                    unsafe { subtract_columns_avx2(&mut e, m, &cols, &order, &coef) };
+                    subtract_ordered_columns(&mut e, m, &cols, &order, &coef);
                 } else {
                     subtract_columns_lanes(&mut e, m, &cols, &order, &coef);
                 }

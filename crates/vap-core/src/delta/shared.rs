@@ -252,20 +252,7 @@ impl SharedFit {
 
     /// See [`SharedGrid::probe`].
     fn probe(&self, s: &DMatrix<Real>, work: &mut Vec<Real>) -> Option<(Real, Real)> {
-        #[cfg(target_arch = "x86_64")]
-        if crate::linalg::avx2() {
-            #[allow(unsafe_code)]
-            // SAFETY: `probe_avx2` only needs AVX2, which the CPU was just found to have.
-            return unsafe { self.probe_avx2(s, work) };
-        }
-        self.probe_lanes(s, work)
-    }
-
-    /// [`SharedFit::probe_lanes`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn probe_avx2(&self, s: &DMatrix<Real>, work: &mut Vec<Real>) -> Option<(Real, Real)> {
-        self.probe_lanes(s, work)
+        probe_fit(self, s, work)
     }
 
     /// One dim at a time: γ = Qᵀb with b = S_c − (ζ_c − σ_c)·a_n, E = b − Q·γ, the inner
@@ -364,6 +351,12 @@ fn finish(g: &[Real], s: &[Real], e: &[Real]) -> (Real, Real) {
     (a, b)
 }
 
+crate::simd::avx2_dispatch! {
+    /// [`SharedFit::probe`], compiled for AVX2 where the CPU has it.
+    fn probe_fit(fit: &SharedFit, s: &DMatrix<Real>, work: &mut Vec<Real>) -> Option<(Real, Real)> =
+        SharedFit::probe_lanes
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -434,11 +427,10 @@ mod tests {
     }
 
     /// The probe's AVX2 copy gives the plain copy's ‖E‖ and slope to the bit, at every shared
-    /// slot, in 1 to 3 dims, on subsamples whose length is no multiple of the lanes. The
-    /// dispatching `probe` is compared too: on a CPU without AVX2 it runs the plain copy, so
-    /// there only that (trivial) equality is checked.
+    /// slot, in 1 to 3 dims, on subsamples whose length is no multiple of the lanes: the
+    /// dispatching `probe` runs the AVX2 copy on a CPU that has it (on one without, the plain
+    /// copy, and the equality is trivial there).
     #[test]
-    #[allow(unsafe_code)]
     fn probe_avx2_copy_gives_the_same_bits() {
         let opts = DeltaSearch::default();
         let bits = |p: Option<(Real, Real)>| p.map(|(e, s)| (e.to_bits(), s.to_bits()));
@@ -454,12 +446,6 @@ mod tests {
                     let plain = fit.probe_lanes(s, &mut w_plain);
                     let context = format!("n = {order}, m = {m}, slot {i}, demo {k}");
                     assert_eq!(bits(plain), bits(fit.probe(s, &mut w_other)), "{context}");
-                    #[cfg(target_arch = "x86_64")]
-                    if crate::linalg::avx2() {
-                        // SAFETY: the CPU has AVX2 (checked above).
-                        let avx = unsafe { fit.probe_avx2(s, &mut w_other) };
-                        assert_eq!(bits(plain), bits(avx), "{context}");
-                    }
                     compared += usize::from(plain.is_some());
                 }
             }
