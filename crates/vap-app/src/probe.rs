@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, search_delta};
+use vap_core::delta::AutoDelta;
 use vap_core::encode::{Encoder, Endpoints};
 use vap_core::synth::bench_turn;
 
@@ -57,7 +57,8 @@ pub fn speed_probe(reps: usize) -> Result<SpeedProbe, String> {
             .map_err(|e| e.to_string())
     })?;
     let auto_delta_ms = time(&mut |enc| {
-        search_delta(enc, 30, Endpoints::Pinned, &t, &f, &DeltaSearch::default())
+        AutoDelta::new(30)
+            .search(enc, &t, &f)
             .map(|_| ())
             .map_err(|e| e.to_string())
     })?;

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use vap_core::delta::{DeltaSearch, SharedGrid, encode_auto_shared};
+use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
@@ -256,7 +256,11 @@ fn fit(
     }
     Ok(match (s.basis, s.delta) {
         (BasisName::Nbernstein, None | Some(DeltaArg::Auto)) => (
-            encode_auto_shared(demo, s.order, s.endpoints, shared)?.0,
+            AutoDelta::new(s.order)
+                .endpoints(s.endpoints)
+                .shared(shared)
+                .encode(demo)?
+                .0,
             true,
         ),
         (BasisName::Nbernstein, Some(DeltaArg::Fixed(delta))) => (

@@ -8,7 +8,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, search_delta};
+use vap_core::delta::AutoDelta;
 use vap_core::encode::{Encoder, Endpoints};
 use vap_core::synth::bench_turn;
 
@@ -32,15 +32,9 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("encode m=1000 n=30 d=2 auto delta", |b| {
         b.iter(|| {
-            search_delta(
-                &mut enc,
-                30,
-                Endpoints::Pinned,
-                black_box(&t),
-                black_box(&f),
-                &DeltaSearch::default(),
-            )
-            .expect("searches")
+            AutoDelta::new(30)
+                .search(&mut enc, black_box(&t), black_box(&f))
+                .expect("searches")
         });
     });
     // Large δ, where the design is banded and the Krylov path does not apply: the row-block

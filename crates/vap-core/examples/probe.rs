@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, SharedGrid, search_delta, search_delta_shared};
+use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::{Encoder, Endpoints};
 
 fn demo(d: usize, m: usize) -> (Vec<f64>, DMatrix<f64>) {
@@ -21,9 +21,7 @@ fn main() {
     let (t, f) = demo(2, m);
     let basis = Basis::nbernstein(n, delta).expect("basis");
     let mut enc = Encoder::new();
-    let search = |enc: &mut Encoder| {
-        search_delta(enc, n, Endpoints::Pinned, &t, &f, &DeltaSearch::default()).expect("search")
-    };
+    let search = |enc: &mut Encoder| AutoDelta::new(n).search(enc, &t, &f).expect("search");
     let shared = SharedGrid::new(n, &t, &DeltaSearch::default()).expect("shared grid");
     let start = std::time::Instant::now();
     for _ in 0..iters {
@@ -50,7 +48,9 @@ fn main() {
             }
             "shared" => {
                 black_box(
-                    search_delta_shared(&mut enc, n, &t, &f, &DeltaSearch::default(), &shared)
+                    AutoDelta::new(n)
+                        .shared(Some(&shared))
+                        .search(&mut enc, &t, &f)
                         .expect("search"),
                 );
             }

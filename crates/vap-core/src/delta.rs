@@ -53,10 +53,9 @@
 //! is then a projection onto the factored columns, with no basis evaluation (no `exp`) and no
 //! factorisation, so it is cheaper than a fit (measured by `vap-bench encode --shared 0|1|2`
 //! and the `probe` example's `shared` case; figures in docs/performance.md, "Shared grid").
-//! [`encode_auto_batch`] builds one on the first demonstration's times and probes the grid
-//! points for the whole batch one design at a time;
-//! [`search_delta_shared`] and [`encode_auto_shared`] take one per demonstration (the CLI does
-//! that from six demonstrations on). The refinement and the polish still fit each
+//! [`AutoDelta::encode_all`] builds one on the first demonstration's times and probes the grid
+//! points for the whole batch one design at a time; [`AutoDelta::shared`] hands one to each
+//! search (the CLI does that from six demonstrations on). The refinement and the polish still fit each
 //! demonstration. On LASA's 210 demonstrations at n = 20 a shared grid takes the same
 //! evaluations as searching each demonstration alone, with results equal to rounding (Σ l2 to
 //! 1e-15, Σ log₁₀δ* to 3e-10).
@@ -102,58 +101,156 @@ pub struct DeltaResult {
     pub coarse: Vec<(Real, Real)>,
 }
 
-/// Searches δ for an N-Bernstein basis of order `order` on `f` (d × m) at `t_norm`.
+/// The automatic δ, one builder for every use: the order, then where wanted the endpoints
+/// (default pinned), the search's settings (default [`DeltaSearch::default`]) and a grid shared
+/// by a batch ([`SharedGrid`]; used with pinned endpoints where it
+/// [serves](SharedGrid::serves) the demonstration's times, ignored otherwise); then
+/// [`search`](Self::search) (δ* of given data, with an encoder's storage),
+/// [`encode`](Self::encode) (a demonstration at its δ*) or [`encode_all`](Self::encode_all)
+/// (a batch, with a grid shared inside). A shared grid changes the results only by rounding.
 ///
 /// ```
-/// # use vap_core::{delta::{search_delta, DeltaSearch}, encode::{Encoder, Endpoints}};
+/// # use vap_core::{delta::AutoDelta, encode::{Encoder, Endpoints}};
 /// # use nalgebra::DMatrix;
 /// let t: Vec<f64> = (0..200).map(|j| j as f64 / 199.0).collect();
 /// let f = DMatrix::from_fn(2, 200, |c, j| if c == 0 { t[j] } else { (t[j] - 0.5).abs() });
-/// let found = search_delta(&mut Encoder::new(), 10, Endpoints::Pinned, &t, &f, &DeltaSearch::default())?;
+/// let found = AutoDelta::new(10).search(&mut Encoder::new(), &t, &f)?;
 /// assert!(found.delta >= 1e-2 && found.delta <= 1e5);
 /// assert!(found.evaluated.iter().all(|&(_, e)| e >= found.l2));
+/// let paper = AutoDelta::new(10).endpoints(Endpoints::Paper).search(&mut Encoder::new(), &t, &f)?;
+/// assert!(paper.l2 >= found.l2 * (1.0 - 1e-9)); // pinned endpoints fit at least as well
 /// # Ok::<(), vap_core::CoreError>(())
 /// ```
-pub fn search_delta(
-    encoder: &mut Encoder,
+#[derive(Debug, Clone, Copy)]
+pub struct AutoDelta<'a> {
     order: usize,
     endpoints: Endpoints,
-    t_norm: &[Real],
-    f: &DMatrix<Real>,
-    opts: &DeltaSearch,
-) -> Result<DeltaResult> {
-    search_delta_fitted(encoder, order, endpoints, t_norm, f, opts, None).map(|(found, _)| found)
+    settings: DeltaSearch,
+    shared: Option<&'a SharedGrid>,
 }
 
-/// As [`search_delta`] with pinned endpoints, taking the coarse grid's evaluations from
-/// `shared` where it [serves](SharedGrid::serves) this search (else as [`search_delta`]):
-/// for a batch of demonstrations on one time grid. The result equals [`search_delta`]'s to
-/// rounding.
-pub fn search_delta_shared(
-    encoder: &mut Encoder,
-    order: usize,
-    t_norm: &[Real],
-    f: &DMatrix<Real>,
-    opts: &DeltaSearch,
-    shared: &SharedGrid,
-) -> Result<DeltaResult> {
-    let sharing = Sharing {
-        grid: shared,
-        pre: None,
-    };
-    search_delta_fitted(
-        encoder,
-        order,
-        Endpoints::Pinned,
-        t_norm,
-        f,
-        opts,
-        Some(sharing),
-    )
-    .map(|(found, _)| found)
+impl<'a> AutoDelta<'a> {
+    /// The search for an N-Bernstein basis of order `order`, pinned endpoints, default
+    /// settings, no shared grid.
+    pub fn new(order: usize) -> Self {
+        Self {
+            order,
+            endpoints: Endpoints::Pinned,
+            settings: DeltaSearch::default(),
+            shared: None,
+        }
+    }
+
+    /// With these endpoints.
+    #[must_use]
+    pub fn endpoints(self, endpoints: Endpoints) -> Self {
+        Self { endpoints, ..self }
+    }
+
+    /// With these settings.
+    #[must_use]
+    pub fn settings(self, settings: DeltaSearch) -> Self {
+        Self { settings, ..self }
+    }
+
+    /// Taking the coarse grid's evaluations from `shared` where it serves (see the type).
+    #[must_use]
+    pub fn shared(self, shared: Option<&'a SharedGrid>) -> Self {
+        Self { shared, ..self }
+    }
+
+    /// δ* of `f` (d × m) at the normalised times `t_norm`, fitted with `encoder`'s storage.
+    pub fn search(
+        &self,
+        encoder: &mut Encoder,
+        t_norm: &[Real],
+        f: &DMatrix<Real>,
+    ) -> Result<DeltaResult> {
+        let sharing = self.shared.map(|grid| Sharing { grid, pre: None });
+        search_delta_fitted(
+            encoder,
+            self.order,
+            self.endpoints,
+            t_norm,
+            f,
+            &self.settings,
+            sharing,
+        )
+        .map(|(found, _)| found)
+    }
+
+    /// `demo` encoded at its δ*, and the search's result.
+    pub fn encode(&self, demo: &Demonstration) -> Result<(Encoding, DeltaResult)> {
+        let sharing = self.shared.map(|grid| Sharing { grid, pre: None });
+        self.encode_with(demo, sharing)
+    }
+
+    /// [`encode`](Self::encode) for a batch, in input order. Unless a grid was given, one is
+    /// built on the first demonstration's times (pinned endpoints, two or more
+    /// demonstrations) and serves every demonstration sampled alike (to [`SAME_TIME`]); its
+    /// grid points are probed for all of them one design at a time before the searches run
+    /// (each design read once, not once per demonstration). The others are searched alone.
+    pub fn encode_all(&self, demos: &[Demonstration]) -> Vec<Result<(Encoding, DeltaResult)>> {
+        let built = match (self.shared, demos.first(), self.endpoints) {
+            (None, Some(first), Endpoints::Pinned) if demos.len() > 1 => {
+                SharedGrid::new(self.order, &first.t_norm(), &self.settings)
+            }
+            _ => None,
+        };
+        let Some(grid) = self.shared.or(built.as_ref()) else {
+            return demos.iter().map(|d| self.encode(d)).collect();
+        };
+        let subs: Vec<Option<DMatrix<Real>>> = demos
+            .iter()
+            .map(|d| {
+                (self.endpoints == Endpoints::Pinned
+                    && grid.serves(self.order, &d.t_norm(), &self.settings))
+                .then(|| grid.shifted_subsample(d.positions()))
+            })
+            .collect();
+        let pre = grid.grid_probes(&subs);
+        demos
+            .iter()
+            .zip(&pre)
+            .map(|(d, pre)| {
+                let sharing = Sharing {
+                    grid,
+                    pre: Some(pre),
+                };
+                self.encode_with(d, Some(sharing))
+            })
+            .collect()
+    }
+
+    fn encode_with(
+        &self,
+        demo: &Demonstration,
+        sharing: Option<Sharing<'_>>,
+    ) -> Result<(Encoding, DeltaResult)> {
+        let mut encoder = Encoder::new();
+        let t = demo.t_norm();
+        let (found, points) = search_delta_fitted(
+            &mut encoder,
+            self.order,
+            self.endpoints,
+            &t,
+            demo.positions(),
+            &self.settings,
+            sharing,
+        )?;
+        let basis = Basis::nbernstein(self.order, found.delta)?;
+        // The search already fitted δ*: reuse its points rather than fit once more.
+        let enc = match points {
+            Some(points) => {
+                encoder.encode_fitted(&basis, self.endpoints, &t, demo.positions(), points)?
+            }
+            None => encoder.encode(&basis, self.endpoints, &t, demo.positions())?,
+        };
+        Ok((enc, found))
+    }
 }
 
-/// As [`search_delta`], also handing back the points fitted at δ* (shifted, for
+/// As [`AutoDelta::search`], also handing back the points fitted at δ* (shifted, for
 /// [`Encoder::encode_fitted`]) when that fit is among the evaluations.
 fn search_delta_fitted(
     encoder: &mut Encoder,
@@ -748,72 +845,14 @@ fn subsample(
     Some((ts, fs))
 }
 
-/// Encodes with an N-Bernstein basis at the automatic δ (default search settings).
+/// Encodes with an N-Bernstein basis at the automatic δ (default search settings): the
+/// shorthand of `AutoDelta::new(order).endpoints(endpoints).encode(demo)`.
 pub fn encode_auto(
     demo: &Demonstration,
     order: usize,
     endpoints: Endpoints,
 ) -> Result<(Encoding, DeltaResult)> {
-    encode_auto_shared(demo, order, endpoints, None)
-}
-
-/// As [`encode_auto`], taking the coarse grid's evaluations from `shared` where it serves
-/// the search (pinned endpoints, this order, the demonstration's time grid; see
-/// [`SharedGrid`]): for a batch of demonstrations on one time grid. The result equals
-/// [`encode_auto`]'s to rounding.
-pub fn encode_auto_shared(
-    demo: &Demonstration,
-    order: usize,
-    endpoints: Endpoints,
-    shared: Option<&SharedGrid>,
-) -> Result<(Encoding, DeltaResult)> {
-    let sharing = shared.map(|grid| Sharing { grid, pre: None });
-    encode_auto_with(demo, order, endpoints, sharing)
-}
-
-/// [`encode_auto`] for a batch: on the first demonstration's time grid a [`SharedGrid`] serves
-/// every demonstration sampled alike (to [`SAME_TIME`]), and its grid points are probed for all
-/// of them one design at a time before the searches run (each design read once, not once per
-/// demonstration). Results in input order, each equal to [`encode_auto`]'s to rounding; the
-/// demonstrations on another grid, and every one with the paper's endpoints, are searched
-/// alone.
-pub fn encode_auto_batch(
-    demos: &[Demonstration],
-    order: usize,
-    endpoints: Endpoints,
-) -> Vec<Result<(Encoding, DeltaResult)>> {
-    let opts = DeltaSearch::default();
-    let grid = match (demos.first(), endpoints) {
-        (Some(first), Endpoints::Pinned) if demos.len() > 1 => {
-            SharedGrid::new(order, &first.t_norm(), &opts)
-        }
-        _ => None,
-    };
-    let Some(grid) = grid else {
-        return demos
-            .iter()
-            .map(|d| encode_auto(d, order, endpoints))
-            .collect();
-    };
-    let subs: Vec<Option<DMatrix<Real>>> = demos
-        .iter()
-        .map(|d| {
-            grid.serves(order, &d.t_norm(), &opts)
-                .then(|| grid.shifted_subsample(d.positions()))
-        })
-        .collect();
-    let pre = grid.grid_probes(&subs);
-    demos
-        .iter()
-        .zip(&pre)
-        .map(|(d, pre)| {
-            let sharing = Sharing {
-                grid: &grid,
-                pre: Some(pre),
-            };
-            encode_auto_with(d, order, endpoints, Some(sharing))
-        })
-        .collect()
+    AutoDelta::new(order).endpoints(endpoints).encode(demo)
 }
 
 /// A shared grid, and a demonstration's probes of it computed ahead (per slot).
@@ -821,32 +860,6 @@ pub fn encode_auto_batch(
 struct Sharing<'a> {
     grid: &'a SharedGrid,
     pre: Option<&'a [Option<(Real, Real)>]>,
-}
-
-fn encode_auto_with(
-    demo: &Demonstration,
-    order: usize,
-    endpoints: Endpoints,
-    shared: Option<Sharing<'_>>,
-) -> Result<(Encoding, DeltaResult)> {
-    let mut encoder = Encoder::new();
-    let t = demo.t_norm();
-    let (found, points) = search_delta_fitted(
-        &mut encoder,
-        order,
-        endpoints,
-        &t,
-        demo.positions(),
-        &DeltaSearch::default(),
-        shared,
-    )?;
-    let basis = Basis::nbernstein(order, found.delta)?;
-    // The search already fitted δ*: reuse its points rather than fit once more.
-    let enc = match points {
-        Some(points) => encoder.encode_fitted(&basis, endpoints, &t, demo.positions(), points)?,
-        None => encoder.encode(&basis, endpoints, &t, demo.positions())?,
-    };
-    Ok((enc, found))
 }
 
 /// Brent's minimiser on [lo, hi] started at a known point (x₀, f(x₀)) — Brent (1973), ch. 5.
@@ -1006,7 +1019,9 @@ mod tests {
                 let (enc, found) = encode_auto(&demo, 12, endpoints).unwrap();
                 let t = demo.t_norm();
                 let mut fresh = Encoder::new();
-                let again = search_delta(&mut fresh, 12, endpoints, &t, f, &DeltaSearch::default())
+                let again = AutoDelta::new(12)
+                    .endpoints(endpoints)
+                    .search(&mut fresh, &t, f)
                     .unwrap();
                 assert_eq!(found, again, "case {k}: the search itself is unchanged");
                 let (_, kept) = search_delta_fitted(
@@ -1164,16 +1179,11 @@ mod tests {
         let mut cases = 0;
         for (name, t, f) in curves(1000) {
             for &n in &[5usize, 10, 20, 30] {
-                let r = search_delta(&mut enc, n, Endpoints::Pinned, &t, &f, &reference).unwrap();
-                let found = search_delta(
-                    &mut enc,
-                    n,
-                    Endpoints::Pinned,
-                    &t,
-                    &f,
-                    &DeltaSearch::default(),
-                )
-                .unwrap();
+                let r = AutoDelta::new(n)
+                    .settings(reference)
+                    .search(&mut enc, &t, &f)
+                    .unwrap();
+                let found = AutoDelta::new(n).search(&mut enc, &t, &f).unwrap();
                 total_full += found.evaluated.len();
                 cases += 1;
                 println!(

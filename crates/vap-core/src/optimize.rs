@@ -107,7 +107,7 @@ use nalgebra::DMatrix;
 
 use crate::basis::Basis;
 use crate::clone::{CloneMethod, Cloned, clone_set_in, mean_endpoints};
-use crate::delta::{DeltaSearch, search_delta};
+use crate::delta::AutoDelta;
 use crate::demo::uniform_grid;
 use crate::encode::{Encoder, Encoding, Endpoints, ErrorMeasures};
 use crate::lbfgs::{Lbfgs, LbfgsSettings, Stop};
@@ -410,14 +410,7 @@ impl SetProblem {
             SetBasis::NBernstein { delta: Some(delta) } => (Basis::nbernstein(n, delta)?, false),
             SetBasis::NBernstein { delta: None } => {
                 let mean = mean_of(&resampled);
-                let found = search_delta(
-                    &mut encoder,
-                    n,
-                    Endpoints::Pinned,
-                    &grid,
-                    &mean,
-                    &DeltaSearch::default(),
-                )?;
+                let found = AutoDelta::new(n).search(&mut encoder, &grid, &mean)?;
                 (Basis::nbernstein(n, found.delta)?, true)
             }
         };

@@ -4,7 +4,7 @@
 
 use serde_json::{Map, json};
 use vap_core::clone::{CloneMethod, clone_to_sink_in, shift_source};
-use vap_core::delta::{DeltaSearch, SharedGrid, encode_auto_shared};
+use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode as encode_with;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
@@ -110,7 +110,11 @@ fn fit(
     }
     Ok(if auto {
         (
-            encode_auto_shared(demo, s.order, s.endpoints, shared)?.0,
+            AutoDelta::new(s.order)
+                .endpoints(s.endpoints)
+                .shared(shared)
+                .encode(demo)?
+                .0,
             true,
         )
     } else {

@@ -10,7 +10,7 @@
 use egui::{Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 use vap_core::basis::Basis;
-use vap_core::delta::{DeltaSearch, search_delta};
+use vap_core::delta::AutoDelta;
 use vap_core::demo::uniform_grid;
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability, manipulability};
@@ -234,17 +234,12 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
         if curve.auto.is_none() {
             curve.auto = match auto_known {
                 Some(Some(a)) => Some(a),
-                _ => search_delta(
-                    &mut encoder,
-                    order,
-                    endpoints,
-                    t_norm,
-                    f,
-                    &DeltaSearch::default(),
-                )
-                .map(|r| r.delta)
-                .ok()
-                .or(Some(Real::NAN)),
+                _ => AutoDelta::new(order)
+                    .endpoints(endpoints)
+                    .search(&mut encoder, t_norm, f)
+                    .map(|r| r.delta)
+                    .ok()
+                    .or(Some(Real::NAN)),
             };
             return true;
         }

@@ -38,7 +38,7 @@ pub const SAME_TIME: Real = 2e-15;
 /// first use (thread-safe: demonstrations may be searched in parallel).
 ///
 /// ```
-/// # use vap_core::delta::{search_delta, search_delta_shared, DeltaSearch, SharedGrid};
+/// # use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 /// # use vap_core::encode::{Encoder, Endpoints};
 /// # use nalgebra::DMatrix;
 /// let t: Vec<f64> = (0..1000).map(|j| j as f64 / 999.0).collect();
@@ -46,8 +46,8 @@ pub const SAME_TIME: Real = 2e-15;
 /// let shared = SharedGrid::new(12, &t, &opts).expect("a subsample and slopes");
 /// for k in 1..4 {
 ///     let f = DMatrix::from_fn(2, 1000, |c, j| ((c + k) as f64 * t[j]).sin() + (t[j] - 0.4).abs());
-///     let alone = search_delta(&mut Encoder::new(), 12, Endpoints::Pinned, &t, &f, &opts)?;
-///     let with = search_delta_shared(&mut Encoder::new(), 12, &t, &f, &opts, &shared)?;
+///     let alone = AutoDelta::new(12).settings(opts).search(&mut Encoder::new(), &t, &f)?;
+///     let with = AutoDelta::new(12).settings(opts).shared(Some(&shared)).search(&mut Encoder::new(), &t, &f)?;
 ///     assert!((with.l2 - alone.l2).abs() <= 1e-9 * alone.l2);
 /// }
 /// # Ok::<(), vap_core::CoreError>(())
@@ -360,7 +360,7 @@ crate::simd::avx2_dispatch! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::delta::{search_delta, search_delta_shared, subsample};
+    use crate::delta::{AutoDelta, subsample};
     use crate::encode::{Encoder, Endpoints};
 
     fn curves(m: usize) -> (Vec<Real>, Vec<DMatrix<Real>>) {
@@ -463,10 +463,14 @@ mod tests {
         for order in [8, 20] {
             let grid = SharedGrid::new(order, &t, &opts).expect("shared grid");
             for (k, f) in fs.iter().enumerate() {
-                let alone =
-                    search_delta(&mut Encoder::new(), order, Endpoints::Pinned, &t, f, &opts)
-                        .expect("search");
-                let with = search_delta_shared(&mut Encoder::new(), order, &t, f, &opts, &grid)
+                let alone = AutoDelta::new(order)
+                    .settings(opts)
+                    .search(&mut Encoder::new(), &t, f)
+                    .expect("search");
+                let with = AutoDelta::new(order)
+                    .settings(opts)
+                    .shared(Some(&grid))
+                    .search(&mut Encoder::new(), &t, f)
                     .expect("shared search");
                 assert!(
                     (with.l2 - alone.l2).abs() <= 1e-9 * alone.l2,
@@ -489,7 +493,7 @@ mod tests {
     #[test]
     fn a_batch_encodes_as_each_demonstration_alone() {
         use crate::Demonstration;
-        use crate::delta::{encode_auto, encode_auto_batch};
+        use crate::delta::encode_auto;
         let (_, fs) = curves(1000);
         let mut demos: Vec<Demonstration> = fs
             .iter()
@@ -505,7 +509,7 @@ mod tests {
                 .expect("demo"),
         );
         for endpoints in [Endpoints::Pinned, Endpoints::Paper] {
-            let batch = encode_auto_batch(&demos, 15, endpoints);
+            let batch = AutoDelta::new(15).endpoints(endpoints).encode_all(&demos);
             assert_eq!(batch.len(), demos.len());
             for (k, (demo, got)) in demos.iter().zip(batch).enumerate() {
                 let (enc, found) = got.expect("batch");
@@ -528,7 +532,7 @@ mod tests {
                 );
             }
         }
-        assert!(encode_auto_batch(&[], 15, Endpoints::Pinned).is_empty());
+        assert!(AutoDelta::new(15).encode_all(&[]).is_empty());
     }
 
     #[test]
@@ -550,10 +554,15 @@ mod tests {
         assert!(!grid.serves(12, &t, &other));
         // Not served, the search is the search alone, to the bit.
         let f = &fs[0];
-        let alone = search_delta(&mut Encoder::new(), 12, Endpoints::Pinned, &moved, f, &opts)
+        let alone = AutoDelta::new(12)
+            .settings(opts)
+            .search(&mut Encoder::new(), &moved, f)
             .expect("search");
-        let with =
-            search_delta_shared(&mut Encoder::new(), 12, &moved, f, &opts, &grid).expect("search");
+        let with = AutoDelta::new(12)
+            .settings(opts)
+            .shared(Some(&grid))
+            .search(&mut Encoder::new(), &moved, f)
+            .expect("search");
         assert_eq!(alone, with);
         // No subsample (short data) or no slopes: no shared grid at all.
         assert!(SharedGrid::new(12, &t[..200], &opts).is_none());
@@ -571,9 +580,14 @@ mod tests {
         let grid = SharedGrid::new(10, &t, &opts).expect("shared grid");
         for scale in [1e-160, 1e-100, 1e100, 1e160] {
             let f = &fs[0] * scale;
-            let alone = search_delta(&mut Encoder::new(), 10, Endpoints::Pinned, &t, &f, &opts)
+            let alone = AutoDelta::new(10)
+                .settings(opts)
+                .search(&mut Encoder::new(), &t, &f)
                 .expect("search");
-            let with = search_delta_shared(&mut Encoder::new(), 10, &t, &f, &opts, &grid)
+            let with = AutoDelta::new(10)
+                .settings(opts)
+                .shared(Some(&grid))
+                .search(&mut Encoder::new(), &t, &f)
                 .expect("shared search");
             if !(1e-150..1e150).contains(&scale) {
                 // Squares out of range: the probe declines, the encoder decides (its l2 there

@@ -19,10 +19,7 @@ use rayon::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
 use vap_core::basis::Basis;
-use vap_core::delta::{
-    DeltaSearch, SharedGrid, encode_auto, encode_auto_batch, encode_auto_shared, search_delta,
-    search_delta_shared,
-};
+use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid, encode_auto};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::encode::KRYLOV_MAX_DELTA;
 use vap_core::encode::{Encoder, Endpoints};
@@ -403,18 +400,16 @@ fn accuracy(demos: &[Demonstration]) {
             let f = demo.positions();
             // The reference fits by Householder only, so the Krylov path is checked too.
             let mut enc = Encoder::new();
-            let r = search_delta(
-                &mut Encoder::householder_only(),
-                n,
-                Endpoints::Pinned,
-                &t,
-                f,
-                &reference,
-            )
-            .expect("ref");
+            let r = AutoDelta::new(n)
+                .settings(reference)
+                .search(&mut Encoder::householder_only(), &t, f)
+                .expect("ref");
             let d = match shared.iter().find(|(order, _)| *order == n) {
-                Some((_, grid)) => search_delta_shared(&mut enc, n, &t, f, &trial, grid),
-                None => search_delta(&mut enc, n, Endpoints::Pinned, &t, f, &trial),
+                Some((_, grid)) => AutoDelta::new(n)
+                    .settings(trial)
+                    .shared(Some(grid))
+                    .search(&mut enc, &t, f),
+                None => AutoDelta::new(n).settings(trial).search(&mut enc, &t, f),
             }
             .expect("default");
             let worse = d.l2 / r.l2 - 1.0;
@@ -452,13 +447,14 @@ fn main() {
             let threads = set_threads(arg(&args, "--threads", 1));
             let demos = demos();
             // LASA's demos share one time grid (to rounding). `--shared 2` (the default)
-            // encodes them as a batch (`encode_auto_batch`: the grid probed one design at a
+            // encodes them as a batch (`AutoDelta::encode_all`: the grid probed one design at a
             // time for all demos; on all cores one batch per thread), `1` searches each demo
             // with one shared grid, `0` each demo alone.
             let mode = arg(&args, "--shared", 2);
             let (secs, sums) = if mode == 2 {
                 over_batches(&demos, threads, |batch| {
-                    encode_auto_batch(batch, order, Endpoints::Pinned)
+                    AutoDelta::new(order)
+                        .encode_all(batch)
                         .into_iter()
                         .zip(batch)
                         .map(|(r, demo)| summary(demo, r.expect("encodes")))
@@ -469,7 +465,7 @@ fn main() {
                     .then(|| SharedGrid::new(order, &demos[0].t_norm(), &DeltaSearch::default()))
                     .flatten();
                 over_demos(&demos, threads, |demo| {
-                    let r = encode_auto_shared(demo, order, Endpoints::Pinned, shared.as_ref());
+                    let r = AutoDelta::new(order).shared(shared.as_ref()).encode(demo);
                     summary(demo, r.expect("encodes"))
                 })
             };
@@ -518,15 +514,9 @@ fn main() {
             let fixed = fixed_time(30, 1000, 2.0);
             let (mut evals, mut full) = (0, 0);
             let auto = time_it(2.0, || {
-                let r = search_delta(
-                    &mut enc,
-                    30,
-                    Endpoints::Pinned,
-                    &t,
-                    &f,
-                    &DeltaSearch::default(),
-                )
-                .expect("searches");
+                let r = AutoDelta::new(30)
+                    .search(&mut enc, &t, &f)
+                    .expect("searches");
                 evals = r.evaluated.len() + r.coarse.len();
                 full = r.evaluated.len();
                 black_box(r);
