@@ -32,7 +32,7 @@ fn main() {
             "count" => {
                 let r = search(&mut enc);
                 println!(
-                    "{} full + {} coarse, δ = {}, solvers (krylov, householder) {:?}",
+                    "{} full + {} coarse, δ = {}, solvers {:?}",
                     r.evaluated.len(),
                     r.coarse.len(),
                     r.delta,

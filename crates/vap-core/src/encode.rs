@@ -7,10 +7,10 @@
 //!   ‖F − σa₀ − ζaₙ − P_in·A_in‖_F.
 //! - [`Endpoints::Paper`]: P = F·A⁺ (eq. 4), then σ and ζ overwritten by the end samples.
 //!
-//! Either way one QR factorisation of the m × k design matrix serves all d dims (they are the
-//! right-hand sides): for pinned N-Bernstein fits up to δ = 1000 the Krylov one, O(m·k)
-//! (`linalg::krylov_least_squares`, which checks itself), otherwise Householder,
-//! O(m·k²). The data is shifted by σ first: the Bernstein family sums to one, so the
+//! Either way one factorisation of the m × k design matrix serves all d dims (they are the
+//! right-hand sides), chosen by [`crate::solver`]: for pinned N-Bernstein fits up to δ = 1000
+//! the Krylov one, O(m·k) (it checks itself), otherwise Householder, O(m·k²), in row blocks
+//! where the design is banded. The data is shifted by σ first: the Bernstein family sums to one, so the
 //! shift moves every point by σ exactly and keeps large offsets (1e9) from eating digits.
 //!
 //! The power basis has no endpoint interpolation; it is always fitted by plain least squares
@@ -19,12 +19,9 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::band::{BandWorkspace, banded_least_squares};
 use crate::basis::{Basis, BasisKind};
-use crate::linalg::{
-    KrylovWorkspace, LsSolution, LsWorkspace, krylov_least_squares, lane_sum8,
-    solve_least_squares_combined, subtract_columns,
-};
+use crate::linalg::{lane_sum8, subtract_columns};
+use crate::solver::{KrylovInputs, Solver};
 use crate::{CoreError, Demonstration, Real, Result};
 
 /// How the end points σ and ζ are chosen.
@@ -252,51 +249,25 @@ pub struct Encoder {
     residual: DMatrix<Real>,
     /// Per-sample squared residual norms (or, for the slope, Σ_i z_i(t − i/n)²).
     row_sq: Vec<Real>,
-    ws: LsWorkspace,
     /// The basis' walk ratios from the last evaluation (first sample, q per sample).
     ratios: Option<(usize, Vec<Real>)>,
-    /// The Krylov solver's inputs: x per sample and the columns' log scales.
-    x: Vec<Real>,
-    log_scale: Vec<Real>,
-    krylov: KrylovWorkspace,
-    band: BandWorkspace,
-    /// The Krylov path is never tried ([`Encoder::householder_only`]).
-    householder_only: bool,
-    /// Fits solved by the Krylov path and by Householder QR.
-    fits: (usize, usize),
-    /// Of the Householder fits, those the banded solver served.
-    banded_fits: usize,
-    /// The last fit was the Krylov one (its residual is in `krylov`).
-    last_fit_krylov: bool,
+    /// The least-squares solver and its storage.
+    solver: Solver,
 }
 
-/// The Krylov solver is tried up to this δ. Beyond it the Gaussian factor spreads the walk's
-/// ratios over so many decades that Lanczos loses orthogonality and its checks nearly always
-/// decline (on LASA it serves nearly every fit up to δ = 1000 and few beyond), so Householder
-/// is used at once.
-pub const KRYLOV_MAX_DELTA: Real = 1000.0;
-
-/// The Krylov solver is tried for data of at most this many dims. Each dim adds two passes
-/// over the samples per Lanczos step (a dot and an update) and one per column to the residual
-/// check, where Householder applies its reflectors to all dims in one blocked product. The
-/// limit is where the two cross: Krylov is faster up to d = 8 and slower by d = 12, at
-/// n = 30, δ = 100 and m = 250, 1000 and 5000 alike (`cargo run --profile bench -p vap-core
-/// --example dims`). Above it (motion capture with dozens of markers) Householder serves at
-/// once, which the criterion case `encode m=5000 n=30 d=76 fixed delta` measures. Figures:
-/// docs/performance.md, "Fused Lanczos", item 7.
-pub const KRYLOV_MAX_DIMS: usize = 8;
+pub use crate::solver::{KRYLOV_MAX_DELTA, KRYLOV_MAX_DIMS, Method, SolverCounts};
 
 /// Below this many dims [`Encoder::residual_into`] subtracts column by column (a general
 /// product with a few columns spends its time packing); from it on, one product.
 const AXPY_RESIDUAL_DIMS: usize = 8;
 
-/// Basis values below this are set to zero before a Householder fit (see [`Encoder::fit`]).
-pub(crate) const NEGLIGIBLE: Real = 1e-20;
-
 /// What one least-squares fit produced, before error measures.
 struct Fit {
     /// P − σ·1ᵀ (Bernstein family) or P − σ·e₀ᵀ (power), d × (n+1).
     points_shifted: DMatrix<Real>,
+    /// How it was solved (`None`: nothing to solve, n = 1 pinned). After a Krylov fit the
+    /// solver holds its residual.
+    method: Option<Method>,
     /// ‖F − P·A‖²_F for pinned and power fits; `None` when the endpoints were overwritten
     /// afterwards (paper), so the residual must be measured.
     residual_sq: Option<Real>,
@@ -312,20 +283,14 @@ impl Encoder {
     /// comparisons; the results agree to rounding).
     pub fn householder_only() -> Self {
         Self {
-            householder_only: true,
+            solver: Solver::householder_only(),
             ..Self::default()
         }
     }
 
-    /// How many fits so far went through the Krylov path and how many through Householder QR.
-    pub fn solver_counts(&self) -> (usize, usize) {
-        self.fits
-    }
-
-    /// How many of the Householder fits folded the design in row blocks (large δ, a banded
-    /// design; see [`Encoder::fit`]).
-    pub fn banded_fits(&self) -> usize {
-        self.banded_fits
+    /// How many fits so far each least-squares method solved (see [`crate::solver`]).
+    pub fn solver_counts(&self) -> SolverCounts {
+        self.solver.counts()
     }
 
     /// Encodes `f` (d × m, finite) at normalised times `t_norm` (m values in [0, 1]).
@@ -338,7 +303,7 @@ impl Encoder {
     ) -> Result<Encoding> {
         check_inputs(basis, t_norm, f)?;
         let fit = self.fit(basis, endpoints, t_norm, f)?;
-        self.finish(basis, endpoints, fit.points_shifted, f)
+        self.finish(basis, endpoints, fit.points_shifted, f, fit.method)
     }
 
     /// The [`Encoding`] of points already fitted at this basis by
@@ -362,18 +327,20 @@ impl Encoder {
             });
         }
         self.prepare(basis, t_norm, f)?;
-        self.finish(basis, endpoints, points_shifted, f)
+        self.finish(basis, endpoints, points_shifted, f, None)
     }
 
-    /// Error measures against the prepared caches, unshifted points, checks.
+    /// Error measures against the prepared caches (`method`: how the points were just fitted,
+    /// if they were), unshifted points, checks.
     fn finish(
         &mut self,
         basis: &Basis,
         endpoints: Endpoints,
         points_shifted: DMatrix<Real>,
         f: &DMatrix<Real>,
+        method: Option<Method>,
     ) -> Result<Encoding> {
-        let error = self.measure(&points_shifted, f);
+        let error = self.measure(&points_shifted, f, method);
         let mut points = points_shifted;
         unshift(basis, &mut points, f);
         if !(points.iter().all(|v| v.is_finite()) && error.l2.is_finite()) {
@@ -415,7 +382,7 @@ impl Encoder {
         let fit = self.fit(basis, endpoints, t_norm, f)?;
         let l2 = match fit.residual_sq {
             Some(r) => r.max(0.0).sqrt(),
-            None => self.measure(&fit.points_shifted, f).l2,
+            None => self.measure(&fit.points_shifted, f, fit.method).l2,
         };
         Ok((l2, fit.points_shifted))
     }
@@ -460,10 +427,10 @@ impl Encoder {
         let points = &fit.points_shifted;
         // The residual E = (F − σ)ᵀ − Aᵀ·(P − σ)ᵀ, from the Krylov fit when it served.
         resize(&mut self.residual, m, d);
-        if self.last_fit_krylov {
+        if fit.method == Some(Method::Krylov) {
             self.residual
                 .as_mut_slice()
-                .copy_from_slice(&self.krylov.residual()[..m * d]);
+                .copy_from_slice(&self.solver.krylov_residual()[..m * d]);
         } else {
             self.residual_into(points);
         }
@@ -532,7 +499,6 @@ impl Encoder {
     /// dim: what [`Encoder::fit`] and [`Encoder::measure`] read.
     fn prepare(&mut self, basis: &Basis, t_norm: &[Real], f: &DMatrix<Real>) -> Result<()> {
         let (d, m) = f.shape();
-        self.last_fit_krylov = false;
         self.ratios = basis.columns_and_ratios_into(t_norm, &mut self.cols)?;
         resize(&mut self.shifted, m, d);
         let fs = f.as_slice();
@@ -546,6 +512,8 @@ impl Encoder {
         Ok(())
     }
 
+    /// The least-squares fit of the points (shifted by σ): [M | B] built here, solved by the
+    /// [`Solver`].
     fn fit(
         &mut self,
         basis: &Basis,
@@ -555,7 +523,6 @@ impl Encoder {
     ) -> Result<Fit> {
         let (d, m) = f.shape();
         let n = basis.order();
-        self.last_fit_krylov = false;
         self.prepare(basis, t_norm, f)?;
         let power = matches!(basis.kind(), BasisKind::Power);
         let pinned = endpoints == Endpoints::Pinned && !power;
@@ -590,42 +557,19 @@ impl Encoder {
             let r = self.combined.norm_squared();
             return Ok(Fit {
                 points_shifted: shifted,
+                method: None,
                 residual_sq: Some(r),
             });
         }
-        let krylov = self.krylov_fit(basis, pinned, k, d);
-        self.last_fit_krylov = krylov.is_some();
-        let sol = match krylov {
-            Some(sol) => {
-                self.fits.0 += 1;
-                sol
-            }
-            None => {
-                self.fits.1 += 1;
-                // Entries below 1e-20 (of a partition of unity) perturb A by far less than
-                // the QR's own rounding (‖ΔA‖ ≤ 1e-20·√(mk) against ε‖A‖), but zeroed they cost
-                // nothing: their products are no longer subnormal (x86 takes a microcode assist
-                // for each, and at δ ≥ 1e4 most entries are that small; docs/performance.md,
-                // "Slopes + Krylov", item 3), and at large δ the design turns
-                // banded. Rows that each touch a few columns fold into R in blocks
-                // ([`banded_least_squares`]); a design not banded enough for that, or
-                // rank-deficient, goes to the dense QR, which skips the zero rows it can.
-                let cols = &self.cols.as_slice()[first * m..(first + k) * m];
-                let (design, rhs) = self.combined.as_mut_slice().split_at_mut(m * k);
-                match banded_least_squares(cols, rhs, m, k, NEGLIGIBLE, &mut self.band) {
-                    Some(sol) => {
-                        self.banded_fits += 1;
-                        sol
-                    }
-                    None => {
-                        for (d, &c) in design.iter_mut().zip(cols) {
-                            *d = if c < NEGLIGIBLE { 0.0 } else { c };
-                        }
-                        solve_least_squares_combined(&mut self.combined, k, &mut self.ws)
-                    }
-                }
-            }
-        };
+        // The Krylov method's inputs: a pinned fit on a Bernstein-family basis.
+        let krylov = pinned.then(|| KrylovInputs {
+            delta: basis.kind().delta().unwrap_or(0.0),
+            log_ratio: basis.log_ratio(),
+            ratios: self.ratios.as_ref(),
+        });
+        let (sol, method) =
+            self.solver
+                .solve(self.cols.as_slice(), first, k, &mut self.combined, krylov);
         for c in 0..d {
             for i in 0..k {
                 shifted[(c, first + i)] = sol.x[(i, c)];
@@ -638,73 +582,15 @@ impl Encoder {
             }
             return Ok(Fit {
                 points_shifted: shifted,
+                method: Some(method),
                 residual_sq: None,
             });
         }
         Ok(Fit {
             points_shifted: shifted,
+            method: Some(method),
             residual_sq: Some(sol.residual_sq),
         })
-    }
-
-    /// The pinned inner points by [`krylov_least_squares`] where it applies (N-Bernstein or
-    /// Bernstein, δ ≤ [`KRYLOV_MAX_DELTA`], d ≤ [`KRYLOV_MAX_DIMS`], the column sweep served
-    /// the grid, and no sample outside the sweep or with a vanishing first inner column has
-    /// inner values that count); `None` sends the fit to Householder. Reads the right-hand
-    /// sides from `combined`.
-    fn krylov_fit(
-        &mut self,
-        basis: &Basis,
-        pinned: bool,
-        k: usize,
-        d: usize,
-    ) -> Option<LsSolution> {
-        if self.householder_only
-            || d > KRYLOV_MAX_DIMS
-            || !pinned
-            || k < 2
-            || basis.kind().delta().unwrap_or(0.0) > KRYLOV_MAX_DELTA
-        {
-            return None;
-        }
-        let log_ratio = basis.log_ratio();
-        let (j0, q) = self.ratios.as_ref()?;
-        let (j0, j1) = (*j0, j0 + q.len());
-        let m = self.cols.nrows();
-        if log_ratio.len() < k + 1 || q.is_empty() {
-            return None;
-        }
-        let cols = self.cols.as_slice();
-        let design = &cols[m..(k + 1) * m];
-        // Outside the sweep (t = 0, 1 and within ~1e-300 of them) the inner values must be
-        // negligible (the QR zeroes them too); inside, u = a₁ must not have underflowed.
-        let outside = (0..j0).chain(j1..m);
-        if outside
-            .clone()
-            .any(|j| design.chunks_exact(m).any(|c| c[j] >= 1e-20))
-        {
-            return None;
-        }
-        if design[j0..j1].iter().any(|&u| u < 1e-290) {
-            return None;
-        }
-        // a_{1+i} = a₁ ⊙ qⁱ·Π_{l=1..i} E_l; x = q/ρ with ρ the middle sample's q.
-        let rho = q[q.len() / 2];
-        let log_rho = rho.ln();
-        self.x.clear();
-        self.x.resize(m, 0.0);
-        for (x, &qj) in self.x[j0..j1].iter_mut().zip(q) {
-            *x = qj / rho;
-        }
-        self.log_scale.clear();
-        let mut s = 0.0;
-        self.log_scale.push(0.0);
-        for &l in &log_ratio[1..k] {
-            s += log_rho + l;
-            self.log_scale.push(s);
-        }
-        let rhs = &self.combined.as_slice()[k * m..(k + d) * m];
-        krylov_least_squares(design, &self.x, &self.log_scale, rhs, &mut self.krylov)
     }
 
     /// Error measures of the shifted points against the shifted data (the residual of
@@ -712,10 +598,15 @@ impl Encoder {
     /// After a Krylov fit its residual is used as it is: below [`AXPY_RESIDUAL_DIMS`] dims
     /// [`Encoder::residual_into`] forms the same one, to the bit (the same products,
     /// subtracted in the same order).
-    fn measure(&mut self, points_shifted: &DMatrix<Real>, f: &DMatrix<Real>) -> ErrorMeasures {
+    fn measure(
+        &mut self,
+        points_shifted: &DMatrix<Real>,
+        f: &DMatrix<Real>,
+        method: Option<Method>,
+    ) -> ErrorMeasures {
         let (d, m) = f.shape();
-        let residual = if self.last_fit_krylov && d < AXPY_RESIDUAL_DIMS {
-            &self.krylov.residual()[..m * d]
+        let residual = if method == Some(Method::Krylov) && d < AXPY_RESIDUAL_DIMS {
+            &self.solver.krylov_residual()[..m * d]
         } else {
             self.residual_into(points_shifted);
             self.residual.as_slice()
@@ -968,11 +859,11 @@ mod tests {
                 }
                 for &delta in &[0.01, 0.3, 3.0, 30.0, 100.0, 250.0, 400.0, 1000.0, 1e4] {
                     let basis = Basis::nbernstein(n, delta).unwrap();
-                    let before = fast.solver_counts().0;
+                    let before = fast.solver_counts().krylov;
                     let a = fast.encode(&basis, Endpoints::Pinned, t, f).unwrap();
                     if n <= 30 && delta <= KRYLOV_MAX_DELTA {
                         eligible += 1;
-                        served += fast.solver_counts().0 - before;
+                        served += fast.solver_counts().krylov - before;
                     }
                     let b = reference.encode(&basis, Endpoints::Pinned, t, f).unwrap();
                     let (ea, eb) = (a.error().l2, b.error().l2);
@@ -998,7 +889,7 @@ mod tests {
             10 * served >= 9 * eligible,
             "Krylov served {served} of {eligible} fits with n ≤ 30, δ ≤ {KRYLOV_MAX_DELTA}"
         );
-        assert_eq!(reference.solver_counts().0, 0);
+        assert_eq!(reference.solver_counts().krylov, 0);
     }
 
     /// A Krylov fit's error measures come from its own residual; measuring the same points
@@ -1015,7 +906,10 @@ mod tests {
                 .unwrap();
             assert_eq!(
                 enc.solver_counts(),
-                (2, 0),
+                SolverCounts {
+                    krylov: 2,
+                    ..SolverCounts::default()
+                },
                 "d = {d}: Krylov served both fits"
             );
             let again = enc
@@ -1038,7 +932,8 @@ mod tests {
             &f,
         )
         .unwrap();
-        assert_eq!(enc.solver_counts(), (0, 1));
+        let counts = enc.solver_counts();
+        assert_eq!((counts.krylov, counts.banded + counts.householder), (0, 1));
     }
 
     /// The pinned fit's error equals an SVD least-squares solve of the same system on the
@@ -1051,7 +946,7 @@ mod tests {
         let n = 30;
         let mut enc = Encoder::new();
         for &delta in &[0.1, 100.0, 1e4, 1e5] {
-            let banded = enc.banded_fits();
+            let banded = enc.solver_counts().banded;
             let basis = Basis::nbernstein(n, delta).unwrap();
             let cols = basis.columns(&t).unwrap();
             let tiny = cols.iter().filter(|&&v| v > 0.0 && v < 1e-20).count();
@@ -1068,7 +963,11 @@ mod tests {
             );
             if delta >= 1e4 {
                 assert!(tiny > m, "δ = {delta}: only {tiny} tiny entries");
-                assert_eq!(enc.banded_fits(), banded + 1, "δ = {delta}: not banded");
+                assert_eq!(
+                    enc.solver_counts().banded,
+                    banded + 1,
+                    "δ = {delta}: not banded"
+                );
             }
         }
     }

@@ -26,6 +26,7 @@ pub mod near;
 pub mod optimize;
 pub mod promp;
 mod simd;
+pub mod solver;
 pub mod synth;
 
 pub use basis::{Basis, BasisKind};

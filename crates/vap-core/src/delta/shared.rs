@@ -24,8 +24,8 @@ use nalgebra::DMatrix;
 
 use super::settings::{DeltaSearch, log_grid, subsample_indices};
 use crate::basis::Basis;
-use crate::encode::NEGLIGIBLE;
 use crate::linalg::{dot, lane_sum8};
+use crate::solver::NEGLIGIBLE;
 use crate::{Real, Result};
 
 /// Normalised times this close are one time grid: the same sampling, normalised with

@@ -227,9 +227,9 @@ fn krylov(demos: &[Demonstration]) {
                 for k in 0..=20 {
                     let delta = Real::powf(10.0, -2.0 + 0.35 * k as Real);
                     let basis = Basis::nbernstein(n, delta).expect("basis");
-                    let before = fast.solver_counts().0;
+                    let before = fast.solver_counts().krylov;
                     let a = fast.encode(&basis, Endpoints::Pinned, &t, &f).expect("fit");
-                    let served = fast.solver_counts().0 - before;
+                    let served = fast.solver_counts().krylov - before;
                     let b = reference.encode(&basis, Endpoints::Pinned, &t, &f).expect("fit");
                     let signed = (a.error().l2 - b.error().l2) / b.error().l2.max(1e-300);
                     let err = signed.abs();
