@@ -623,6 +623,24 @@ impl VapApp {
         }
     }
 
+    /// What the status bar says after point `i` was dragged (source or sink: the whole
+    /// movement changed, so say what happened and how to go back).
+    fn drag_message(&self, i: usize) -> Option<String> {
+        let doc = self.editor.doc();
+        let n = doc.order;
+        if i == n {
+            let loss = doc.clone.as_ref().map_or(0.0, |c| c.loss);
+            Some(format!(
+                "Cloned the movement to a new sink; its shape is kept (cosine loss {}). Undo brings the old sink back.",
+                crate::format::short_num(loss)
+            ))
+        } else if i == 0 {
+            Some("Moved the source: the whole movement moved with it. Undo moves it back.".into())
+        } else {
+            None
+        }
+    }
+
     // ----- links -----
 
     /// The share link of the current document: the page's address with the document in its
@@ -971,6 +989,13 @@ impl VapApp {
                     continuing,
                 } => self.run(command, continuing),
                 Intent::EndGesture => self.end_gesture(),
+                Intent::DragEnded(index) => {
+                    self.end_gesture();
+                    if let Some(message) = self.drag_message(index) {
+                        self.set_info(message);
+                    }
+                }
+                Intent::FinishStroke(stroke, dims) => self.finish_stroke(*stroke, dims),
                 Intent::OpenDocument(doc) => match self.apply(Command::LoadDocument(doc)) {
                     Ok(()) => {
                         self.canvas.fit_requested = true;

@@ -10,14 +10,16 @@
 
 use egui::{Align2, Color32, Pos2, Rect, Sense, Stroke, Vec2, pos2, vec2};
 
-use crate::app::VapApp;
+use crate::analysis::curvature::CurvatureState;
 use crate::document::Command;
 use crate::draw::Stroke as DrawnStroke;
 use crate::figure::{Prim, Scene};
 pub use crate::format::{nice_step, short_num};
 pub use crate::style::{HANDLE_RADIUS, HandleOnScreen, Palette, palette, point_label};
+use crate::view::{Intent, Intents};
 pub use crate::viewport::CanvasState;
 use crate::viewport::Drag;
+use vap_editor::Editor;
 
 /// At most this many raw samples are drawn (decimated for drawing, never for fitting).
 const MAX_DRAWN_SAMPLES: usize = 5000;
@@ -38,8 +40,35 @@ const LEGEND: [(&str, &str); 3] = [
     ),
 ];
 
-/// The canvas view.
-pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+/// What the canvas reads besides the model, and what it keeps: its view (pan, zoom, the
+/// drag), draw mode and the stroke being drawn, κ for colouring the curve, whether labels show;
+/// it writes the scene it drew (figures export it) and where each handle went.
+#[derive(Debug)]
+pub struct CanvasCtx<'a> {
+    /// The model.
+    pub editor: &'a Editor,
+    /// The canvas's view.
+    pub canvas: &'a mut CanvasState,
+    /// Draw mode: a press-move-release records a new demonstration.
+    pub draw_mode: bool,
+    /// The stroke being drawn.
+    pub stroke: &'a mut Option<DrawnStroke>,
+    /// Colour the curve by κ (from `kappa`).
+    pub colour_by_kappa: bool,
+    /// κ of the current encoding.
+    pub kappa: &'a CurvatureState,
+    /// Show the points' labels.
+    pub labels: bool,
+    /// The scene drawn (written).
+    pub canvas_scene: &'a mut Scene,
+    /// Where each handle was drawn (written).
+    pub handles_on_screen: &'a mut Vec<HandleOnScreen>,
+}
+
+/// The canvas view: draws into `app`'s outputs and returns what the user asked for.
+pub fn canvas_ui(mut app: CanvasCtx<'_>, ui: &mut egui::Ui) -> Intents {
+    let mut out = Intents::default();
+    let app = &mut app;
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
     let rect = response.rect;
     let old = app.canvas.rect;
@@ -63,8 +92,8 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             monospace: false,
         });
         scene.paint(&painter);
-        app.canvas_scene = scene;
-        return;
+        *app.canvas_scene = scene;
+        return out;
     };
     let [dx, dy] = app.editor.doc().view_dims;
     let f = derived.demo.positions();
@@ -164,11 +193,8 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         color: pal.curve,
         dash: None,
     });
-    if app.analysis.colour_by_kappa
-        && let (Ok(kappa), Some(range)) = (
-            app.analysis.curvature.encoded.as_ref(),
-            app.analysis.curvature.log_range,
-        )
+    if app.colour_by_kappa
+        && let (Ok(kappa), Some(range)) = (app.kappa.encoded.as_ref(), app.kappa.log_range)
     {
         let to_screen = |p: [f64; 2]| view.screen_from_world(p);
         crate::kappa::paint_curve(&mut scene, to_screen, curve, [dx, dy], kappa, range);
@@ -288,7 +314,7 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                     Stroke::new(1.5, colour),
                 ));
             }
-            if app.prefs.labels {
+            if app.labels {
                 point_labels.push((i, at));
             }
         }
@@ -362,8 +388,8 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         } else {
             [dims[dx].clone(), dims[dy].clone()]
         };
-        draw_stroke(app, ui, &response, &view, names);
-        if let Some(stroke) = &app.stroke {
+        draw_stroke(app, &mut out, ui, &response, &view, names);
+        if let Some(stroke) = app.stroke.as_ref() {
             let pts: Vec<Pos2> = stroke
                 .positions()
                 .iter()
@@ -398,43 +424,26 @@ pub fn canvas_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     for (center, radius, fill, stroke) in transient {
         painter.circle(center, radius, fill, stroke);
     }
-    app.canvas_scene = scene;
+    *app.canvas_scene = scene;
     app.canvas.hovered = hovered;
-    app.handles_on_screen = on_screen;
+    *app.handles_on_screen = on_screen;
     if let Some((cmd, continuing)) = command {
-        app.run(cmd, continuing);
+        out.run(cmd, continuing);
     }
     if drag_ended {
-        let dragged = app.canvas.drag.take().map(|d| d.index);
-        app.end_gesture();
-        if let Some(message) = dragged.and_then(|i| drag_message(app, i)) {
-            app.set_info(message);
+        match app.canvas.drag.take() {
+            Some(drag) => out.push(Intent::DragEnded(drag.index)),
+            None => out.push(Intent::EndGesture),
         }
     }
-}
-
-/// What the status bar says after point `i` was dragged (source or sink: the whole movement
-/// changed, so say what happened and how to go back).
-fn drag_message(app: &VapApp, i: usize) -> Option<String> {
-    let doc = app.editor.doc();
-    let n = doc.order;
-    if i == n {
-        let loss = doc.clone.as_ref().map_or(0.0, |c| c.loss);
-        Some(format!(
-            "Cloned the movement to a new sink; its shape is kept (cosine loss {}). Undo brings the old sink back.",
-            short_num(loss)
-        ))
-    } else if i == 0 {
-        Some("Moved the source: the whole movement moved with it. Undo moves it back.".into())
-    } else {
-        None
-    }
+    out
 }
 
 /// Records a stroke while the pointer is down on the canvas; on release it becomes the
 /// demonstration (one undo step), encoded at once.
 fn draw_stroke(
-    app: &mut VapApp,
+    app: &mut CanvasCtx<'_>,
+    out: &mut Intents,
     ui: &egui::Ui,
     response: &egui::Response,
     view: &CanvasState,
@@ -444,7 +453,7 @@ fn draw_stroke(
     let down = response.is_pointer_button_down_on();
     let world = pos.map(|p| view.world_from_screen(p));
     match (app.stroke.as_mut(), down, world) {
-        (None, true, Some(w)) => app.stroke = Some(DrawnStroke::begin(time, w, view.scale)),
+        (None, true, Some(w)) => *app.stroke = Some(DrawnStroke::begin(time, w, view.scale)),
         (Some(stroke), true, Some(w)) => {
             stroke.push(time, w);
         }
@@ -453,7 +462,7 @@ fn draw_stroke(
                 stroke.push(time, w);
             }
             if let Some(stroke) = app.stroke.take() {
-                app.finish_stroke(stroke, dims);
+                out.push(Intent::FinishStroke(Box::new(stroke), dims));
             }
         }
         _ => {}

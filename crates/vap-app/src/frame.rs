@@ -38,9 +38,23 @@ impl VapApp {
         };
         let intents = crate::analysis::frame_ui(&mut self.analysis, &model, ui);
         self.apply_intents(intents);
-        egui::CentralPanel::no_frame().show(ui, |ui| {
-            crate::canvas::canvas_ui(self, ui);
-        });
+        let intents = egui::CentralPanel::no_frame()
+            .show(ui, |ui| {
+                let ctx = crate::canvas::CanvasCtx {
+                    editor: &self.editor,
+                    canvas: &mut self.canvas,
+                    draw_mode: self.draw_mode,
+                    stroke: &mut self.stroke,
+                    colour_by_kappa: self.analysis.colour_by_kappa,
+                    kappa: &self.analysis.curvature,
+                    labels: self.prefs.labels,
+                    canvas_scene: &mut self.canvas_scene,
+                    handles_on_screen: &mut self.handles_on_screen,
+                };
+                crate::canvas::canvas_ui(ctx, ui)
+            })
+            .inner;
+        self.apply_intents(intents);
         crate::panels::gallery_ui(self, ui);
         crate::panels::link_ui(self, ui);
         self.flush_requests(&ctx);

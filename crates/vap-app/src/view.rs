@@ -43,6 +43,11 @@ pub enum Intent {
     },
     /// The gesture in progress ended (the pointer was released).
     EndGesture,
+    /// A drag of point `index` ended: the gesture ends, and a drag of the source or the sink
+    /// (which moved the whole movement) is explained in the status bar.
+    DragEnded(usize),
+    /// A stroke drawn on the canvas (in these two dims) becomes the demonstration.
+    FinishStroke(Box<crate::draw::Stroke>, [String; 2]),
     /// Open a document in the editor as if it were a file: one undo step, the view fitted,
     /// the file's demo and JIGSAWS choices dropped.
     OpenDocument(Box<Document>),
