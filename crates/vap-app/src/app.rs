@@ -6,7 +6,7 @@
 use std::sync::{Arc, mpsc};
 
 use egui::{Key, KeyboardShortcut, Modifiers};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use vap_core::Demonstration;
 use vap_io::{JigsawsSelection, LoadHints, Loaded};
 
@@ -131,70 +131,7 @@ pub const EXAMPLES: [(&str, &str); 5] = [
     (GALLERY[4].file, GALLERY[4].csv),
 ];
 
-/// The colour theme the user picked.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Theme {
-    /// Follow the system (or the browser).
-    #[default]
-    System,
-    /// Light: dark ink on white, best for printing.
-    Light,
-    /// Dark.
-    Dark,
-}
-
-impl Theme {
-    fn preference(self) -> egui::ThemePreference {
-        match self {
-            Self::System => egui::ThemePreference::System,
-            Self::Light => egui::ThemePreference::Light,
-            Self::Dark => egui::ThemePreference::Dark,
-        }
-    }
-}
-
-/// What the user chose once and expects to find again (autosaved with the document).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct Prefs {
-    /// Colour theme.
-    pub theme: Theme,
-    /// The labels overlay (source, sink, VAP k).
-    pub labels: bool,
-}
-
-/// A figure the editor can save.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Figure {
-    /// The canvas: demonstration, encoding, attention polygon, handles, legend.
-    Canvas,
-    /// The basis functions a_i(t).
-    Basis,
-    /// The error over time.
-    Error,
-    /// Both plots (PNG only: the panel as on screen).
-    Plots,
-}
-
-impl Figure {
-    /// The name used by the web API and in file names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Canvas => "canvas",
-            Self::Basis => "basis",
-            Self::Error => "error",
-            Self::Plots => "plots",
-        }
-    }
-
-    /// The figure called `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Canvas, Self::Basis, Self::Error, Self::Plots]
-            .into_iter()
-            .find(|f| f.name() == name)
-    }
-}
+pub use crate::view::{Figure, Prefs, Theme};
 
 /// A file the app saved last (for the tests and the web API).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -980,8 +917,9 @@ impl VapApp {
         }
     }
 
-    /// Applies what the views asked for this frame, in order (see [`crate::view`]).
-    pub fn apply_intents(&mut self, intents: Intents) {
+    /// Applies what the views asked for this frame, in order (see [`crate::view`]); `ctx`
+    /// (else the app's own, if it has one) takes a theme change.
+    pub fn apply_intents(&mut self, intents: Intents, ctx: Option<&egui::Context>) {
         for intent in intents.0 {
             match intent {
                 Intent::Run {
@@ -1011,6 +949,38 @@ impl VapApp {
                 },
                 Intent::Info(text) => self.set_info(text),
                 Intent::Error(text) => self.set_error(text),
+                Intent::FitAll => {
+                    self.canvas.fit_requested = true;
+                    self.canvas.fit_all = true;
+                }
+                Intent::Undo => self.undo(),
+                Intent::Redo => self.redo(),
+                Intent::SaveJson => self.save_json(),
+                Intent::SaveTrajectoryCsv => self.save_trajectory_csv(),
+                Intent::SaveFigureSvg(figure) => self.save_figure_svg(figure),
+                Intent::RequestPng(figure) => self.request_png(figure, true),
+                Intent::CopyLink => self.copy_link(),
+                Intent::OpenLink(link) => {
+                    if self.open_link(&link).is_ok() {
+                        self.link_input.clear();
+                    }
+                }
+                Intent::OpenExample(name) => {
+                    // A refused example is reported in the status bar.
+                    let _ = self.open_example(name);
+                }
+                Intent::PickFile => crate::platform::pick_file(self.file_sender()),
+                Intent::ChooseDemo(k) => self.choose_demo(k),
+                Intent::ChooseJigsaws(selection) => self.choose_jigsaws(selection),
+                Intent::SetPrefs(prefs) => match ctx.cloned().or_else(|| self.ctx.clone()) {
+                    Some(ctx) => self.set_prefs(&ctx, prefs),
+                    None => {
+                        self.prefs_dirty |= prefs != self.prefs;
+                        self.prefs = prefs;
+                    }
+                },
+                Intent::AnnounceOpening => self.announce_opening(),
+                Intent::CancelOpening => self.cancel_opening(),
             }
         }
     }

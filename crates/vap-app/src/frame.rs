@@ -6,7 +6,8 @@
 
 use crate::app::{PREFS_KEY, VapApp, store_json};
 use crate::derived::now_secs;
-use crate::view::Model;
+use crate::panels::PanelsCtx;
+use crate::view::{Intents, Model};
 
 impl VapApp {
     /// One frame of the whole UI (used by eframe and by the headless tests).
@@ -23,11 +24,11 @@ impl VapApp {
         self.shortcuts(&ctx);
         crate::plots::begin_frame(&ctx);
         let start = now_secs();
-        crate::panels::top_bar_ui(self, ui);
-        crate::panels::status_bar_ui(self, ui);
-        crate::panels::controls_ui(self, ui);
+        self.panel(ui, crate::panels::top_bar_ui);
+        self.panel(ui, crate::panels::status_bar_ui);
+        self.panel(ui, crate::panels::controls_ui);
         self.free_rect = ui.available_rect_before_wrap();
-        crate::panels::basis_panel_ui(self, ui);
+        self.panel(ui, crate::panels::basis_panel_ui);
         let model = Model {
             editor: &self.editor,
             free_rect: self.free_rect,
@@ -37,7 +38,7 @@ impl VapApp {
                 .map(|c| (c.file.as_str(), c.demos.as_slice())),
         };
         let intents = crate::analysis::frame_ui(&mut self.analysis, &model, ui);
-        self.apply_intents(intents);
+        self.apply_intents(intents, Some(ui.ctx()));
         let intents = egui::CentralPanel::no_frame()
             .show(ui, |ui| {
                 let ctx = crate::canvas::CanvasCtx {
@@ -54,9 +55,9 @@ impl VapApp {
                 crate::canvas::canvas_ui(ctx, ui)
             })
             .inner;
-        self.apply_intents(intents);
-        crate::panels::gallery_ui(self, ui);
-        crate::panels::link_ui(self, ui);
+        self.apply_intents(intents, Some(ui.ctx()));
+        self.panel(ui, crate::panels::gallery_ui);
+        self.panel(ui, crate::panels::link_ui);
         self.flush_requests(&ctx);
         let frame_ms = (now_secs() - start) * 1000.0;
         if let Some(d) = &self.editor.derived() {
@@ -66,6 +67,37 @@ impl VapApp {
             }
         }
         self.ready = true;
+    }
+
+    /// Draws one panel with what it reads and keeps, then applies what it asked for.
+    fn panel(
+        &mut self,
+        ui: &mut egui::Ui,
+        view: impl FnOnce(&mut PanelsCtx<'_>, &mut Intents, &mut egui::Ui),
+    ) {
+        let mut out = Intents::default();
+        let mut ctx = PanelsCtx {
+            editor: &self.editor,
+            controls_open: &mut self.controls_open,
+            gallery_open: &mut self.gallery_open,
+            link_open: &mut self.link_open,
+            link_input: &mut self.link_input,
+            draw_mode: &mut self.draw_mode,
+            stroke: &mut self.stroke,
+            analysis: &mut self.analysis,
+            prefs: self.prefs,
+            highlight: self.canvas.hovered.or(self.canvas.selected),
+            handles_on_screen: &self.handles_on_screen,
+            free_rect: self.free_rect,
+            plots_rect: &mut self.plots_rect,
+            status: &self.status,
+            opening: &self.opening,
+            choice: &self.choice,
+            jigsaws: &self.jigsaws,
+            last_link: &self.last_link,
+        };
+        view(&mut ctx, &mut out, ui);
+        self.apply_intents(out, Some(ui.ctx()));
     }
 }
 

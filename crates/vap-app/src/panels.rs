@@ -1,5 +1,6 @@
-//! Side, top, bottom panels: controls, readouts, the basis plot. Each reads the app and emits
-//! commands; none changes the document directly.
+//! Side, top, bottom panels: controls, readouts, the basis plot, the gallery and link windows,
+//! the status bar. Each reads the model and its own view state through a [`PanelsCtx`] and says
+//! what should change as [`Intent`]s; none changes the document or holds the app.
 
 use egui::{Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints};
@@ -7,13 +8,63 @@ use vap_core::Endpoints;
 use vap_core::near::Fit;
 use vap_io::{Arm, Group, JigsawsSelection};
 
-use crate::app::{ERROR_COLOR, Figure, Prefs, Theme, VapApp, basis_color, has_delta};
+use crate::analysis::Analysis;
+use crate::app::{
+    DemoChoice, ERROR_COLOR, Figure, JigsawsSource, Opening, Prefs, Status, Theme, basis_color,
+    has_delta,
+};
 use crate::document::{Command, Family};
+use crate::draw::Stroke as DrawnStroke;
 use crate::format::short_num;
 use crate::gallery::GALLERY;
+use crate::style::HandleOnScreen;
+use crate::view::{Intent, Intents};
+use vap_editor::Editor;
+
+/// What the panels read besides the model, and the view state they keep (the controls', the
+/// gallery's and the link window's, draw mode); built by the frame for each panel.
+#[derive(Debug)]
+pub struct PanelsCtx<'a> {
+    /// The model.
+    pub editor: &'a Editor,
+    /// Whether the controls are shown (`None`: not decided yet, by the screen's width).
+    pub controls_open: &'a mut Option<bool>,
+    /// The gallery window is open.
+    pub gallery_open: &'a mut bool,
+    /// The link window is open.
+    pub link_open: &'a mut bool,
+    /// The link being typed in the link window.
+    pub link_input: &'a mut String,
+    /// Draw mode, and the stroke it records (dropped when draw mode ends).
+    pub draw_mode: &'a mut bool,
+    /// The stroke being drawn.
+    pub stroke: &'a mut Option<DrawnStroke>,
+    /// The analysis windows (the Analysis menu opens them).
+    pub analysis: &'a mut Analysis,
+    /// The preferences.
+    pub prefs: Prefs,
+    /// The canvas's hovered and selected handle (the basis panel highlights it).
+    pub highlight: Option<usize>,
+    /// Where the handles were drawn last frame.
+    pub handles_on_screen: &'a [HandleOnScreen],
+    /// The area free for windows.
+    pub free_rect: egui::Rect,
+    /// Where the basis panel was drawn (written).
+    pub plots_rect: &'a mut egui::Rect,
+    /// The status bar's message.
+    pub status: &'a Option<Status>,
+    /// Files being opened.
+    pub opening: &'a std::collections::VecDeque<Opening>,
+    /// The demonstrations of a multi-demo file.
+    pub choice: &'a Option<DemoChoice>,
+    /// The JIGSAWS file and its selection.
+    pub jigsaws: &'a Option<JigsawsSource>,
+    /// The last link made.
+    pub last_link: &'a Option<String>,
+}
 
 /// The menu/tool bar. Every control says what it does when hovered.
-pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+pub fn top_bar_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     egui::Panel::top("top_bar").show(ui, |ui| {
         ui.horizontal_wrapped(|ui| {
             ui.strong("VAP Studio");
@@ -24,76 +75,76 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 .on_hover_text("Show or fold the panel of settings and readouts on the left (folded at first on narrow screens)")
                 .changed()
             {
-                app.controls_open = Some(controls);
+                *app.controls_open = Some(controls);
             }
             if ui
                 .button("Open…")
                 .on_hover_text("Open a movement: a CSV/TSV table, a LASA .mat, a JIGSAWS .txt or a VAP document (.json). You can also drop a file on the window.")
                 .clicked()
             {
-                crate::platform::pick_file(app.file_sender());
+                out.push(Intent::PickFile);
             }
-            ui.toggle_value(&mut app.gallery_open, "Gallery")
+            ui.toggle_value(app.gallery_open, "Gallery")
                 .on_hover_text("Bundled example movements, each with a few words on what to try");
             if ui
                 .button("Export JSON")
                 .on_hover_text("Save the movement, its VAPs and your edits as a VAP document (Ctrl+S); opening it restores this view")
                 .clicked()
             {
-                app.save_json();
+                out.push(Intent::SaveJson);
             }
             if ui
                 .button("Export trajectory (CSV)")
                 .on_hover_text("Save the movement the VAPs decode to, at its own times: columns t, each dimension, then <dim>_vel (per second) and <dim>_acc (per second²), ready for a robot or a spreadsheet")
                 .clicked()
             {
-                app.save_trajectory_csv();
+                out.push(Intent::SaveTrajectoryCsv);
             }
-            figure_menu_ui(app, ui);
+            figure_menu_ui(out, ui);
             ui.separator();
             if ui
                 .button("Copy link")
                 .on_hover_text("Copy a link to exactly this view: the movement, basis, n, δ and your edits travel in the link itself, nothing is uploaded")
                 .clicked()
             {
-                app.copy_link();
+                out.push(Intent::CopyLink);
             }
             if ui
                 .button("Open link…")
                 .on_hover_text("Paste a VAP Studio link to see what it shows")
                 .clicked()
             {
-                app.link_open = true;
+                *app.link_open = true;
             }
             ui.separator();
-            let (undo, redo) = app.history_len();
+            let (undo, redo) = app.editor.history_len();
             if ui
                 .add_enabled(undo > 0, egui::Button::new("Undo"))
                 .on_hover_text("Take back the last change (Ctrl+Z)")
                 .clicked()
             {
-                app.undo();
+                out.push(Intent::Undo);
             }
             if ui
                 .add_enabled(redo > 0, egui::Button::new("Redo"))
                 .on_hover_text("Do the undone change again (Ctrl+Shift+Z)")
                 .clicked()
             {
-                app.redo();
+                out.push(Intent::Redo);
             }
             if ui
                 .add_enabled(app.editor.doc().points.is_some(), egui::Button::new("Reset edits"))
                 .on_hover_text("Put every VAP back where the fit placed it")
                 .clicked()
             {
-                app.run(Command::ResetEdits, false);
+                out.run(Command::ResetEdits, false);
             }
             if ui
                 .button("Fit view")
                 .on_hover_text("Zoom to the movement and the points near it (or double-click the canvas)")
                 .clicked()
             {
-                app.canvas.fit_requested = true;
+                out.push(Intent::FitView);
             }
             let off_view = app.handles_on_screen.iter().filter(|h| !h.visible).count();
             if ui
@@ -102,28 +153,29 @@ pub fn top_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 .on_disabled_hover_text("Every point is in view")
                 .clicked()
             {
-                app.canvas.fit_requested = true;
-                app.canvas.fit_all = true;
+                out.push(Intent::FitAll);
             }
             ui.separator();
-            let was_drawing = app.draw_mode;
-            ui.toggle_value(&mut app.draw_mode, "Draw")
+            let was_drawing = *app.draw_mode;
+            ui.toggle_value(app.draw_mode, "Draw")
                 .on_hover_text("Draw your own movement: press on the canvas, move the mouse, pen or finger, release. The timing is recorded too, so a careful and a hasty stroke encode differently. Click again to go back to dragging VAPs.");
-            if was_drawing && !app.draw_mode {
-                app.stroke = None;
+            if was_drawing && !*app.draw_mode {
+                *app.stroke = None;
             }
-            crate::analysis::menu_ui(&mut app.analysis, ui);
+            crate::analysis::menu_ui(app.analysis, ui);
             let mut labels = app.prefs.labels;
             ui.checkbox(&mut labels, "Labels")
                 .on_hover_text("Write source, sink and VAP 1, 2, … next to the points on the canvas");
-            app.set_labels(labels);
-            theme_ui(app, ui);
+            if labels != app.prefs.labels {
+                out.push(Intent::SetPrefs(Prefs { labels, ..app.prefs }));
+            }
+            theme_ui(app, out, ui);
         });
     });
 }
 
 /// Save figures: the canvas and the plots, as PNG or SVG.
-fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn figure_menu_ui(out: &mut Intents, ui: &mut egui::Ui) {
     ui.menu_button("Figure", |ui| {
         ui.label(RichText::new("For slides, in the current theme").weak());
         if ui
@@ -131,7 +183,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("A picture of the canvas as on screen")
             .clicked()
         {
-            app.request_png(Figure::Canvas, true);
+            out.push(Intent::RequestPng(Figure::Canvas));
             ui.close();
         }
         if ui
@@ -139,7 +191,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("The canvas as vector drawing: sharp at any size, editable in Inkscape or Illustrator")
             .clicked()
         {
-            app.save_figure_svg(Figure::Canvas);
+            out.push(Intent::SaveFigureSvg(Figure::Canvas));
             ui.close();
         }
         if ui
@@ -147,7 +199,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("A picture of the basis and error plots as on screen")
             .clicked()
         {
-            app.request_png(Figure::Plots, true);
+            out.push(Intent::RequestPng(Figure::Plots));
             ui.close();
         }
         if ui
@@ -155,7 +207,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("The basis functions a_i(t) as a vector plot")
             .clicked()
         {
-            app.save_figure_svg(Figure::Basis);
+            out.push(Intent::SaveFigureSvg(Figure::Basis));
             ui.close();
         }
         if ui
@@ -163,7 +215,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("The distance between the movement and its encoding over time, as a vector plot")
             .clicked()
         {
-            app.save_figure_svg(Figure::Error);
+            out.push(Intent::SaveFigureSvg(Figure::Error));
             ui.close();
         }
     })
@@ -172,7 +224,7 @@ fn figure_menu_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 }
 
 /// System / light / dark, in words (egui's own buttons use emoji that the bundled fonts lack).
-fn theme_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn theme_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     let mut theme = app.prefs.theme;
     ui.selectable_value(&mut theme, Theme::System, "System")
         .on_hover_text("Follow the system's light or dark setting");
@@ -181,16 +233,15 @@ fn theme_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     ui.selectable_value(&mut theme, Theme::Dark, "Dark")
         .on_hover_text("Light ink on dark grey: easy on the eyes in a dim room");
     if theme != app.prefs.theme {
-        let prefs = Prefs { theme, ..app.prefs };
-        app.set_prefs(ui.ctx(), prefs);
+        out.push(Intent::SetPrefs(Prefs { theme, ..app.prefs }));
     }
 }
 
 /// The gallery window: each bundled example with what to try and an Open button.
-pub fn gallery_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let mut open = app.gallery_open;
+pub fn gallery_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let mut open = *app.gallery_open;
     let mut pick = None;
-    crate::app::in_free_area(
+    crate::view::in_free_area(
         egui::Window::new("Gallery"),
         app.free_rect,
         // Wide and tall enough for all five examples at 1280 × 800 (the area caps it).
@@ -223,19 +274,19 @@ pub fn gallery_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 }
             });
     });
-    app.gallery_open = open;
+    *app.gallery_open = open;
     if let Some(name) = pick {
-        let _ = app.open_example(name);
+        out.push(Intent::OpenExample(name));
     }
 }
 
 /// The link window: the link to this view (to copy by hand where the clipboard is not
 /// allowed), and a field to open a pasted link.
-pub fn link_ui(app: &mut VapApp, ui: &mut egui::Ui) {
-    let mut open = app.link_open;
+pub fn link_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let mut open = *app.link_open;
     let mut to_open = None;
     let mut copy = false;
-    crate::app::in_free_area(egui::Window::new("Link"), app.free_rect, egui::vec2(420.0, 240.0))
+    crate::view::in_free_area(egui::Window::new("Link"), app.free_rect, egui::vec2(420.0, 240.0))
         .open(&mut open)
         .collapsible(false)
         .show(ui.ctx(), |ui| {
@@ -269,7 +320,7 @@ pub fn link_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             ui.separator();
             ui.strong("Open a link");
             let r = ui.add(
-                egui::TextEdit::singleline(&mut app.link_input)
+                egui::TextEdit::singleline(app.link_input)
                     .hint_text("paste a VAP Studio link here")
                     .desired_width(f32::INFINITY),
             );
@@ -284,28 +335,26 @@ pub fn link_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 to_open = Some(app.link_input.clone());
             }
         });
-    app.link_open = open;
+    *app.link_open = open;
     if copy {
-        app.copy_link();
+        out.push(Intent::CopyLink);
     }
-    if let Some(link) = to_open
-        && app.open_link(&link).is_ok()
-    {
-        app.link_input.clear();
+    if let Some(link) = to_open {
+        out.push(Intent::OpenLink(link));
     }
 }
 
 /// The status bar with the last message.
-pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+pub fn status_bar_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     egui::Panel::bottom("status_bar").show(ui, |ui| {
         ui.horizontal(|ui| {
             if let Some(first) = app.opening.front() {
                 let text = first.describe();
-                app.announce_opening();
+                out.push(Intent::AnnounceOpening);
                 ui.spinner();
                 ui.label(text);
                 if ui.button("Cancel").clicked() {
-                    app.cancel_opening();
+                    out.push(Intent::CancelOpening);
                 }
                 return;
             }
@@ -338,7 +387,7 @@ pub fn status_bar_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 }
 
 /// The controls: data, basis, order, δ, endpoints, readouts.
-pub fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+pub fn controls_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     let width = ui.ctx().content_rect().width();
     let mut open = *app
         .controls_open
@@ -352,18 +401,18 @@ pub fn controls_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         })
         .show_collapsible(ui, &mut open, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
-                data_section_ui(app, ui);
+                data_section_ui(app, out, ui);
                 ui.separator();
-                encoding_section_ui(app, ui);
+                encoding_section_ui(app, out, ui);
                 ui.separator();
                 readouts_ui(app, ui);
             });
         });
     // Dragged closed (or open) by its edge.
-    app.controls_open = Some(open);
+    *app.controls_open = Some(open);
 }
 
-fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn data_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     ui.heading("Demonstration").on_hover_text(
         "The recorded movement being encoded: a file, a gallery example or a stroke you drew",
     );
@@ -396,7 +445,7 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("This file holds several demonstrations of the same movement: pick one");
     }
     if let Some(k) = pick {
-        app.choose_demo(k);
+        out.push(Intent::ChooseDemo(k));
     }
     let mut jig = None;
     if let Some(src) = &app.jigsaws {
@@ -435,7 +484,7 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("Which of the arm's recorded quantities to encode: position, rotation, velocities or the gripper angle");
     }
     if let Some(sel) = jig {
-        app.choose_jigsaws(sel);
+        out.push(Intent::ChooseJigsaws(sel));
     }
     let d = app.editor.doc().dim_count();
     if d > 2 {
@@ -453,13 +502,13 @@ fn data_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 .on_hover_text("Which dimension the canvas shows across (x) or up (y); the encoding uses all of them");
         }
         if dims != app.editor.doc().view_dims {
-            app.run(Command::SetViewDims(dims), false);
-            app.canvas.fit_requested = true;
+            out.run(Command::SetViewDims(dims), false);
+            out.push(Intent::FitView);
         }
     }
 }
 
-fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     ui.heading("Encoding")
         .on_hover_text("How the movement is turned into points: the basis, how many points (n) and how local each one is (δ)");
     let mut family = app.editor.doc().family;
@@ -471,7 +520,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("Plain Bernstein, a Bézier curve: every point pulls on the whole movement, so as n grows the inner points fly far away.");
     });
     if family != app.editor.doc().family {
-        app.run(Command::SetFamily(family), false);
+        out.run(Command::SetFamily(family), false);
     }
 
     let mut order = app.editor.doc().order;
@@ -480,10 +529,10 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         .add(egui::Slider::new(&mut order, 1..=max).text("order n"))
         .on_hover_text("How many points encode the movement: n + 1 of them, the source, n − 1 VAPs and the sink. More points follow the movement more closely but each one matters less.");
     if order != app.editor.doc().order {
-        app.run(Command::SetOrder(order), r.dragged());
+        out.run(Command::SetOrder(order), r.dragged());
     }
     if r.drag_stopped() {
-        app.end_gesture();
+        out.push(Intent::EndGesture);
     }
 
     if has_delta(app.editor.doc().family) {
@@ -500,10 +549,10 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 )
                 .on_hover_text("How local each VAP's pull is. Small δ: every VAP bends the whole curve a little (like Bernstein). Large δ: each VAP bends only the part of the movement passing near it. Technically δ = 1/σ² of Gaussian weights in time.");
             if (delta - app.editor.doc().delta).abs() > 0.0 {
-                app.run(Command::SetDelta(delta), r.dragged());
+                out.run(Command::SetDelta(delta), r.dragged());
             }
             if r.drag_stopped() {
-                app.end_gesture();
+                out.push(Intent::EndGesture);
             }
         });
         ui.horizontal(|ui| {
@@ -515,7 +564,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 .clicked()
                 && !auto
             {
-                app.run(Command::SetDeltaAuto, false);
+                out.run(Command::SetDeltaAuto, false);
             }
             if auto {
                 ui.weak("following the automatic δ");
@@ -525,7 +574,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
         });
     }
 
-    fit_ui(app, ui);
+    fit_ui(app, out, ui);
 
     let mut endpoints = app.editor.doc().endpoints;
     ui.horizontal(|ui| {
@@ -539,7 +588,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("As in the paper: fit all points at once, then move source and sink onto the first and last samples");
     });
     if endpoints != app.editor.doc().endpoints {
-        app.run(Command::SetEndpoints(endpoints), false);
+        out.run(Command::SetEndpoints(endpoints), false);
     }
 }
 
@@ -547,7 +596,7 @@ fn encoding_section_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 const REACH_HELP: &str = "How far the VAP farthest from the movement is from it, as a fraction of the movement's size (the diagonal of its bounding box). The near fit keeps every VAP within the limit, so each handle sits beside the part of the movement it shapes; the free fit puts the VAPs wherever the error is smallest, which can be far off the view.";
 
 /// The near / free switch, the near fit's reach limit and the reach of the points shown.
-fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn fit_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     let mut fit = app.editor.doc().fit;
     ui.horizontal(|ui| {
         ui.label("fit").on_hover_text("How the VAPs are placed");
@@ -557,7 +606,7 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             .on_hover_text("The paper's fit: the smallest error, wherever that puts the VAPs (at large n some fly far off the movement).");
     });
     if fit != app.editor.doc().fit {
-        app.run(Command::SetFit(fit), false);
+        out.run(Command::SetFit(fit), false);
     }
     if app.editor.doc().fit == Fit::Near {
         let mut limit = app.editor.doc().reach;
@@ -570,10 +619,10 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
             )
             .on_hover_text("The farthest a VAP may be from the movement, as a fraction of its size. Smaller: handles closer to the curve, a larger error.");
         if (limit - app.editor.doc().reach).abs() > 0.0 {
-            app.run(Command::SetReach(limit), r.dragged());
+            out.run(Command::SetReach(limit), r.dragged());
         }
         if r.drag_stopped() {
-            app.end_gesture();
+            out.push(Intent::EndGesture);
         }
     }
     if let Some(d) = &app.editor.derived() {
@@ -592,7 +641,7 @@ fn fit_ui(app: &mut VapApp, ui: &mut egui::Ui) {
     }
 }
 
-fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+fn readouts_ui(app: &mut PanelsCtx<'_>, ui: &mut egui::Ui) {
     ui.heading("Error").on_hover_text(
         "How far the encoding is from the movement, and how well the points can steer it",
     );
@@ -653,11 +702,11 @@ fn readouts_ui(app: &mut VapApp, ui: &mut egui::Ui) {
 }
 
 /// The basis curves over t, the hovered VAP's highlighted, and the error over time.
-pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
+pub fn basis_panel_ui(app: &mut PanelsCtx<'_>, _out: &mut Intents, ui: &mut egui::Ui) {
     let Some(d) = &app.editor.derived() else {
         return;
     };
-    let highlight = app.canvas.hovered.or(app.canvas.selected);
+    let highlight = app.highlight;
     let panel = egui::Panel::bottom("basis_panel")
         .resizable(true)
         .default_size(200.0)
@@ -707,5 +756,5 @@ pub fn basis_panel_ui(app: &mut VapApp, ui: &mut egui::Ui) {
                 crate::plots::record(&cols[1], "error_plot", &error_plot);
             });
         });
-    app.plots_rect = panel.response.rect;
+    *app.plots_rect = panel.response.rect;
 }

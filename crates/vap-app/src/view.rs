@@ -6,8 +6,10 @@
 //! holds the app, so the app imports the views and no view imports the app. A leaf: it
 //! imports only the model crate and egui.
 
+use serde::{Deserialize, Serialize};
 use vap_editor::Editor;
 use vap_editor::document::{Command, Document};
+use vap_io::JigsawsSelection;
 
 /// What a view reads: the model, and where on screen it may go.
 #[derive(Clone, Copy)]
@@ -57,8 +59,106 @@ pub enum Intent {
     SaveDocument(String),
     /// Show a message in the status bar.
     Info(String),
+    /// Fit the canvas view to every point, however far (Show all VAPs).
+    FitAll,
+    /// Undo the last edit.
+    Undo,
+    /// Redo the last undone edit.
+    Redo,
+    /// Save the document as a VAP document (Export JSON).
+    SaveJson,
+    /// Save the decoded movement with its derivatives (Export trajectory (CSV)).
+    SaveTrajectoryCsv,
+    /// Save a figure as SVG.
+    SaveFigureSvg(Figure),
+    /// Save a figure as PNG (a screenshot at the next frame).
+    RequestPng(Figure),
+    /// Copy the link to this view.
+    CopyLink,
+    /// Open a share link; the link field empties when it opened.
+    OpenLink(String),
+    /// Open a bundled example.
+    OpenExample(&'static str),
+    /// Ask the host for a file to open.
+    PickFile,
+    /// Pick demo `k` of a multi-demo file.
+    ChooseDemo(usize),
+    /// Re-read the JIGSAWS file with another arm or group.
+    ChooseJigsaws(JigsawsSelection),
+    /// Change the preferences (theme, labels).
+    SetPrefs(Prefs),
+    /// The status bar shows the file being opened (its reading may start).
+    AnnounceOpening,
+    /// Drop the files being opened.
+    CancelOpening,
     /// Show an error in the status bar.
     Error(String),
+}
+
+/// The colour theme the user picked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Theme {
+    /// Follow the system (or the browser).
+    #[default]
+    System,
+    /// Light: dark ink on white, best for printing.
+    Light,
+    /// Dark.
+    Dark,
+}
+
+impl Theme {
+    /// egui's preference for it.
+    pub fn preference(self) -> egui::ThemePreference {
+        match self {
+            Self::System => egui::ThemePreference::System,
+            Self::Light => egui::ThemePreference::Light,
+            Self::Dark => egui::ThemePreference::Dark,
+        }
+    }
+}
+
+/// What the user chose once and expects to find again (autosaved with the document).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Prefs {
+    /// Colour theme.
+    pub theme: Theme,
+    /// The labels overlay (source, sink, VAP k).
+    pub labels: bool,
+}
+
+/// A figure the editor can save.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Figure {
+    /// The canvas: demonstration, encoding, attention polygon, handles, legend.
+    Canvas,
+    /// The basis functions a_i(t).
+    Basis,
+    /// The error over time.
+    Error,
+    /// Both plots (PNG only: the panel as on screen).
+    Plots,
+}
+
+impl Figure {
+    /// The name used by the web API and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Canvas => "canvas",
+            Self::Basis => "basis",
+            Self::Error => "error",
+            Self::Plots => "plots",
+        }
+    }
+
+    /// The figure called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Canvas, Self::Basis, Self::Error, Self::Plots]
+            .into_iter()
+            .find(|f| f.name() == name)
+    }
 }
 
 /// The intents of one frame, in order.

@@ -629,7 +629,7 @@ impl crate::analysis::worker::pump::Host for VapApp {
     }
 
     fn apply(&mut self, intents: crate::view::Intents) {
-        self.apply_intents(intents);
+        self.apply_intents(intents, None);
     }
 
     fn repaint(&self) {
