@@ -159,7 +159,7 @@ pub struct Status {
 /// announced: the status bar shows "Opening …" with a Cancel button. Natively it is then read
 /// on a thread while frames go on, and the thread wakes the frame loop when it is done. The
 /// browser has one thread: there a table's rows are parsed in slices of at most
-/// [`READ_SLICE_SECS`], one per frame, and the status bar shows how much is read; other formats
+/// `READ_SLICE_SECS`, one per frame, and the status bar shows how much is read; other formats
 /// (bounded lower, see [`vap_editor::limits`]) are read at the frame after the announcement.
 /// What was read is fitted at the frame after the status bar says so. No input event is needed
 /// at any step: each asks for the next frame. Only a file read without error reaches the

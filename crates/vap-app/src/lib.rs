@@ -7,11 +7,15 @@
 //! documents — is the UI-free crate `vap_editor`, re-exported here under the same module names.
 //! This crate holds the views and the host:
 //!
-//! - `canvas`, `panels`: views that read the app and emit commands;
+//! - [`canvas`], `panels`, [`analysis`]: views — each reads the model ([`view::Model`] or its
+//!   context) and its own state, and returns [`view::Intent`]s;
+//! - [`app`]: [`VapApp`], the state and the host adapters, where intents are applied; it imports
+//!   no view. [`frame`]: one frame, the one module that calls every view;
+//! - [`view`], [`viewport`], [`style`]: leaves the views and the app share;
 //! - [`draw`]: draw mode, a stroke on the canvas as a demonstration;
 //! - [`figure`]: the canvas and the plots as SVG and PNG;
 //! - [`fonts`]: the bundled fonts (egui's defaults cut to what the UI shows);
-//! - [`format`], [`kappa`]: leaves — number formatting, the κ-coloured curve and its scale.
+//! - [`format`](mod@format), [`kappa`]: leaves — number formatting, the κ-coloured curve and its scale.
 
 pub mod analysis;
 pub mod app;
