@@ -391,3 +391,100 @@ fn demo_csv(demo: &Demonstration) -> String {
     }
     s
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::Editor;
+
+    /// The bundled example set, at a small order and budget (fast in a debug build).
+    fn example(iterations: usize) -> SetState {
+        let mut set = SetState::default();
+        set.load_files(&example_set()).unwrap();
+        set.order = 10;
+        set.iterations = iterations;
+        set
+    }
+
+    /// Runs the set's optimisation to its end, `per_slice` iterations at a time (`None`: one
+    /// slice), and returns the outcome and the slices it took.
+    fn run(set: &mut SetState, per_slice: Option<usize>) -> (Outcome, usize) {
+        set.slicing = Slicing {
+            slice_ms: f64::INFINITY,
+            iterations_per_slice: per_slice,
+        };
+        set.start_optimize().unwrap();
+        let mut slices = 1;
+        while let Some(job) = set.job.as_mut() {
+            let problem = &set.prepared.as_ref().unwrap().problem;
+            slices += 1;
+            if job.run_slice(problem).unwrap() {
+                set.outcome = job.outcome(false);
+                set.job = None;
+            }
+        }
+        (set.outcome.clone().expect("an outcome"), slices)
+    }
+
+    #[test]
+    fn a_run_cut_into_slices_takes_exactly_the_steps_of_one_run() {
+        let direct = {
+            let set = example(12);
+            let demos: Vec<Demonstration> = set.members.iter().map(|m| m.demo.clone()).collect();
+            vap_core::optimize::optimize(&demos, &set.options()).unwrap()
+        };
+        for per_slice in [None, Some(1), Some(3), Some(5)] {
+            let mut set = example(12);
+            let (out, slices) = run(&mut set, per_slice);
+            assert_eq!(
+                out.optimized.encoding.points(),
+                direct.encoding.points(),
+                "{per_slice:?}"
+            );
+            assert_eq!(out.iterations, direct.iterations, "{per_slice:?}");
+            assert_eq!(out.optimized.energy, direct.energy, "{per_slice:?}");
+            if let Some(k) = per_slice {
+                assert!(slices >= direct.iterations / k, "{slices} slices of {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_optimised_set_opens_in_the_editor_with_its_points() {
+        let mut set = example(8);
+        assert_eq!(
+            set.optimized_document([0, 1]).unwrap_err(),
+            "optimise the set first"
+        );
+        let (out, _) = run(&mut set, None);
+        let doc = set.optimized_document([0, 1]).unwrap();
+        assert_eq!(doc.demo.name, "optimised set (9 demos)");
+        let (editor, error) = Editor::new(doc);
+        assert!(error.is_none(), "{error:?}");
+        let derived = editor.derived().as_ref().expect("fitted");
+        assert_eq!(&derived.points, out.optimized.encoding.points());
+    }
+
+    #[test]
+    fn a_file_of_other_dims_is_refused_and_the_set_stays_as_it_was() {
+        let mut set = example(8);
+        let before: Vec<String> = set.members.iter().map(|m| m.file.clone()).collect();
+        let generation = set.generation;
+        let err = set
+            .add_file("wrist.csv", b"t,x,y,z\n0,0,0,0\n1,1,1,1\n2,2,2,1\n")
+            .unwrap_err();
+        assert_eq!(
+            err,
+            "wrist.csv: dims (x, y, z) differ from sharp-turn-1.csv's (x, y); a set needs the same dims"
+        );
+        let after: Vec<String> = set.members.iter().map(|m| m.file.clone()).collect();
+        assert_eq!((after, set.generation), (before, generation));
+        // The same file twice would weigh twice in the mean.
+        let (name, bytes) = example_set().remove(0);
+        assert_eq!(
+            set.add_file(&name, &bytes).unwrap_err(),
+            "sharp-turn-1.csv is already in the set"
+        );
+    }
+}
