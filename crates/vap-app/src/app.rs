@@ -15,7 +15,7 @@ use crate::document::{Command, DemoData, Document, Family};
 use crate::figure::{PlotColors, Scene, Series};
 use crate::gallery::GALLERY;
 use crate::style::HandleOnScreen;
-use crate::view::{Intent, Intents, Model};
+use crate::view::{Intent, Intents};
 use crate::viewport::CanvasState;
 use crate::{draw, export, figure, share};
 use vap_editor::Editor;
@@ -982,18 +982,6 @@ impl VapApp {
                 Intent::AnnounceOpening => self.announce_opening(),
                 Intent::CancelOpening => self.cancel_opening(),
             }
-        }
-    }
-
-    /// What the views read this frame.
-    pub fn model(&self) -> Model<'_> {
-        Model {
-            editor: &self.editor,
-            free_rect: self.free_rect,
-            file_demos: self
-                .choice
-                .as_ref()
-                .map(|c| (c.file.as_str(), c.demos.as_slice())),
         }
     }
 
