@@ -7,6 +7,18 @@ use crate::Real;
 /// Messages say what is wrong, then the offending value last.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CoreError {
+    /// A 3 × 3 matrix given as an orientation is not a rotation (within the tolerance).
+    #[error(
+        "sample {index} is not a rotation: its columns are {distance:.3e} from orthonormal \
+         (at most {tolerance:e}){reflection}"
+    )]
+    NotARotation {
+        index: usize,
+        distance: Real,
+        tolerance: Real,
+        /// `", and it is a reflection (determinant −1)"` where it is one, else empty.
+        reflection: &'static str,
+    },
     /// The basis order must be at least 1.
     #[error("basis order must be at least 1, got {0}")]
     OrderTooSmall(usize),

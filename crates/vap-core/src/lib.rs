@@ -25,6 +25,7 @@ pub mod manipulability;
 pub mod near;
 pub mod optimize;
 pub mod promp;
+pub mod rotation;
 mod simd;
 pub mod solver;
 pub mod synth;

@@ -1,0 +1,381 @@
+//! Orientations that stay rotations (docs/method.md §15).
+//!
+//! An orientation track R_1 … R_m (3 × 3 rotation matrices) is encoded as three ordinary dims:
+//! the rotation vectors ω_j = log(R_1ᵀ R_j) relative to the first orientation, unwrapped so
+//! that ω moves continuously (a tool that turns 1.5 times has |ω| growing past π rather than
+//! jumping back). Any curve of rotation vectors decodes to rotations through the exponential
+//! map, R(t) = R_1 · exp(ω(t)): a decoded matrix is orthonormal with determinant 1 to
+//! rounding, whatever the encoding did between the samples. Nine free dims (the matrix
+//! entries) would decode to matrices that are not rotations; unit quaternions need a fourth
+//! dim, a renormalisation and a hemisphere rule.
+//!
+//! Both maps are written to keep their precision at every angle: the logarithm from the
+//! quaternion of the matrix (the largest of its four components first, so nothing cancels)
+//! and θ = 2·atan2(|v|, w), not acos of the trace (which loses half the digits near 0 and π);
+//! the exponential by Rodrigues' formula with the Taylor series of sin θ/θ and
+//! (1 − cos θ)/θ² near 0.
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use crate::{CoreError, Real, Result};
+
+/// How far from orthonormal an input matrix may be, ‖RᵀR − I‖_F, before it is refused: data
+/// printed with four or more decimals (JIGSAWS) is within it; a scaled or sheared matrix is not.
+pub const ROTATION_TOLERANCE: Real = 1e-2;
+
+/// The rotation nearest to `m` (its orthogonal polar factor, by SVD), if `m` is within
+/// [`ROTATION_TOLERANCE`] of orthonormal and not a reflection; `index` names the sample in the
+/// error.
+pub fn nearest_rotation(m: &Matrix3<Real>, index: usize) -> Result<Matrix3<Real>> {
+    if m.iter().any(|v| !v.is_finite()) {
+        let value = m
+            .iter()
+            .copied()
+            .find(|v| !v.is_finite())
+            .unwrap_or(Real::NAN);
+        return Err(CoreError::NonFinite {
+            what: "a rotation's entries",
+            index,
+            value,
+        });
+    }
+    let distance = (m.transpose() * m - Matrix3::identity()).norm();
+    let reflection = if m.determinant() < 0.0 {
+        ", and it is a reflection (determinant −1)"
+    } else {
+        ""
+    };
+    // Entries near f64::MAX make the distance ∞ or NaN: refused as well.
+    if !distance.is_finite() || distance > ROTATION_TOLERANCE || !reflection.is_empty() {
+        return Err(CoreError::NotARotation {
+            index,
+            distance,
+            tolerance: ROTATION_TOLERANCE,
+            reflection,
+        });
+    }
+    let svd = m.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Err(CoreError::Numerical(
+            "the SVD of a rotation did not converge",
+        ));
+    };
+    Ok(u * v_t)
+}
+
+/// The rotation vector of `r` (the logarithm: axis × angle, angle in [0, π]).
+pub fn log(r: &Matrix3<Real>) -> Vector3<Real> {
+    let [w, x, y, z] = quaternion(r);
+    let s = (x * x + y * y + z * z).sqrt();
+    if s == 0.0 {
+        return Vector3::zeros();
+    }
+    // The quaternion's sign is free; w ≥ 0 gives the angle in [0, π].
+    let (w, x, y, z) = if w < 0.0 {
+        (-w, -x, -y, -z)
+    } else {
+        (w, x, y, z)
+    };
+    let theta = 2.0 * s.atan2(w);
+    Vector3::new(x, y, z) * (theta / s)
+}
+
+/// The rotation of rotation vector `omega` (the exponential map, Rodrigues' formula).
+pub fn exp(omega: &Vector3<Real>) -> Matrix3<Real> {
+    let theta2 = omega.norm_squared();
+    let theta = theta2.sqrt();
+    // sin θ / θ and (1 − cos θ) / θ², by their series where θ is small.
+    let (a, b) = if theta < 1e-4 {
+        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
+    } else {
+        let half = 0.5 * theta;
+        (theta.sin() / theta, 2.0 * (half.sin() / theta).powi(2))
+    };
+    let k = omega.cross_matrix();
+    Matrix3::identity() + k * a + k * k * b
+}
+
+/// The angle of the rotation taking `a` to `b` (the geodesic distance), in [0, π].
+pub fn angle_between(a: &Matrix3<Real>, b: &Matrix3<Real>) -> Real {
+    log(&(a.transpose() * b)).norm()
+}
+
+/// An orientation track as three dims: the reference (the first rotation) and the unwrapped
+/// rotation vectors relative to it, 3 × m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotationTrack {
+    /// R_1, the first orientation.
+    pub reference: Matrix3<Real>,
+    /// ω_j = log(R_1ᵀ R_j), unwrapped: each the equivalent vector (ω + 2πk·ω̂) nearest the
+    /// previous one, 3 × m.
+    pub vectors: DMatrix<Real>,
+}
+
+impl RotationTrack {
+    /// The track of `rotations` (each within [`ROTATION_TOLERANCE`] of a rotation; the nearest
+    /// rotation is used). An empty track is refused.
+    pub fn new(rotations: &[Matrix3<Real>]) -> Result<Self> {
+        let Some(first) = rotations.first() else {
+            return Err(CoreError::EmptyDemonstration {
+                samples: 0,
+                dims: 3,
+            });
+        };
+        let reference = nearest_rotation(first, 0)?;
+        let mut vectors = DMatrix::zeros(3, rotations.len());
+        let mut previous = Vector3::zeros();
+        for (j, r) in rotations.iter().enumerate() {
+            let r = nearest_rotation(r, j)?;
+            let omega = unwrap(log(&(reference.transpose() * r)), &previous);
+            vectors.set_column(j, &omega);
+            previous = omega;
+        }
+        Ok(Self { reference, vectors })
+    }
+
+    /// The rotation of rotation vector `omega` relative to the reference: R_1 · exp(ω).
+    pub fn rotation(&self, omega: &Vector3<Real>) -> Matrix3<Real> {
+        self.reference * exp(omega)
+    }
+}
+
+/// Of the rotation vectors equivalent to `omega` (the same rotation: ω + 2πk·ω̂ for whole k),
+/// the one nearest `previous`.
+fn unwrap(omega: Vector3<Real>, previous: &Vector3<Real>) -> Vector3<Real> {
+    let theta = omega.norm();
+    let axis = if theta > 0.0 {
+        omega / theta
+    } else {
+        // The identity: every multiple of 2π about any axis; the previous vector's axis is the
+        // one that can be near it.
+        let p = previous.norm();
+        if p == 0.0 {
+            return omega;
+        }
+        previous / p
+    };
+    // Along the axis the equivalents are at θ + 2πk; the nearest to `previous` has k from the
+    // previous vector's component along the axis.
+    let along = previous.dot(&axis);
+    let tau = std::f64::consts::TAU;
+    let k = ((along - theta) / tau).round();
+    let candidates = [k - 1.0, k, k + 1.0].map(|k| axis * (theta + tau * k));
+    candidates
+        .into_iter()
+        .min_by(|a, b| (a - previous).norm().total_cmp(&(b - previous).norm()))
+        .unwrap_or(omega)
+}
+
+/// The unit quaternion [w, x, y, z] of rotation `r`, from its largest component (Shepperd).
+fn quaternion(r: &Matrix3<Real>) -> [Real; 4] {
+    let (m00, m11, m22) = (r[(0, 0)], r[(1, 1)], r[(2, 2)]);
+    let trace = m00 + m11 + m22;
+    let q = if trace >= m00.max(m11).max(m22) {
+        let s = 2.0 * (1.0 + trace).max(0.0).sqrt();
+        [
+            0.25 * s,
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(1, 0)] - r[(0, 1)]) / s,
+        ]
+    } else if m00 >= m11 && m00 >= m22 {
+        let s = 2.0 * (1.0 + m00 - m11 - m22).max(0.0).sqrt();
+        [
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            0.25 * s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+        ]
+    } else if m11 >= m22 {
+        let s = 2.0 * (1.0 + m11 - m00 - m22).max(0.0).sqrt();
+        [
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            0.25 * s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+        ]
+    } else {
+        let s = 2.0 * (1.0 + m22 - m00 - m11).max(0.0).sqrt();
+        [
+            (r[(1, 0)] - r[(0, 1)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+            0.25 * s,
+        ]
+    };
+    let n = q.iter().map(|v| v * v).sum::<Real>().sqrt();
+    q.map(|v| v / n)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::basis::Basis;
+    use crate::encode::{Encoder, Endpoints};
+
+    fn column(m: &DMatrix<Real>, j: usize) -> Vector3<Real> {
+        Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)])
+    }
+
+    fn orthonormal_error(r: &Matrix3<Real>) -> Real {
+        (r.transpose() * r - Matrix3::identity()).norm()
+    }
+
+    /// Rotation vectors at every kind of angle: 0, tiny, ordinary, near and at π.
+    fn vectors() -> Vec<Vector3<Real>> {
+        let axes = [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(0.3, -0.8, 0.52).normalize(),
+            Vector3::new(-1.0, 1.0, 1.0).normalize(),
+        ];
+        let angles = [
+            0.0,
+            1e-12,
+            1e-6,
+            1e-3,
+            0.7,
+            2.0,
+            std::f64::consts::PI - 1e-6,
+            std::f64::consts::PI - 1e-9,
+        ];
+        axes.iter()
+            .flat_map(|a| angles.iter().map(move |&t| a * t))
+            .collect()
+    }
+
+    #[test]
+    fn log_inverts_exp_at_every_angle() {
+        for w in vectors() {
+            let r = exp(&w);
+            assert!(orthonormal_error(&r) < 1e-14, "{w:?}");
+            assert!((r.determinant() - 1.0).abs() < 1e-14, "{w:?}");
+            let back = log(&r);
+            // The rotation is what matters (near π the axis may flip sign): compare rotations,
+            // and the vector itself away from π.
+            assert!(angle_between(&exp(&back), &r) < 1e-14, "{w:?}");
+            if w.norm() < 3.0 {
+                assert!(
+                    (back - w).norm() < 1e-13 * (1.0 + w.norm()),
+                    "{w:?} → {back:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_tool_turning_three_times_unwraps_past_pi() {
+        // Three turns about a tilted axis, 300 samples: |ω| grows to 6π without jumps.
+        let axis = Vector3::new(0.2, 0.1, 1.0).normalize();
+        let tilt = exp(&Vector3::new(0.4, -0.3, 0.1));
+        let m = 300;
+        let truth: Vec<Matrix3<Real>> = (0..m)
+            .map(|j| {
+                tilt * exp(&(axis * (3.0 * std::f64::consts::TAU * j as Real / (m - 1) as Real)))
+            })
+            .collect();
+        let track = RotationTrack::new(&truth).unwrap();
+        let norms: Vec<Real> = track.vectors.column_iter().map(|c| c.norm()).collect();
+        assert!(
+            norms.windows(2).all(|w| (w[1] - w[0]).abs() < 0.1),
+            "a jump"
+        );
+        assert!(
+            (norms[m - 1] - 3.0 * std::f64::consts::TAU).abs() < 1e-9,
+            "{}",
+            norms[m - 1]
+        );
+        for (j, r) in truth.iter().enumerate() {
+            let omega = column(&track.vectors, j);
+            assert!(
+                angle_between(&track.rotation(&omega), r) < 1e-12,
+                "sample {j}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_encoded_orientation_track_decodes_to_rotations_near_the_truth() {
+        // A wrist-like motion: a smooth sweep of axis and angle, 400 samples.
+        let m = 400;
+        let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+        let truth: Vec<Matrix3<Real>> = t
+            .iter()
+            .map(|&s| {
+                exp(&Vector3::new(
+                    1.2 * (3.0 * s).sin(),
+                    0.8 * s * s,
+                    2.5 * s - 0.6 * (5.0 * s).cos(),
+                ))
+            })
+            .collect();
+        let track = RotationTrack::new(&truth).unwrap();
+        let basis = Basis::nbernstein(20, 200.0).unwrap();
+        let enc = Encoder::new()
+            .encode(&basis, Endpoints::Pinned, &t, &track.vectors)
+            .unwrap();
+        let decoded = enc.decode(&t).unwrap();
+        let mut worst: Real = 0.0;
+        for (j, r) in truth.iter().enumerate() {
+            let back = track.rotation(&column(&decoded, j));
+            assert!(orthonormal_error(&back) < 1e-12, "sample {j}");
+            assert!((back.determinant() - 1.0).abs() < 1e-12, "sample {j}");
+            worst = worst.max(angle_between(&back, r));
+        }
+        // The encoding's own error, as an angle: small at n = 20.
+        assert!(worst < 2e-2, "worst angle error {worst}");
+        // Between the samples too, on a finer grid: still rotations.
+        let fine: Vec<Real> = (0..=1000).map(|j| j as Real / 1000.0).collect();
+        let fine_decoded = enc.decode(&fine).unwrap();
+        for j in 0..fine.len() {
+            let r = track.rotation(&column(&fine_decoded, j));
+            assert!(orthonormal_error(&r) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_matrix_far_from_a_rotation_is_refused_with_its_sample() {
+        let r = exp(&Vector3::new(0.3, 0.2, -0.1));
+        // Rounded to four decimals (as a file prints it): accepted, and made orthonormal.
+        let rounded = r.map(|v| (v * 1e4).round() / 1e4);
+        let fixed = nearest_rotation(&rounded, 0).unwrap();
+        assert!(orthonormal_error(&fixed) < 1e-14);
+        assert!((fixed - r).norm() < 1e-4);
+        // A column scaled by 1.5: refused, with the sample and the distance.
+        let mut scaled = r;
+        scaled.set_column(1, &(r.column(1) * 1.5));
+        let err = RotationTrack::new(&[r, r, scaled]).unwrap_err();
+        assert!(
+            matches!(err, CoreError::NotARotation { index: 2, distance, .. } if distance > 1.0),
+            "{err:?}"
+        );
+        assert!(
+            err.to_string()
+                .starts_with("sample 2 is not a rotation: its columns are"),
+            "{err}"
+        );
+        // A reflection, orthonormal but with determinant −1: refused as one.
+        let mirror = r * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
+        let err = nearest_rotation(&mirror, 7).unwrap_err();
+        assert!(
+            err.to_string()
+                .ends_with("and it is a reflection (determinant −1)"),
+            "{err}"
+        );
+        // NaN entries: refused as not finite.
+        let mut nan = r;
+        nan[(1, 1)] = Real::NAN;
+        assert!(matches!(
+            nearest_rotation(&nan, 3),
+            Err(CoreError::NonFinite { index: 3, .. })
+        ));
+        assert!(RotationTrack::new(&[]).is_err());
+        // Entries near f64::MAX (products overflow, some to NaN): refused, no panic.
+        let huge = Matrix3::from_fn(|i, j| if (i + j) % 2 == 0 { 1e300 } else { -1e300 });
+        assert!(matches!(
+            nearest_rotation(&huge, 4),
+            Err(CoreError::NotARotation { index: 4, .. })
+        ));
+    }
+}
