@@ -147,6 +147,22 @@ pub enum IoError {
         column: usize,
         value: String,
     },
+    /// Nine values given as an orientation that are not (close to) a rotation matrix.
+    #[error(
+        "{source_name}: line {line}, columns {first_column}–{last_column}: not a rotation: its \
+         columns are {distance:.3e} from orthonormal (at most {tolerance:e}){reflection}"
+    )]
+    NotARotation {
+        source_name: String,
+        line: usize,
+        /// 1-based columns of the nine values.
+        first_column: usize,
+        last_column: usize,
+        distance: f64,
+        tolerance: f64,
+        /// `", and it is a reflection (determinant −1)"` where it is one, else empty.
+        reflection: &'static str,
+    },
     /// A row with a different number of fields than expected.
     #[error("{source_name}: line {line}: expected {expected} fields, got {got}")]
     WrongFieldCount {
@@ -387,6 +403,7 @@ impl IoError {
             | Self::NonFinite { source_name, .. }
             | Self::OutOfRange { source_name, .. }
             | Self::WrongFieldCount { source_name, .. }
+            | Self::NotARotation { source_name, .. }
             | Self::TimeNotIncreasing { source_name, .. }
             | Self::NoTimeColumn { source_name, .. }
             | Self::AmbiguousTimeColumn { source_name, .. }
@@ -431,6 +448,7 @@ impl IoError {
             | Self::NonFinite { line, .. }
             | Self::OutOfRange { line, .. }
             | Self::WrongFieldCount { line, .. }
+            | Self::NotARotation { line, .. }
             | Self::TimeNotIncreasing { line, .. }
             | Self::AmbiguousTimeColumn { line, .. }
             | Self::AmbiguousLabelColumn { line, .. }

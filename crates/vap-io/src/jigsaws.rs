@@ -305,6 +305,78 @@ pub fn read_jigsaws_within(
     })
 }
 
+/// An arm's orientation track: each frame's nine rotation values (columns 4–12 of the arm,
+/// read row by row: r1 r2 r3 is the matrix's first row) as a rotation matrix, checked to be
+/// one (`vap_core::rotation::ROTATION_TOLERANCE`) and replaced by the nearest rotation; with
+/// the frames' times. A frame whose values are far from a rotation, or a reflection, is refused
+/// with its line and columns (docs/method.md §15).
+///
+/// ```
+/// use vap_io::jigsaws::{Arm, read_jigsaws_rotations};
+/// let frame = |a: f64| {
+///     let (c, s) = (a.cos(), a.sin());
+///     let mut f = vec![0.0; 76];
+///     // Slave-right rotation (columns 61–69): a turn of `a` about z.
+///     f[60..69].copy_from_slice(&[c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]);
+///     f.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(" ")
+/// };
+/// let text = format!("{}\n{}\n", frame(0.0), frame(0.1));
+/// let (t, rotations) = read_jigsaws_rotations("knot.txt", text.as_bytes(), Arm::SlaveRight)?;
+/// assert_eq!(t.len(), 2);
+/// assert!((rotations[1][(1, 0)] - 0.1f64.sin()).abs() < 1e-6);
+/// # Ok::<(), vap_io::IoError>(())
+/// ```
+pub fn read_jigsaws_rotations(
+    source_name: &str,
+    bytes: &[u8],
+    arm: Arm,
+) -> Result<(Vec<f64>, Vec<nalgebra::Matrix3<f64>>)> {
+    let sel = JigsawsSelection::new(arm, Group::Rotation);
+    let demo = read_jigsaws(source_name, bytes, &sel)?;
+    let f = demo.positions();
+    let mut rotations = Vec::with_capacity(f.ncols());
+    for (j, col) in f.column_iter().enumerate() {
+        let m = nalgebra::Matrix3::from_row_slice(col.as_slice());
+        match vap_core::rotation::nearest_rotation(&m, j) {
+            Ok(r) => rotations.push(r),
+            Err(vap_core::CoreError::NotARotation {
+                distance,
+                tolerance,
+                reflection,
+                ..
+            }) => {
+                let first_column = arm.first_column() + Group::Rotation.offset() + 1;
+                return Err(IoError::NotARotation {
+                    source_name: display_name(source_name),
+                    line: data_line(bytes, j),
+                    first_column,
+                    last_column: first_column + Group::Rotation.len() - 1,
+                    distance,
+                    tolerance,
+                    reflection,
+                });
+            }
+            Err(source) => {
+                return Err(IoError::Core {
+                    source_name: display_name(source_name),
+                    source,
+                });
+            }
+        }
+    }
+    Ok((demo.times_secs().to_vec(), rotations))
+}
+
+/// The 1-based line of the `row`-th (0-based) non-blank line of the text.
+fn data_line(bytes: &[u8], row: usize) -> usize {
+    String::from_utf8_lossy(bytes)
+        .split('\n')
+        .enumerate()
+        .filter(|(_, l)| l.bytes().any(|b| !b.is_ascii_whitespace()))
+        .nth(row)
+        .map_or(0, |(index, _)| index + 1)
+}
+
 /// Whether the first non-blank line of `text` is 76 numbers: what [`crate::load_any`] takes
 /// for JIGSAWS.
 ///
@@ -456,5 +528,61 @@ mod tests {
         assert!(looks_like_jigsaws(&file(1)));
         assert!(!looks_like_jigsaws("t,x\n0,1\n"));
         assert!(!looks_like_jigsaws("1 2 3\n"));
+    }
+
+    #[test]
+    fn an_arm_s_rotations_are_read_as_rotations_and_far_ones_refused_by_line() {
+        use nalgebra::{Matrix3, Vector3};
+        let rotation = |k: usize| {
+            let w = Vector3::new(0.1 * k as f64, 0.3, -0.05 * k as f64);
+            vap_core::rotation::exp(&w)
+        };
+        let line = |r: &Matrix3<f64>| {
+            let mut f: Vec<f64> = (0..COLUMNS).map(|c| c as f64).collect();
+            let at = Arm::SlaveLeft.first_column() + 3;
+            for (i, v) in f[at..at + 9].iter_mut().enumerate() {
+                *v = r[(i / 3, i % 3)];
+            }
+            // Four decimals, as a file prints them.
+            f.iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let good: String = (0..5).map(|k| line(&rotation(k)) + "\n").collect();
+        let (t, rotations) =
+            read_jigsaws_rotations("a.txt", good.as_bytes(), Arm::SlaveLeft).unwrap();
+        assert_eq!(t.len(), 5);
+        for (k, r) in rotations.iter().enumerate() {
+            assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
+            assert!((r.determinant() - 1.0).abs() < 1e-14);
+            assert!(vap_core::rotation::angle_between(r, &rotation(k)) < 2e-4);
+        }
+        // A blank line, then a frame whose second column is scaled: refused at its line, with
+        // the arm's rotation columns (slave-left: 42–50).
+        let mut bad = rotation(2);
+        bad.set_column(1, &(bad.column(1) * 1.5));
+        let text = format!(
+            "{}\n\n{}\n{}\n",
+            line(&rotation(0)),
+            line(&rotation(1)),
+            line(&bad)
+        );
+        let err = read_jigsaws_rotations("b.txt", text.as_bytes(), Arm::SlaveLeft).unwrap_err();
+        assert_eq!(err.line(), Some(4));
+        let message = err.to_string();
+        assert!(
+            message.starts_with("b.txt: line 4, columns 42–50: not a rotation: its columns are"),
+            "{message}"
+        );
+        // A reflection says so.
+        let mirror = rotation(1) * Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+        let text = format!("{}\n{}\n", line(&rotation(0)), line(&mirror));
+        let err = read_jigsaws_rotations("c.txt", text.as_bytes(), Arm::SlaveLeft).unwrap_err();
+        assert!(
+            err.to_string()
+                .ends_with("and it is a reflection (determinant −1)"),
+            "{err}"
+        );
     }
 }
