@@ -137,6 +137,20 @@ impl RotationTrack {
     pub fn rotation(&self, omega: &Vector3<Real>) -> Matrix3<Real> {
         self.reference * exp(omega)
     }
+
+    /// The rotation vector of orientation `r` relative to the reference, of its equivalents
+    /// the one nearest `near` — for cloning to a new end pose, the new sink of the three
+    /// orientation dims, nearest the old sink so the clone turns the short way from it. `r`
+    /// is checked as an input sample is (`index` names it).
+    pub fn vector_of(
+        &self,
+        r: &Matrix3<Real>,
+        near: &Vector3<Real>,
+        index: usize,
+    ) -> Result<Vector3<Real>> {
+        let r = nearest_rotation(r, index)?;
+        Ok(unwrap(log(&(self.reference.transpose() * r)), near))
+    }
 }
 
 /// Of the rotation vectors equivalent to `omega` (the same rotation: ω + 2πk·ω̂ for whole k),
@@ -377,5 +391,59 @@ mod tests {
             nearest_rotation(&huge, 4),
             Err(CoreError::NotARotation { index: 4, .. })
         ));
+    }
+
+    #[test]
+    fn a_pose_cloned_to_a_new_end_orientation_ends_there_and_stays_rotations() {
+        use crate::clone::{CloneMethod, clone_to_sink};
+        let m = 300;
+        let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+        // An orientation sweep of 1.4 turns about a wandering axis.
+        let truth: Vec<Matrix3<Real>> = t
+            .iter()
+            .map(|&s| exp(&(Vector3::new(0.3 * (2.0 * s).sin(), 0.2, 1.0).normalize() * (8.8 * s))))
+            .collect();
+        let track = RotationTrack::new(&truth).unwrap();
+        let basis = Basis::nbernstein(15, 100.0).unwrap();
+        let enc = Encoder::new()
+            .encode(&basis, Endpoints::Pinned, &t, &track.vectors)
+            .unwrap();
+        // The new end orientation: the old one turned a further 0.5 rad about x.
+        let old_sink = column(enc.points(), enc.points().ncols() - 1);
+        let target = truth[m - 1] * exp(&Vector3::new(0.5, 0.0, 0.0));
+        let sink = track.vector_of(&target, &old_sink, m).unwrap();
+        // Of the vectors of the target orientation (a whole turn more or less about its axis),
+        // the one nearest the old sink.
+        let axis = sink.normalize();
+        for k in [-2.0, -1.0, 1.0, 2.0] {
+            let other = sink + axis * (std::f64::consts::TAU * k);
+            assert!(angle_between(&track.rotation(&other), &target) < 1e-12);
+            assert!(
+                (sink - old_sink).norm() < (other - old_sink).norm(),
+                "k = {k}"
+            );
+        }
+        let cloned = clone_to_sink(enc.points(), sink.as_slice(), CloneMethod::Shape).unwrap();
+        let cloned = crate::encode::Encoding::from_points(
+            basis,
+            Endpoints::Pinned,
+            cloned.points,
+            crate::encode::ErrorMeasures::default(),
+        )
+        .unwrap();
+        let decoded = cloned.decode(&t).unwrap();
+        let end = track.rotation(&column(&decoded, m - 1));
+        assert!(
+            angle_between(&end, &target) < 1e-12,
+            "{}",
+            angle_between(&end, &target)
+        );
+        for j in 0..m {
+            let r = track.rotation(&column(&decoded, j));
+            assert!(orthonormal_error(&r) < 1e-12 && (r.determinant() - 1.0).abs() < 1e-12);
+        }
+        // The start is untouched.
+        let start = track.rotation(&column(&decoded, 0));
+        assert!(angle_between(&start, &truth[0]) < 1e-12);
     }
 }
