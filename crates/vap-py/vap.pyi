@@ -270,4 +270,6 @@ def optimize(
     """One encoding for a set (every member cloned to the common source and sink, then
     min L_Recons + α·max κ + β·L_Energy), as `vap optimize` computes it: a dict of the command's
     JSON fields ("max_curvature", "energy", "recons", "points", "delta", "source", "sink",
-    "start", "optimum", "iterations", "converged", "stop", …) and "encoding" (an Encoding)."""
+    "start", "optimum", "iterations", "converged", "stop", …) and "encoding" (an Encoding, whose
+    `to_document()` carries the mean of the cloned demonstrations as its samples, as the editor's
+    optimised set does)."""

@@ -1391,6 +1391,15 @@ fn optimize<'py>(
     d.set_item("evaluations", out.evaluations)?;
     d.set_item("converged", out.converged)?;
     d.set_item("stop", out.stop.name())?;
+    // The samples the optimum's document carries: the mean of the cloned demonstrations on the
+    // common grid, over their mean duration — what the editor opens for an optimised set.
+    let mean = Demonstration::new(
+        "optimum",
+        dims.clone(),
+        problem.grid().iter().map(|&u| u * mean_duration).collect(),
+        problem.target(),
+    )
+    .ok();
     let encoding = PyEncoding {
         fitted: Fitted {
             encoding: enc.clone(),
@@ -1401,7 +1410,7 @@ fn optimize<'py>(
                 delta_auto: problem.delta_searched(),
             },
         },
-        demo: None,
+        demo: mean,
         dims,
         name: "optimum".to_owned(),
         start_secs: 0.0,

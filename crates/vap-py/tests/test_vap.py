@@ -161,6 +161,12 @@ def test_optimize_matches_the_cli():
     assert got["stop"] == want["stop"] and got["converged"] == want["converged"]
     with pytest.raises(ValueError, match=r"power"):
         vap.optimize([vap.load(files[0])[0]], basis="power")
+    # The optimum as a VAP document, as the editor saves an optimised set: its points are the
+    # optimum and its samples the mean of the cloned demonstrations on the common grid.
+    doc = json.loads(got["encoding"].to_document())
+    assert doc["name"] == "optimum" and len(doc["demonstration"]["t"]) == got["samples"]
+    back = vap.Encoding.from_document(got["encoding"].to_document())
+    np.testing.assert_array_equal(back.points, got["encoding"].points)
 
 
 # ----- arrays in and out -----
