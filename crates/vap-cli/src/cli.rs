@@ -636,6 +636,11 @@ pub struct OptimizeArgs {
     /// Print JSON (docs/method.md §13): one object, or an array of three with --ablation.
     #[arg(long)]
     pub json: bool,
+    /// Print the optimum as a VAP document (docs/method.md §12), the file the editor opens and
+    /// `vap decode` decodes: its points the optimum, its samples the mean of the cloned
+    /// demonstrations on the common grid over their mean duration.
+    #[arg(long, conflicts_with_all = ["json", "ablation"])]
+    pub document: bool,
 }
 
 /// The feature groups of `vap features --feature-groups`.

@@ -150,6 +150,12 @@ pub fn run(args: &OptimizeArgs) -> std::result::Result<String, Vec<CliError>> {
         .first()
         .map(|j| j.demo.dims().to_vec())
         .unwrap_or_default();
+    if args.document {
+        let run = runs
+            .first()
+            .ok_or_else(|| vec![CliError::other(&label, "no optimisation ran".to_owned())])?;
+        return optimum_document(run, &demos, &dims, &label).map_err(|e| vec![e]);
+    }
     if args.json {
         let objects: Vec<OptimizeJson> = runs
             .iter()
@@ -173,6 +179,33 @@ pub fn run(args: &OptimizeArgs) -> std::result::Result<String, Vec<CliError>> {
         }
     }
     Ok(text)
+}
+
+/// `vap optimize --document`: the optimum as a VAP document, as JSON text (no line break). Its
+/// samples are the mean of the cloned demonstrations on the common grid, over their mean
+/// duration — what the editor opens for an optimised set.
+fn optimum_document(
+    run: &Run,
+    demos: &[Demonstration],
+    dims: &[String],
+    label: &str,
+) -> Result<String> {
+    let duration =
+        demos.iter().map(Demonstration::duration_secs).sum::<Real>() / demos.len().max(1) as Real;
+    let times = run.problem.grid().iter().map(|&u| u * duration).collect();
+    let name = format!("optimised set ({} demos)", demos.len());
+    let mean = Demonstration::new(&name, dims.to_vec(), times, run.problem.target())
+        .map_err(|e| CliError::other(label, e.to_string()))?;
+    let record = vap_io::encoded::FitRecord {
+        // The optimum is a set of points, not a fit.
+        fit: Fit::Free,
+        reach: None,
+        reach_limit: None,
+        delta_auto: run.problem.delta_searched(),
+    };
+    let doc =
+        vap_io::encoded::document_of(&mean, &run.out.encoding, &record).map_err(CliError::from)?;
+    crate::output::json_text(&doc)
 }
 
 /// Prepares and optimises the set at one (α, β).

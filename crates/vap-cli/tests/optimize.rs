@@ -331,3 +331,50 @@ fn the_shape_clone_is_the_default_and_fit_near_reaches_the_core() {
         "reach must be finite and at least 0",
     );
 }
+
+#[test]
+fn the_optimum_is_written_as_a_document_that_decodes() {
+    let dir = tmp("document");
+    let files = set(&dir);
+    let rest = ["--order", "10", "--max-iterations", "40"];
+    let json = vap_json(&args(&files, &[&rest[..], &["--json"]].concat()));
+    let out = vap(&args(&files, &[&rest[..], &["--document"]].concat()));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(doc["name"], "optimised set (3 demos)");
+    // Its points are the optimum's; its samples the common grid's.
+    let points = doc["points"].as_array().unwrap();
+    let want = json["points"].as_array().unwrap();
+    assert_eq!(points.len(), want.len());
+    for (p, w) in points.iter().zip(want) {
+        for (a, b) in p.as_array().unwrap().iter().zip(w.as_array().unwrap()) {
+            assert!(
+                (num(a) - num(b)).abs() <= 1e-12 * (1.0 + num(b).abs()),
+                "{a} vs {b}"
+            );
+        }
+    }
+    assert_eq!(
+        doc["demonstration"]["t"].as_array().unwrap().len() as u64,
+        json["samples"].as_u64().unwrap()
+    );
+    // `vap decode` reads it back.
+    let path = write(&dir, "optimum.vap.json", text);
+    let decoded = vap(&["decode", &path, "--rate", "50"]);
+    assert!(decoded.status.success(), "{}", stderr(&decoded));
+    assert!(
+        stdout(&decoded).starts_with("t,x,y\n"),
+        "{}",
+        stdout(&decoded)
+    );
+    // With --json or --ablation it is refused as a usage error.
+    assert_usage_error(
+        &args(&files, &["--document", "--json"]),
+        "cannot be used with",
+    );
+    assert_usage_error(
+        &args(&files, &["--document", "--ablation"]),
+        "cannot be used with",
+    );
+}
