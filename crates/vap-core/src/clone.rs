@@ -325,6 +325,57 @@ pub fn clone_to_sink_in(
     })
 }
 
+/// Clones a pose (docs/method.md §15): the dims other than the orientation's by `method` (in
+/// their own space: a similarity never mixes millimetres with radians), the three orientation
+/// dims by the ramp. The ramp adds (k/n)·(ω̄ − ω) to the k-th point's rotation vector, so the
+/// orientation ends exactly at the new one, each point's orientation changes by at most the
+/// sink's change, and every decoded orientation is still a rotation. `extent` is the
+/// movement's extent in the other dims (as for [`clone_to_sink_in`]).
+///
+/// Without an orientation (`None`) this is [`clone_to_sink_in`].
+pub fn clone_pose(
+    points: &DMatrix<Real>,
+    new_sink: &[Real],
+    method: CloneMethod,
+    extent: Option<Real>,
+    orientation: Option<&crate::rotation::Orientation>,
+) -> Result<Cloned> {
+    let Some(orientation) = orientation else {
+        return clone_to_sink_in(points, new_sink, method, extent);
+    };
+    check_clone_inputs(points, new_sink)?;
+    orientation.check(points.nrows())?;
+    let turn = orientation.dims();
+    let (others, turning): (Vec<usize>, Vec<usize>) =
+        (0..points.nrows()).partition(|i| !turn.contains(i));
+    let part = |rows: &[usize], method: CloneMethod, extent: Option<Real>| {
+        let sink: Vec<Real> = rows.iter().map(|&i| new_sink[i]).collect();
+        clone_to_sink_in(&points.select_rows(rows), &sink, method, extent)
+    };
+    let mut out = points.clone();
+    let mut fallback_rows = Vec::new();
+    for (rows, cloned) in [
+        (&others, part(&others, method, extent)),
+        (&turning, part(&turning, CloneMethod::Ramp, None)),
+    ] {
+        if rows.is_empty() {
+            continue;
+        }
+        let cloned = cloned?;
+        for (r, &i) in rows.iter().enumerate() {
+            out.set_row(i, &cloned.points.row(r));
+        }
+        fallback_rows.extend(cloned.fallback_rows.iter().map(|&r| rows[r]));
+    }
+    fallback_rows.sort_unstable();
+    let loss = total_cosine_loss(points, &out);
+    Ok(Cloned {
+        points: out,
+        loss,
+        fallback_rows,
+    })
+}
+
 /// Translates all points so the source lands on `new_source` (the VAPs move with it).
 pub fn shift_source(points: &DMatrix<Real>, new_source: &[Real]) -> Result<DMatrix<Real>> {
     if new_source.len() != points.nrows() || points.ncols() == 0 {

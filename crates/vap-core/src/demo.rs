@@ -2,6 +2,7 @@
 
 use nalgebra::DMatrix;
 
+use crate::rotation::Orientation;
 use crate::{CoreError, Real, Result};
 
 /// One demonstration: m strictly increasing timestamps and a d × m matrix of positions
@@ -15,6 +16,8 @@ pub struct Demonstration {
     dims: Vec<String>,
     times_secs: Vec<Real>,
     positions: DMatrix<Real>,
+    /// Three dims that are an orientation track (rotation vectors), where the data has one.
+    orientation: Option<Orientation>,
 }
 
 impl Demonstration {
@@ -64,7 +67,21 @@ impl Demonstration {
             dims,
             times_secs,
             positions,
+            orientation: None,
         })
+    }
+
+    /// The same demonstration with three of its dims marked as an orientation track (checked:
+    /// the dims exist and the reference is a rotation).
+    pub fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
+        orientation.check(self.dim_count())?;
+        self.orientation = Some(orientation);
+        Ok(self)
+    }
+
+    /// The orientation track among the dims, if any.
+    pub fn orientation(&self) -> Option<&Orientation> {
+        self.orientation.as_ref()
     }
 
     /// A demonstration sampled uniformly at `rate_hz`, starting at t = 0.
@@ -143,7 +160,18 @@ impl Demonstration {
         }
         let positions = self.positions.select_rows(indices);
         let dims = indices.iter().map(|&i| self.dims[i].clone()).collect();
-        Self::new(self.name.clone(), dims, self.times_secs.clone(), positions)
+        let selected = Self::new(self.name.clone(), dims, self.times_secs.clone(), positions)?;
+        // The orientation stays where its three dims stay together and in order.
+        let kept = self.orientation.and_then(|o| {
+            let at = indices
+                .windows(3)
+                .position(|w| w.iter().copied().eq(o.dims()))?;
+            Some(Orientation { first_dim: at, ..o })
+        });
+        match kept {
+            Some(o) => selected.with_orientation(o),
+            None => Ok(selected),
+        }
     }
 }
 

@@ -148,6 +148,85 @@ impl RotationTrack {
         near: &Vector3<Real>,
         index: usize,
     ) -> Result<Vector3<Real>> {
+        Orientation::of_track(self, 0).vector_of(r, near, index)
+    }
+}
+
+/// Which three dims of a demonstration are an orientation track: the rotation vectors in dims
+/// `first_dim .. first_dim + 3`, relative to `reference` (R(ω) = reference · exp(ω)).
+///
+/// A demonstration, an encoding's points and every curve they decode to share it: any
+/// coordinates in those dims are a rotation, so editing, cloning or decoding them between the
+/// samples keeps every orientation a rotation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orientation {
+    /// Index of the first of the three rotation-vector dims.
+    pub first_dim: usize,
+    /// The rotation the vectors are relative to (the track's first orientation).
+    pub reference: Matrix3<Real>,
+}
+
+impl Orientation {
+    /// The orientation of a track whose rotation vectors are dims `first_dim ..= first_dim + 2`.
+    pub fn of_track(track: &RotationTrack, first_dim: usize) -> Self {
+        Self {
+            first_dim,
+            reference: track.reference,
+        }
+    }
+
+    /// The three dims, as a range of row indices.
+    pub fn dims(&self) -> std::ops::Range<usize> {
+        self.first_dim..self.first_dim + 3
+    }
+
+    /// Checks that the three dims fit in `dim_count` dims and that the reference is a rotation
+    /// to rounding (orthonormal and of determinant 1 within 1e-9).
+    pub fn check(&self, dim_count: usize) -> Result<()> {
+        if self.first_dim + 3 > dim_count {
+            return Err(CoreError::SizeMismatch {
+                what: "orientation dims beyond the dimension count",
+                expected: dim_count,
+                got: self.first_dim + 3,
+            });
+        }
+        let distance = (self.reference.transpose() * self.reference - Matrix3::identity()).norm();
+        let det = self.reference.determinant();
+        if !(distance <= 1e-9 && (det - 1.0).abs() <= 1e-9) {
+            return Err(CoreError::NotARotation {
+                index: 0,
+                distance: if distance.is_finite() {
+                    distance
+                } else {
+                    Real::INFINITY
+                },
+                tolerance: 1e-9,
+                reflection: if det < 0.0 {
+                    ", and it is a reflection (determinant −1)"
+                } else {
+                    ""
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// The rotation of one position's column (all d coordinates; the orientation's three are
+    /// read).
+    pub fn rotation_at(&self, column: &[Real]) -> Matrix3<Real> {
+        let omega = Vector3::from_iterator(column[self.dims()].iter().copied());
+        self.reference * exp(&omega)
+    }
+
+    /// The rotation vector of orientation `r` (checked as an input sample is, `index` naming
+    /// it), of its equivalents the one nearest `near` (e.g. the old sink's three orientation
+    /// coordinates, so a clone turns the short way).
+    pub fn vector_of(
+        &self,
+        r: &Matrix3<Real>,
+        near: &Vector3<Real>,
+        index: usize,
+    ) -> Result<Vector3<Real>> {
         let r = nearest_rotation(r, index)?;
         Ok(unwrap(log(&(self.reference.transpose() * r)), near))
     }
@@ -445,5 +524,92 @@ mod tests {
         // The start is untouched.
         let start = track.rotation(&column(&decoded, 0));
         assert!(angle_between(&start, &truth[0]) < 1e-12);
+    }
+
+    #[test]
+    fn a_pose_clones_its_position_by_shape_and_its_orientation_by_the_ramp() {
+        use crate::clone::{CloneMethod, clone_pose, clone_to_sink_in};
+        let m = 200;
+        let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+        let truth: Vec<Matrix3<Real>> = t
+            .iter()
+            .map(|&s| exp(&Vector3::new(0.4 * s, -0.9 * s * s, 1.7 * s)))
+            .collect();
+        let track = RotationTrack::new(&truth).unwrap();
+        // Dims: x, y, z in millimetres, then the three rotation-vector dims.
+        let mut f = DMatrix::zeros(6, m);
+        for (j, &s) in t.iter().enumerate() {
+            f[(0, j)] = 40.0 * s;
+            f[(1, j)] = 15.0 * (3.0 * s).sin();
+            f[(2, j)] = -8.0 * s * s;
+            f.fixed_view_mut::<3, 1>(3, j)
+                .copy_from(&track.vectors.column(j));
+        }
+        let names = ["x", "y", "z", "rx", "ry", "rz"].map(String::from).to_vec();
+        let orientation = Orientation::of_track(&track, 3);
+        let demo = crate::Demonstration::new("pose", names, t.clone(), f)
+            .unwrap()
+            .with_orientation(orientation)
+            .unwrap();
+        let enc = Encoder::new()
+            .encode(
+                &Basis::nbernstein(12, 80.0).unwrap(),
+                Endpoints::Pinned,
+                &t,
+                demo.positions(),
+            )
+            .unwrap();
+        let p = enc.points();
+        let n = p.ncols() - 1;
+        let target = truth[m - 1] * exp(&Vector3::new(0.0, 0.3, 0.0));
+        let old = Vector3::new(p[(3, n)], p[(4, n)], p[(5, n)]);
+        let omega = orientation.vector_of(&target, &old, 0).unwrap();
+        let sink = [45.0, 2.0, -6.0, omega[0], omega[1], omega[2]];
+        let cloned =
+            clone_pose(p, &sink, CloneMethod::Shape, Some(44.0), Some(&orientation)).unwrap();
+        // The position rows: the shape clone of the position alone.
+        let alone = clone_to_sink_in(
+            &p.rows(0, 3).into_owned(),
+            &sink[..3],
+            CloneMethod::Shape,
+            Some(44.0),
+        )
+        .unwrap();
+        assert_eq!(cloned.points.rows(0, 3), alone.points.rows(0, 3));
+        // The orientation rows: the ramp, ending exactly at the new orientation.
+        for k in 0..=n {
+            for i in 3..6 {
+                let ramp = p[(i, k)] + (k as Real / n as Real) * (sink[i] - p[(i, n)]);
+                assert!((cloned.points[(i, k)] - ramp).abs() < 1e-12);
+            }
+        }
+        let end = orientation.rotation_at(cloned.points.column(n).as_slice());
+        assert!(angle_between(&end, &target) < 1e-12);
+        assert!(
+            angle_between(
+                &orientation.rotation_at(cloned.points.column(0).as_slice()),
+                &truth[0]
+            ) < 1e-12
+        );
+        // Selecting dims keeps the orientation where its three dims stay together.
+        let kept = demo.select_dims(&[0, 3, 4, 5]).unwrap();
+        assert_eq!(kept.orientation().map(|o| o.first_dim), Some(1));
+        assert!(
+            demo.select_dims(&[0, 1, 3, 5])
+                .unwrap()
+                .orientation()
+                .is_none()
+        );
+        // An orientation beyond the dims, or with a reference that is not a rotation: refused.
+        let plain = demo.select_dims(&[0, 1, 2]).unwrap();
+        assert!(plain.clone().with_orientation(orientation).is_err());
+        let bad = Orientation {
+            first_dim: 0,
+            reference: Matrix3::identity() * 2.0,
+        };
+        assert!(matches!(
+            plain.with_orientation(bad),
+            Err(CoreError::NotARotation { .. })
+        ));
     }
 }
