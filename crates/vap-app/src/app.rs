@@ -1352,6 +1352,7 @@ fn fallback_demo() -> DemoData {
         dims: vec!["x".into(), "y".into()],
         t,
         positions,
+        orientation: None,
     }
 }
 
@@ -1411,6 +1412,7 @@ mod tests {
             positions: (0..m)
                 .map(|j| vec![(j as f64 * 0.37).sin() * 1e3, 1.0 / 3.0 + j as f64])
                 .collect(),
+            orientation: None,
         }
     }
 

@@ -108,6 +108,7 @@ impl Stroke {
             dims: dims.into(),
             t: self.ms.iter().map(|&ms| ms as f64 / 1000.0).collect(),
             positions: self.positions.iter().map(|p| p.to_vec()).collect(),
+            orientation: None,
         })
     }
 }

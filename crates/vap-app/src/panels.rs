@@ -474,6 +474,7 @@ fn data_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui
                     Group::AngularVelocity,
                     Group::Gripper,
                     Group::All,
+                    Group::Pose,
                 ] {
                     if ui.selectable_label(g == group, format!("{g:?}")).clicked() {
                         jig = Some(JigsawsSelection::new(arm, g));
@@ -481,7 +482,7 @@ fn data_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui
                 }
             })
             .response
-            .on_hover_text("Which of the arm's recorded quantities to encode: position, rotation, velocities or the gripper angle");
+            .on_hover_text("Which of the arm's recorded quantities to encode: position, rotation, velocities, the gripper angle, or Pose: position and orientation, the rotation as three rotation-vector dims that always decode to rotations (the 3-D view draws its frames)");
     }
     if let Some(sel) = jig {
         out.push(Intent::ChooseJigsaws(sel));

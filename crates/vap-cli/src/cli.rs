@@ -210,6 +210,9 @@ pub enum GroupName {
     Gripper,
     /// All 19 columns.
     All,
+    /// Position and orientation: x, y, z and the rotation as three rotation-vector dims
+    /// (`*_rx`, `*_ry`, `*_rz`, relative to the first frame) that decode to rotations.
+    Pose,
 }
 
 impl From<GroupName> for vap_io::Group {
@@ -221,6 +224,7 @@ impl From<GroupName> for vap_io::Group {
             GroupName::AngularVelocity => Self::AngularVelocity,
             GroupName::Gripper => Self::Gripper,
             GroupName::All => Self::All,
+            GroupName::Pose => Self::Pose,
         }
     }
 }
@@ -420,6 +424,12 @@ pub struct CloneArgs {
     /// The new sink, one coordinate per dim: `X,Y[,Z…]`.
     #[arg(long, required = true, value_name = "X,Y[,Z…]", allow_hyphen_values = true, value_parser = args::parse_point)]
     pub sink: Point,
+    /// For a pose (a JIGSAWS file read with `--group pose`, or its document): the new end
+    /// orientation as a rotation matrix, nine numbers row by row `R11,R12,…,R33`; --sink then
+    /// gives the other dims only (x, y, z). The orientation is cloned by the ramp to the
+    /// rotation vector of this rotation nearest the old end's (so it turns the short way).
+    #[arg(long, value_name = "R11,…,R33", allow_hyphen_values = true, value_parser = args::parse_point)]
+    pub sink_rotation: Option<Point>,
     /// A new source (the points are translated there first). With several demonstrations they
     /// all start at one common source: this one, or the mean of their sources.
     #[arg(long, value_name = "X,Y[,Z…]", allow_hyphen_values = true, value_parser = args::parse_point)]

@@ -13,11 +13,13 @@ use std::fmt::Write as _;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde_json::{Map, json};
-use vap_core::clone::{CloneMethod, Cloned, clone_to_sink_in, shift_source};
+use vap_core::clone::{CloneMethod, Cloned, clone_pose, shift_source};
 use vap_core::near::Fit;
 use vap_core::{Encoding, Real};
 use vap_io::VapDocument;
-use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, Trajectory};
+use vap_io::document::{
+    BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, OrientationBlock, Trajectory,
+};
 
 use crate::cli::CloneArgs;
 use crate::encode::{Settings, encode_demo};
@@ -42,7 +44,7 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
     let jobs = input::load_jobs(&args.files, &args.read.hints(), pick)?;
     let dims_ok: Vec<CliError> = jobs
         .iter()
-        .filter_map(|job| check_dims(job, "--sink", &args.sink.0).err())
+        .filter_map(|job| check_sink(job, args).err())
         .chain(args.source.iter().flat_map(|source| {
             jobs.iter()
                 .filter_map(|job| check_dims(job, "--source", &source.0).err())
@@ -71,7 +73,10 @@ pub fn run(args: &CloneArgs) -> std::result::Result<String, Vec<CliError>> {
     let outcomes: Vec<Result<Outcome>> = jobs
         .iter()
         .zip(encodings)
-        .map(|(job, encoding)| clone_one(job, encoding, source.as_deref(), &args.sink.0, method))
+        .map(|(job, encoding)| {
+            let sink = full_sink(job, &encoding, args)?;
+            clone_one(job, encoding, source.as_deref(), &sink, method)
+        })
         .collect();
     let outcomes = collect_all(outcomes)?;
     let as_array = jobs.len() > 1 || args.all_demos;
@@ -125,6 +130,76 @@ fn written_problem(e: &vap_io::IoError) -> String {
     }
 }
 
+/// `--sink` has one coordinate per dim, or with `--sink-rotation` one per dim other than the
+/// orientation's, and the data has an orientation then.
+fn check_sink(job: &Job, args: &CloneArgs) -> Result<()> {
+    let Some(rotation) = &args.sink_rotation else {
+        return check_dims(job, "--sink", &args.sink.0);
+    };
+    let Some(o) = job.demo.orientation() else {
+        return Err(CliError::other(
+            &job.file,
+            "--sink-rotation needs an orientation, which this data has none of (read a JIGSAWS \
+             file with --group pose)",
+        ));
+    };
+    if rotation.0.len() != 9 {
+        return Err(CliError::other(
+            "--sink-rotation",
+            format!(
+                "must hold the 9 entries of a rotation matrix (row by row), got {}",
+                rotation.0.len()
+            ),
+        ));
+    }
+    let others: Vec<&str> = job
+        .demo
+        .dims()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !o.dims().contains(i))
+        .map(|(_, d)| d.as_str())
+        .collect();
+    if args.sink.0.len() == others.len() {
+        return Ok(());
+    }
+    Err(CliError::other(
+        &job.file,
+        format!(
+            "with --sink-rotation, --sink gives the dims other than the orientation's: {} \
+             coordinate{} ({}), got {}",
+            others.len(),
+            if others.len() == 1 { "" } else { "s" },
+            others.join(", "),
+            args.sink.0.len()
+        ),
+    ))
+}
+
+/// The new sink in every dim: `--sink`, with `--sink-rotation` the orientation's three dims
+/// from that rotation (checked by [`check_sink`]).
+fn full_sink(job: &Job, encoding: &Encoding, args: &CloneArgs) -> Result<Vec<Real>> {
+    let (Some(rotation), Some(o)) = (&args.sink_rotation, job.demo.orientation()) else {
+        return Ok(args.sink.0.clone());
+    };
+    let r = nalgebra::Matrix3::from_row_slice(&rotation.0);
+    let old = encoding.sink();
+    let near = nalgebra::Vector3::from_column_slice(&old[o.dims()]);
+    let omega = o.vector_of(&r, &near, 0).map_err(|e| {
+        CliError::other(
+            "--sink-rotation",
+            e.to_string().replacen("sample 0 is", "is", 1),
+        )
+    })?;
+    let mut others = args.sink.0.iter().copied();
+    Ok((0..job.demo.dim_count())
+        .map(|i| match i.checked_sub(o.first_dim) {
+            Some(k) if k < 3 => omega[k],
+            _ => others.next().unwrap_or(Real::NAN),
+        })
+        .collect())
+}
+
 /// A point given on the command line must have one coordinate per dim of the data.
 fn check_dims(job: &Job, option: &str, point: &[Real]) -> Result<()> {
     let d = job.demo.dim_count();
@@ -169,8 +244,13 @@ fn clone_one(
         Some(s) => shift_source(encoding.points(), s).map_err(core)?,
         None => encoding.points().clone(),
     };
-    let extent = vap_core::near::extent(job.demo.positions());
-    let cloned = clone_to_sink_in(&shifted, sink, method, Some(extent)).map_err(core)?;
+    // A pose's extent is its position's: the orientation's radians are cloned by the ramp.
+    let orientation = job.demo.orientation();
+    let others: Vec<usize> = (0..job.demo.dim_count())
+        .filter(|i| orientation.is_none_or(|o| !o.dims().contains(i)))
+        .collect();
+    let extent = vap_core::near::extent(&job.demo.positions().select_rows(&others));
+    let cloned = clone_pose(&shifted, sink, method, Some(extent), orientation).map_err(core)?;
     Ok(Outcome {
         source: shifted.column(0).iter().copied().collect(),
         encoding,
@@ -237,6 +317,7 @@ fn document(job: &Job, o: &Outcome, method: CloneMethod, s: Settings) -> Result<
             extra: clone_extra,
         }),
         demonstration: Some(Trajectory::from_demonstration(demo)),
+        orientation: OrientationBlock::of_demonstration(demo),
         extra,
     };
     vap_io::document::validate(&job.file, &doc)

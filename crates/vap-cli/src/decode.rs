@@ -6,7 +6,9 @@
 //! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
 //! (units per second²). The times are the document's trajectory times by default, or from the
 //! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
-//! read from `--times FILE`.
+//! read from `--times FILE`. A document with an orientation (docs/method.md §15) writes its
+//! three rotation-vector dims as the rotation matrix's nine entries, the angular velocity and
+//! its derivative (`--orientation vector` keeps the vectors).
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -22,6 +24,16 @@ use crate::args::{self, check_basis_size};
 use crate::error::{CliError, Result};
 use crate::input::MAX_INPUT_BYTES;
 use crate::output::to_json;
+
+/// How `vap decode` writes a document's orientation dims.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OrientationFormat {
+    /// The rotation matrix's nine entries, row-major (`<base>r1` … `<base>r9`), the angular
+    /// velocity in rad/s (`<base>wx` …) and its derivative (`<base>wx_acc` …).
+    Matrix,
+    /// The three rotation-vector dims as stored, like any other dim.
+    Vector,
+}
 
 /// How `vap decode` writes the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -58,6 +70,10 @@ pub struct DecodeArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = TrajectoryFormat::Csv)]
     pub format: TrajectoryFormat,
+    /// For a document with an orientation (`vap encode --group pose`): write it as rotation
+    /// matrices (every one orthonormal with determinant 1) or as the stored rotation vectors.
+    #[arg(long, value_enum, default_value_t = OrientationFormat::Matrix)]
+    pub orientation: OrientationFormat,
     /// Write to this file instead of standard output.
     #[arg(long, short, value_name = "PATH")]
     pub output: Option<PathBuf>,
@@ -109,19 +125,29 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
         &times,
         args.derivatives,
     )?;
+    let (tr, dims, columns) = match doc.orientation() {
+        Some(o) if args.orientation == OrientationFormat::Matrix => {
+            let pose = tr.with_rotations(&doc.dims, &o);
+            (pose.trajectory, pose.position_names, pose.columns)
+        }
+        _ => {
+            let columns = tr.columns(&doc.dims);
+            (tr, doc.dims.clone(), columns)
+        }
+    };
     let bytes = match args.format {
         TrajectoryFormat::Npy => tr.to_npy(),
         TrajectoryFormat::Json => to_json(&TrajectoryJson {
             name: &doc.name,
-            dims: &doc.dims,
-            columns: tr.columns(&doc.dims),
+            dims: &dims,
+            columns,
             t: &tr.t,
             positions: rows(&tr.positions),
             velocities: tr.velocities.as_ref().map(rows),
             accelerations: tr.accelerations.as_ref().map(rows),
         })?
         .into_bytes(),
-        TrajectoryFormat::Csv => tr.to_csv(&doc.dims).into_bytes(),
+        TrajectoryFormat::Csv => tr.to_csv_with(&columns).into_bytes(),
     };
     match &args.output {
         Some(path) => {

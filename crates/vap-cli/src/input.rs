@@ -287,10 +287,7 @@ fn parse(file: &str, bytes: &[u8], hints: &vap_io::LoadHints) -> Result<Vec<Demo
         vap_io::Loaded::Document(doc) => {
             // Encode the samples the document was made from when it carries them, else its
             // decoded trajectory.
-            let samples = doc.demonstration.as_ref().unwrap_or(&doc.trajectory);
-            let demo = samples
-                .to_demonstration(doc.name.clone(), doc.dims.clone())
-                .map_err(|e| CliError::core(file, e))?;
+            let demo = doc.samples().map_err(|e| CliError::core(file, e))?;
             Ok(vec![demo])
         }
     }

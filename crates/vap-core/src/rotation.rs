@@ -95,6 +95,80 @@ pub fn exp(omega: &Vector3<Real>) -> Matrix3<Real> {
     Matrix3::identity() + k * a + k * k * b
 }
 
+/// The coefficients a = (1 − cos θ)/θ², b = (θ − sin θ)/θ³ of the left Jacobian and their
+/// derivatives over θ, a′/θ and b′/θ: by their series below θ = 1 (where the closed forms
+/// cancel; eight terms leave under 1e-18), in closed form above.
+fn jacobian_coefficients(theta: Real) -> [Real; 4] {
+    let t2 = theta * theta;
+    if theta < 1.0 {
+        // a = Σ (−1)^k θ^2k/(2k+2)!, b = Σ (−1)^k θ^2k/(2k+3)!, a′/θ and b′/θ termwise.
+        let mut out = [0.0; 4];
+        let mut power = 1.0; // θ^2k
+        let mut lower = 0.0; // θ^(2k−2), 0 for k = 0
+        let mut factorial = 2.0; // (2k+2)!
+        for k in 0..9 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let next = factorial * (2 * k + 3) as Real; // (2k+3)!
+            out[0] += sign * power / factorial;
+            out[1] += sign * power / next;
+            if k > 0 {
+                let derivative = sign * (2 * k) as Real * lower;
+                out[2] += derivative / factorial;
+                out[3] += derivative / next;
+            }
+            lower = power;
+            power *= t2;
+            factorial = next * (2 * k + 4) as Real;
+        }
+        out
+    } else {
+        let (sin, cos) = theta.sin_cos();
+        let one_minus_cos = 2.0 * (0.5 * theta).sin().powi(2);
+        let t3 = t2 * theta;
+        let t4 = t2 * t2;
+        [
+            one_minus_cos / t2,
+            (theta - sin) / t3,
+            sin / t3 - 2.0 * one_minus_cos / t4,
+            one_minus_cos / t4 - 3.0 * (theta - sin) / (t4 * theta),
+        ]
+        .map(|v| if cos.is_finite() { v } else { Real::NAN })
+    }
+}
+
+/// The angular velocity (rad per time unit, in the reference's frame) of the orientation
+/// R(t) = `reference` · exp(ω(t)) where ω = `omega` and ω̇ = `omega_dot`: Ṙ Rᵀ = [w]×,
+/// w = reference · J(ω) ω̇, J the left Jacobian of SO(3),
+/// J = I + a(θ)[ω]× + b(θ)[ω]×², θ = |ω|.
+pub fn angular_velocity(
+    reference: &Matrix3<Real>,
+    omega: &Vector3<Real>,
+    omega_dot: &Vector3<Real>,
+) -> Vector3<Real> {
+    let [a, b, ..] = jacobian_coefficients(omega.norm());
+    let k = omega.cross(omega_dot);
+    reference * (omega_dot + k * a + omega.cross(&k) * b)
+}
+
+/// The angular acceleration ẇ of the orientation of [`angular_velocity`], given ω̈ =
+/// `omega_ddot` as well: reference · (J ω̈ + J̇ ω̇), where J̇ ω̇ = θ̇a′ (ω × ω̇) +
+/// θ̇b′ ω × (ω × ω̇) + b ω̇ × (ω × ω̇), θ̇ = ω·ω̇/θ.
+pub fn angular_acceleration(
+    reference: &Matrix3<Real>,
+    omega: &Vector3<Real>,
+    omega_dot: &Vector3<Real>,
+    omega_ddot: &Vector3<Real>,
+) -> Vector3<Real> {
+    let [a, b, da, db] = jacobian_coefficients(omega.norm());
+    // θ̇ a′ = (ω·ω̇)(a′/θ), likewise for b: no division by θ.
+    let rate = omega.dot(omega_dot);
+    let k = omega.cross(omega_dot);
+    let j_ddot =
+        omega_ddot + omega.cross(omega_ddot) * a + omega.cross(&omega.cross(omega_ddot)) * b;
+    let j_dot = k * (rate * da) + omega.cross(&k) * (rate * db) + omega_dot.cross(&k) * b;
+    reference * (j_ddot + j_dot)
+}
+
 /// The angle of the rotation taking `a` to `b` (the geodesic distance), in [0, π].
 pub fn angle_between(a: &Matrix3<Real>, b: &Matrix3<Real>) -> Real {
     log(&(a.transpose() * b)).norm()
@@ -611,5 +685,53 @@ mod tests {
             plain.with_orientation(bad),
             Err(CoreError::NotARotation { .. })
         ));
+    }
+
+    #[test]
+    fn angular_velocity_and_acceleration_match_the_rotations_they_come_from() {
+        // ω(t) passing near 0 (where the series take over) and past π, against central
+        // differences of R(t) = R₀ exp(ω(t)).
+        let reference = exp(&Vector3::new(0.2, -0.4, 0.9));
+        let omega = |t: Real| {
+            Vector3::new(
+                0.3 * t - 0.03,
+                1.1 * t * t - 0.004,
+                2.0 * t + 0.01 * t.sin(),
+            )
+        };
+        let omega_dot = |t: Real| Vector3::new(0.3, 2.2 * t, 2.0 + 0.01 * t.cos());
+        let omega_ddot = |t: Real| Vector3::new(0.0, 2.2, -0.01 * t.sin());
+        let rot = |t: Real| reference * exp(&omega(t));
+        let velocity_of = |t: Real, h: Real| {
+            let w = (rot(t + h) - rot(t - h)) / (2.0 * h) * rot(t).transpose();
+            Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)])
+        };
+        for &t in &[0.0, 0.004, 0.01, 0.05, 0.3, 0.8, 1.7, 2.5] {
+            let w = angular_velocity(&reference, &omega(t), &omega_dot(t));
+            let fd = velocity_of(t, 1e-5);
+            assert!(
+                (w - fd).norm() < 1e-8 * (1.0 + w.norm()),
+                "t = {t}: {w} vs {fd}"
+            );
+            let h = 1e-4;
+            let dw = (angular_velocity(&reference, &omega(t + h), &omega_dot(t + h))
+                - angular_velocity(&reference, &omega(t - h), &omega_dot(t - h)))
+                / (2.0 * h);
+            let alpha = angular_acceleration(&reference, &omega(t), &omega_dot(t), &omega_ddot(t));
+            assert!(
+                (alpha - dw).norm() < 1e-6 * (1.0 + alpha.norm()),
+                "t = {t}: {alpha} vs {dw}"
+            );
+        }
+        // At 0 the series' first terms; the series and the closed forms agree where they meet.
+        assert_eq!(
+            jacobian_coefficients(0.0),
+            [0.5, 1.0 / 6.0, -1.0 / 12.0, -1.0 / 60.0]
+        );
+        let below = jacobian_coefficients(1.0 - 1e-12);
+        let above = jacobian_coefficients(1.0 + 1e-12);
+        for (x, y) in below.iter().zip(&above) {
+            assert!((x - y).abs() < 1e-12, "{below:?} vs {above:?}");
+        }
     }
 }

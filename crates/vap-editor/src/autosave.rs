@@ -151,6 +151,7 @@ impl Autosave {
             dims: Vec::new(),
             t: Vec::new(),
             positions: Vec::new(),
+            orientation: None,
         });
         let without_samples = |d: &Document| Document {
             demo: empty.clone(),

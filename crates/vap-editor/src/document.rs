@@ -23,6 +23,10 @@ pub struct DemoData {
     pub t: Vec<f64>,
     /// One position (d values) per sample.
     pub positions: Vec<Vec<f64>>,
+    /// Three dims that are an orientation track (rotation vectors), as a VAP document names
+    /// them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<vap_io::document::OrientationBlock>,
 }
 
 impl DemoData {
@@ -59,7 +63,15 @@ impl DemoData {
             dims: demo.dims().to_vec(),
             t: samples.t,
             positions: samples.positions,
+            orientation: vap_io::document::OrientationBlock::of_demonstration(demo),
         }
+    }
+
+    /// The orientation track among the dims, where the data has a valid one.
+    pub fn orientation(&self) -> Option<vap_core::rotation::Orientation> {
+        self.orientation
+            .as_ref()
+            .and_then(|b| b.orientation(&self.dims).ok())
     }
 
     /// Back to a checked demonstration (fails on a hand-edited, inconsistent document).
@@ -73,13 +85,20 @@ impl DemoData {
             ));
         }
         let data: Vec<f64> = self.positions.iter().flatten().copied().collect();
-        Demonstration::new(
+        let demo = Demonstration::new(
             self.name.clone(),
             self.dims.clone(),
             self.t.clone(),
             DMatrix::from_vec(d, self.t.len(), data),
         )
-        .map_err(|e| format!("demonstration {:?}: {e}", self.name))
+        .map_err(|e| format!("demonstration {:?}: {e}", self.name))?;
+        let Some(block) = &self.orientation else {
+            return Ok(demo);
+        };
+        block
+            .orientation(&self.dims)
+            .and_then(|o| demo.with_orientation(o).map_err(|e| e.to_string()))
+            .map_err(|e| format!("demonstration {:?}: {e}", self.name))
     }
 }
 

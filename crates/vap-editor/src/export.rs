@@ -69,6 +69,7 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
             positions: doc.demo.positions.clone(),
             extra: Map::new(),
         }),
+        orientation: doc.demo.orientation.clone(),
         extra,
     })
 }
@@ -84,6 +85,7 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
         dims: vd.dims.clone(),
         t: samples.t.clone(),
         positions: samples.positions.clone(),
+        orientation: vd.orientation.clone(),
     };
     demo.to_demo().map_err(|e| format!("{file}: {e}"))?;
     let family = match vd.basis.kind.as_str() {

@@ -69,6 +69,16 @@ pub fn demo_fingerprint(demo: &DemoData) -> u64 {
             h.f64(v);
         }
     }
+    // An orientation changes what the samples mean; without one the value is as it always was.
+    if let Some(o) = &demo.orientation {
+        h.str("orientation");
+        for d in &o.dims {
+            h.str(d);
+        }
+        for &v in o.reference.iter().flatten() {
+            h.f64(v);
+        }
+    }
     h.finish()
 }
 
@@ -106,6 +116,7 @@ mod tests {
             dims: vec!["x".into(), "y".into()],
             t: vec![0.0, 0.5, 1.0],
             positions: vec![vec![0.0, 1.0], vec![0.5, 0.25], vec![1.0, -0.0]],
+            orientation: None,
         };
         assert_eq!(demo_fingerprint(&demo), PINNED);
         let mut other = demo.clone();

@@ -265,6 +265,7 @@ mod tests {
                         .collect()
                 })
                 .collect(),
+            orientation: None,
         }
     }
 

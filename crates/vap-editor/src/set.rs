@@ -304,6 +304,7 @@ impl SetState {
             t: problem.grid().iter().map(|&u| u * duration).collect(),
             positions: from_matrix(&target),
             dims,
+            orientation: None,
         };
         let d = demo.dims.len();
         let (family, delta) = match problem.basis().kind().delta() {

@@ -99,6 +99,7 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
                 dims: dims.clone(),
                 t: t.clone(),
                 positions: positions.clone(),
+                orientation: None,
             }
         }
     };

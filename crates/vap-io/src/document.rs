@@ -8,7 +8,8 @@
 //!   "trajectory": { "t": [...], "positions": [[x, y], ...] },
 //!   "fit": { "kind": "near", "reach": 0.083, "reach_limit": 0.1 },
 //!   "clone": { "method": "shape", "original_sink": [x, y], "loss": 0.0 },
-//!   "demonstration": { "t": [...], "positions": [[x, y], ...] } }
+//!   "demonstration": { "t": [...], "positions": [[x, y], ...] },
+//!   "orientation": { "dims": ["rx", "ry", "rz"], "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] } }
 //! ```
 //!
 //! These structs are the file format, deliberately independent of vap-core's types so the
@@ -17,7 +18,8 @@
 //! document round-trips through an older VAP Studio. `fit` says how the inner points were
 //! chosen; a document without it reads as the free fit. `clone` is present for clones only;
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
-//! with its data.
+//! with its data. `orientation` marks three dims as rotation vectors relative to a reference
+//! rotation (docs/method.md §15), so a decoder turns them back into rotations.
 //!
 //! f64 values round-trip bit for bit (serde_json's `float_roundtrip`); NaN and infinities cannot
 //! be written (JSON has none): [`to_json`] refuses them.
@@ -27,6 +29,7 @@
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
+use vap_core::rotation::Orientation;
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::{MAX_DOCUMENT_BYTES, MAX_JSON_DEPTH};
@@ -68,6 +71,10 @@ pub struct VapDocument {
     /// The demonstration the encoding came from, so the document re-opens with its data.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub demonstration: Option<Samples>,
+    /// Which three dims are an orientation track (rotation vectors, docs/method.md §15); absent
+    /// when none is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationBlock>,
     /// Fields this version does not know, kept so that writing the document back keeps them.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
@@ -128,6 +135,100 @@ impl FitBlock {
             reach_limit,
             extra: Map::new(),
         }
+    }
+}
+
+/// `"orientation"`: three consecutive dims that are rotation vectors ω relative to `reference`,
+/// each position's orientation being reference · exp(ω).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OrientationBlock {
+    /// The three dims' names, consecutive in `dims`.
+    pub dims: Vec<String>,
+    /// The reference rotation, 3 rows of 3.
+    pub reference: Vec<Vec<f64>>,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl OrientationBlock {
+    /// The block of a demonstration's orientation, `None` without one.
+    pub fn of_demonstration(demo: &vap_core::Demonstration) -> Option<Self> {
+        let o = demo.orientation()?;
+        Some(Self {
+            dims: demo.dims().get(o.dims())?.to_vec(),
+            reference: o
+                .reference
+                .row_iter()
+                .map(|r| r.iter().copied().collect())
+                .collect(),
+            extra: Map::new(),
+        })
+    }
+
+    /// The orientation this block names among `dims`, checked: its three names consecutive in
+    /// `dims` and its reference a rotation to rounding.
+    pub fn orientation(&self, dims: &[String]) -> std::result::Result<Orientation, String> {
+        let [first, ..] = self.dims.as_slice() else {
+            return Err("\"orientation.dims\" must name 3 dims, got none".to_owned());
+        };
+        if self.dims.len() != 3 {
+            return Err(format!(
+                "\"orientation.dims\" must name 3 dims, got {}",
+                self.dims.len()
+            ));
+        }
+        let first_dim = dims
+            .iter()
+            .position(|d| d == first)
+            .filter(|&at| dims.get(at..at + 3) == Some(self.dims.as_slice()))
+            .ok_or_else(|| {
+                format!(
+                    "\"orientation.dims\" {:?} must be three consecutive names of \"dims\"",
+                    self.dims
+                )
+            })?;
+        check_rows("orientation.reference", &self.reference, 3)?;
+        if self.reference.len() != 3 {
+            return Err(format!(
+                "\"orientation.reference\" must hold 3 rows, got {}",
+                self.reference.len()
+            ));
+        }
+        let flat: Vec<f64> = self.reference.iter().flatten().copied().collect();
+        let o = Orientation {
+            first_dim,
+            reference: nalgebra::Matrix3::from_row_slice(&flat),
+        };
+        o.check(dims.len())
+            .map_err(|e| format!("\"orientation.reference\" is not a rotation: {e}"))?;
+        Ok(o)
+    }
+}
+
+impl VapDocument {
+    /// The orientation among the document's dims, if it names one (a document that passed
+    /// [`validate`] names a valid one or none).
+    pub fn orientation(&self) -> Option<Orientation> {
+        self.orientation
+            .as_ref()
+            .and_then(|b| b.orientation(&self.dims).ok())
+    }
+
+    /// `samples` (the document's `demonstration` or `trajectory`) as a checked demonstration,
+    /// named and with dims and orientation as the document's.
+    pub fn demonstration_of(&self, samples: &Samples) -> vap_core::Result<vap_core::Demonstration> {
+        let demo = samples.to_demonstration(self.name.clone(), self.dims.clone())?;
+        match self.orientation() {
+            Some(o) => demo.with_orientation(o),
+            None => Ok(demo),
+        }
+    }
+
+    /// The samples the document was made from (its `demonstration`, else its decoded
+    /// `trajectory`) as a demonstration.
+    pub fn samples(&self) -> vap_core::Result<vap_core::Demonstration> {
+        self.demonstration_of(self.demonstration.as_ref().unwrap_or(&self.trajectory))
     }
 }
 
@@ -313,7 +414,8 @@ pub fn read_document(source_name: &str, bytes: &[u8]) -> Result<VapDocument> {
 /// - `trajectory` (and `demonstration`): as many positions as times, each of `dims.len()`
 ///   finite coordinates, times finite and strictly increasing;
 /// - `fit`: `kind` one of [`FIT_KINDS`], `reach` and `reach_limit` (where given) finite and ≥ 0;
-/// - `clone`: `original_sink` of `dims.len()` finite coordinates, a finite `loss`.
+/// - `clone`: `original_sink` of `dims.len()` finite coordinates, a finite `loss`;
+/// - `orientation`: three consecutive names of `dims` and a 3 × 3 rotation as reference.
 pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
     let invalid = |problem: String| IoError::InvalidDocument {
         source_name: display_name(source_name),
@@ -388,6 +490,9 @@ pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
                 )));
             }
         }
+    }
+    if let Some(block) = &doc.orientation {
+        block.orientation(&doc.dims).map_err(invalid)?;
     }
     if let Some(clone) = &doc.clone {
         check_rows(
@@ -526,6 +631,7 @@ mod tests {
             fit: None,
             clone: None,
             demonstration: None,
+            orientation: None,
             extra: Map::new(),
         }
     }
@@ -841,6 +947,52 @@ mod tests {
             extra: Map::new(),
         });
         d
+    }
+
+    #[test]
+    fn an_orientation_block_names_three_consecutive_dims_and_a_rotation() {
+        let mut d = doc_of_samples(4);
+        let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+        d.orientation = Some(OrientationBlock {
+            dims: vec!["y".to_owned(), "z".to_owned()],
+            reference: vec![vec![c, -s, 0.0], vec![s, c, 0.0], vec![0.0, 0.0, 1.0]],
+            extra: Map::new(),
+        });
+        let problem = |d: &VapDocument| match validate("d.json", d) {
+            Err(IoError::InvalidDocument { problem, .. }) => problem,
+            other => panic!("expected InvalidDocument, got {other:?}"),
+        };
+        assert_eq!(problem(&d), "\"orientation.dims\" must name 3 dims, got 2");
+        let block = d.orientation.as_mut().unwrap();
+        block.dims = vec!["y".to_owned(), "x".to_owned(), "z".to_owned()];
+        assert!(
+            problem(&d).contains("three consecutive names"),
+            "{}",
+            problem(&d)
+        );
+        let block = d.orientation.as_mut().unwrap();
+        block.dims = vec!["x".to_owned(), "y".to_owned(), "z".to_owned()];
+        // Read back bit for bit, and its orientation is the rotation written.
+        let back = read_str(&to_json(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
+        let o = back.orientation().unwrap();
+        assert_eq!((o.first_dim, o.reference[(1, 0)]), (0, s));
+        let demo = back.samples().unwrap();
+        assert_eq!(demo.orientation(), Some(&o));
+        // A reference that is not a rotation (scaled, or a reflection): refused.
+        let block = d.orientation.as_mut().unwrap();
+        block.reference[2][2] = -1.0;
+        assert!(
+            problem(&d).starts_with("\"orientation.reference\" is not a rotation"),
+            "{}",
+            problem(&d)
+        );
+        let block = d.orientation.as_mut().unwrap();
+        block.reference.pop();
+        assert_eq!(
+            problem(&d),
+            "\"orientation.reference\" must hold 3 rows, got 2"
+        );
     }
 
     #[test]

@@ -16,7 +16,8 @@ use vap_core::near::Fit;
 use vap_core::{Basis, BasisKind, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
 use crate::document::{
-    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, Trajectory, VapDocument, validate,
+    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, OrientationBlock, Trajectory, VapDocument,
+    validate,
 };
 use crate::error::{IoError, Result, display_name};
 
@@ -82,6 +83,7 @@ pub fn document_of(
         )),
         clone: None,
         demonstration: Some(Trajectory::from_demonstration(demo)),
+        orientation: OrientationBlock::of_demonstration(demo),
         extra,
     };
     validate(demo.name(), &doc)?;
@@ -149,9 +151,7 @@ pub fn encoding_of(source_name: &str, doc: &VapDocument) -> Result<DocumentEncod
     let flat: Vec<Real> = doc.points.iter().flatten().copied().collect();
     let points = DMatrix::from_vec(d, doc.points.len(), flat);
     let samples_block = doc.demonstration.as_ref().unwrap_or(&doc.trajectory);
-    let samples = samples_block
-        .to_demonstration(doc.name.clone(), doc.dims.clone())
-        .ok();
+    let samples = doc.demonstration_of(samples_block).ok();
     let unmeasured = Encoding::from_points(
         basis.clone(),
         endpoints,

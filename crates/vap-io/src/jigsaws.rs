@@ -10,12 +10,18 @@
 //! | 12–14                            | linear velocity           | `slave_right_vx` …             |
 //! | 15–17                            | angular velocity          | `slave_right_wx` …             |
 //! | 18                               | gripper angle             | `slave_right_gripper`          |
+//! | 0–11 (`Group::Pose`)             | position and orientation  | `slave_right_x` … `_rx` … `_rz` |
+//!
+//! The pose group reads the rotation matrix as a rotation track (docs/method.md §15): three dims
+//! of rotation vectors relative to the first frame, marked as the demonstration's orientation,
+//! so an encoding of them decodes to rotations.
 //!
 //! Every field of every line must be a finite number, selected or not, so a damaged file is
 //! noticed. Blank lines (also trailing ones) are skipped; line ends may be CRLF.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix3};
 use vap_core::Demonstration;
+use vap_core::rotation::{Orientation, RotationTrack};
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::Limits;
@@ -89,13 +95,17 @@ pub enum Group {
     Gripper,
     /// All 19 columns of the arm.
     All,
+    /// Position and orientation: x, y, z and the rotation matrix read as a rotation track
+    /// (docs/method.md §15), six dims `x, y, z, rx, ry, rz` — the rotation vectors relative to
+    /// the first frame's orientation, marked as the demonstration's orientation.
+    Pose,
 }
 
 impl Group {
     /// 0-based offset of the group's first column within an arm.
     pub fn offset(self) -> usize {
         match self {
-            Self::Position | Self::All => 0,
+            Self::Position | Self::All | Self::Pose => 0,
             Self::Rotation => 3,
             Self::LinearVelocity => 12,
             Self::AngularVelocity => 15,
@@ -108,6 +118,7 @@ impl Group {
         match self {
             Self::Position | Self::LinearVelocity | Self::AngularVelocity => 3,
             Self::Rotation => 9,
+            Self::Pose => 12,
             Self::Gripper => 1,
             Self::All => COLUMNS_PER_ARM,
         }
@@ -172,8 +183,18 @@ impl JigsawsSelection {
         }
     }
 
-    /// Names of the selected dims, e.g. `["slave_right_x", "slave_right_y", "slave_right_z"]`.
+    /// Names of the selected dims, e.g. `["slave_right_x", "slave_right_y", "slave_right_z"]`;
+    /// a pose's are its position's and `*_rx`, `*_ry`, `*_rz`.
     pub fn dim_names(&self) -> Vec<String> {
+        if let Self::Arm {
+            arm,
+            group: Group::Pose,
+        } = *self
+        {
+            return ["x", "y", "z", "rx", "ry", "rz"]
+                .map(|c| format!("{}_{c}", arm.label()))
+                .to_vec();
+        }
         self.columns()
             .into_iter()
             .map(|c| {
@@ -292,16 +313,70 @@ pub fn read_jigsaws_within(
             got: rows,
         });
     }
-    let positions = DMatrix::from_vec(d, rows, data);
-    Demonstration::uniform(
+    let mut positions = DMatrix::from_vec(d, rows, data);
+    let core = |source| IoError::Core {
+        source_name: display_name(source_name),
+        source,
+    };
+    let mut orientation = None;
+    if let JigsawsSelection::Arm {
+        arm,
+        group: Group::Pose,
+    } = *sel
+    {
+        let matrices = positions.rows(3, 9).into_owned();
+        let track = rotation_track(source_name, text, arm, &matrices)?;
+        positions = positions.remove_rows(3, 9).insert_rows(3, 3, 0.0);
+        positions.rows_mut(3, 3).copy_from(&track.vectors);
+        orientation = Some(Orientation::of_track(&track, 3));
+    }
+    let demo = Demonstration::uniform(
         crate::file_stem(source_name),
         sel.dim_names(),
         SAMPLE_RATE_HZ,
         positions,
     )
-    .map_err(|source| IoError::Core {
-        source_name: display_name(source_name),
-        source,
+    .map_err(core)?;
+    match orientation {
+        Some(o) => demo.with_orientation(o).map_err(core),
+        None => Ok(demo),
+    }
+}
+
+/// The rotation track of an arm's rotation columns (9 × m, each column a row-major matrix),
+/// a frame far from a rotation refused with its line and columns.
+fn rotation_track(
+    source_name: &str,
+    text: &str,
+    arm: Arm,
+    matrices: &DMatrix<f64>,
+) -> Result<RotationTrack> {
+    let rotations: Vec<Matrix3<f64>> = matrices
+        .column_iter()
+        .map(|col| Matrix3::from_row_slice(col.as_slice()))
+        .collect();
+    RotationTrack::new(&rotations).map_err(|e| match e {
+        vap_core::CoreError::NotARotation {
+            index,
+            distance,
+            tolerance,
+            reflection,
+        } => {
+            let first_column = arm.first_column() + Group::Rotation.offset() + 1;
+            IoError::NotARotation {
+                source_name: display_name(source_name),
+                line: data_line(text.as_bytes(), index),
+                first_column,
+                last_column: first_column + Group::Rotation.len() - 1,
+                distance,
+                tolerance,
+                reflection,
+            }
+        }
+        source => IoError::Core {
+            source_name: display_name(source_name),
+            source,
+        },
     })
 }
 

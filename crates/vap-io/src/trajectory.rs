@@ -4,13 +4,16 @@
 //!
 //! The columns are `t` (seconds on the movement's own clock: from its first sample's time to
 //! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
-//! (units per second²).
+//! (units per second²). A document with an orientation can be written with its three
+//! rotation-vector dims as rotations ([`Trajectory::with_rotations`]): the nine matrix entries,
+//! the angular velocity and the angular acceleration.
 
 use std::fmt::Write as _;
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Vector3};
 use vap_core::Real;
 use vap_core::encode::Encoding;
+use vap_core::rotation::{self, Orientation};
 
 use crate::encoded::DocumentEncoding;
 use crate::error::{IoError, Result, display_name, message_num};
@@ -61,9 +64,13 @@ impl Trajectory {
     /// line break), then one row per time; numbers in shortest round-trip form, so reading
     /// the CSV back gives the same f64 values.
     pub fn to_csv(&self, dims: &[String]) -> String {
+        self.to_csv_with(&self.columns(dims))
+    }
+
+    /// As [`Self::to_csv`], with the header `columns` (one name per column, `t` first).
+    pub fn to_csv_with(&self, columns: &[String]) -> String {
         let curves = self.curves();
-        let mut out = self
-            .columns(dims)
+        let mut out = columns
             .iter()
             .map(|c| csv_field(c))
             .collect::<Vec<_>>()
@@ -110,6 +117,114 @@ impl Trajectory {
             }
         }
         out
+    }
+}
+
+/// A trajectory whose orientation dims are written as rotations (docs/method.md §15), and the
+/// names of its columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseTrajectory {
+    /// Positions of d + 6 rows: the other dims, with the three rotation-vector dims replaced by
+    /// the nine entries of the rotation matrix (row-major, `<base>r1` … `<base>r9`); velocities
+    /// and accelerations of d rows, the three replaced by the angular velocity (rad/s, in the
+    /// reference's frame, `<base>wx` …) and its derivative (`<base>wx_acc` …).
+    pub trajectory: Trajectory,
+    /// The position columns' names (without `t`).
+    pub position_names: Vec<String>,
+    /// Every column's name, `t` first.
+    pub columns: Vec<String>,
+}
+
+impl Trajectory {
+    /// This trajectory of `dims` with `orientation`'s three dims turned into rotations.
+    ///
+    /// The prefix `<base>` of the new columns is the first orientation dim's name without a
+    /// trailing `rx` (`slave_right_rx` → `slave_right_`), else that name and `_`.
+    pub fn with_rotations(&self, dims: &[String], orientation: &Orientation) -> PoseTrajectory {
+        let turn = orientation.dims();
+        let first = dims.get(turn.start).map_or("", String::as_str);
+        let base = first
+            .strip_suffix("rx")
+            .map_or_else(|| format!("{first}_"), str::to_owned);
+        let names = |suffixes: &[&str]| -> Vec<String> {
+            suffixes.iter().map(|s| format!("{base}{s}")).collect()
+        };
+        let spliced = |inner: Vec<String>, outer: &dyn Fn(&String) -> String| -> Vec<String> {
+            dims[..turn.start]
+                .iter()
+                .map(outer)
+                .chain(inner)
+                .chain(dims[turn.end..].iter().map(outer))
+                .collect()
+        };
+        let entries = ["r1", "r2", "r3", "r4", "r5", "r6", "r7", "r8", "r9"];
+        let position_names = spliced(names(&entries), &|d| d.clone());
+        let m = self.t.len();
+        let d = self.positions.nrows();
+        let vector = |mat: &DMatrix<Real>, j: usize| {
+            Vector3::new(
+                mat[(turn.start, j)],
+                mat[(turn.start + 1, j)],
+                mat[(turn.start + 2, j)],
+            )
+        };
+        let mut positions = DMatrix::zeros(d + 6, m);
+        for j in 0..m {
+            // Row-major entries: nalgebra stores columns, so the transpose's.
+            let r =
+                (orientation.reference * rotation::exp(&vector(&self.positions, j))).transpose();
+            let column: Vec<Real> = self.positions.column(j).iter().copied().collect();
+            let values = column[..turn.start]
+                .iter()
+                .copied()
+                .chain(r.iter().copied())
+                .chain(column[turn.end..].iter().copied());
+            for (i, v) in values.enumerate() {
+                positions[(i, j)] = v;
+            }
+        }
+        let mut columns = vec!["t".to_owned()];
+        columns.extend(position_names.iter().cloned());
+        let velocities = self.velocities.as_ref().map(|vel| {
+            let mut out = vel.clone();
+            for j in 0..m {
+                let w = rotation::angular_velocity(
+                    &orientation.reference,
+                    &vector(&self.positions, j),
+                    &vector(vel, j),
+                );
+                out.fixed_view_mut::<3, 1>(turn.start, j).copy_from(&w);
+            }
+            columns.extend(spliced(names(&["wx", "wy", "wz"]), &|d| format!("{d}_vel")));
+            out
+        });
+        let accelerations = self.accelerations.as_ref().and_then(|acc| {
+            let vel = self.velocities.as_ref()?;
+            let mut out = acc.clone();
+            for j in 0..m {
+                let alpha = rotation::angular_acceleration(
+                    &orientation.reference,
+                    &vector(&self.positions, j),
+                    &vector(vel, j),
+                    &vector(acc, j),
+                );
+                out.fixed_view_mut::<3, 1>(turn.start, j).copy_from(&alpha);
+            }
+            columns.extend(spliced(names(&["wx_acc", "wy_acc", "wz_acc"]), &|d| {
+                format!("{d}_acc")
+            }));
+            Some(out)
+        });
+        PoseTrajectory {
+            trajectory: Trajectory {
+                t: self.t.clone(),
+                positions,
+                velocities,
+                accelerations,
+            },
+            position_names,
+            columns,
+        }
     }
 }
 

@@ -31,7 +31,7 @@ pub fn parse_arm(s: &str) -> Result<Arm> {
 }
 
 /// `group=` of a JIGSAWS arm: `position`, `rotation`, `linear_velocity`, `angular_velocity`,
-/// `gripper` or `all`.
+/// `gripper`, `all` or `pose`.
 pub fn parse_group(s: &str) -> Result<Group> {
     match s.trim().to_ascii_lowercase().replace('-', "_").as_str() {
         "position" => Ok(Group::Position),
@@ -40,11 +40,12 @@ pub fn parse_group(s: &str) -> Result<Group> {
         "angular_velocity" => Ok(Group::AngularVelocity),
         "gripper" => Ok(Group::Gripper),
         "all" => Ok(Group::All),
+        "pose" => Ok(Group::Pose),
         _ => Err(ApiError::other(
             "group",
             format!(
                 "must be \"position\", \"rotation\", \"linear_velocity\", \"angular_velocity\", \
-                 \"gripper\" or \"all\", got {s:?}"
+                 \"gripper\", \"all\" or \"pose\", got {s:?}"
             ),
         )),
     }
@@ -77,10 +78,7 @@ pub fn read_demos(path: &Path, file: &str, hints: &LoadHints) -> Result<Vec<Demo
     let demos = match vap_io::load_any(file, &bytes, hints)? {
         vap_io::Loaded::Demos(demos) => demos,
         vap_io::Loaded::Document(doc) => {
-            let samples = doc.demonstration.as_ref().unwrap_or(&doc.trajectory);
-            let demo = samples
-                .to_demonstration(doc.name.clone(), doc.dims.clone())
-                .map_err(|e| ApiError::core(file, e))?;
+            let demo = doc.samples().map_err(|e| ApiError::core(file, e))?;
             vec![demo]
         }
     };

@@ -46,6 +46,7 @@ fn jigsaws_size_demo() -> DemoData {
         dims: (0..d).map(|c| format!("k{c}")).collect(),
         t,
         positions,
+        orientation: None,
     }
 }
 

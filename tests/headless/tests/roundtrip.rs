@@ -65,6 +65,7 @@ fn document() -> impl Strategy<Value = Document> {
                             dims: (0..d).map(|i| format!("q{i}")).collect(),
                             t,
                             positions,
+                            orientation: None,
                         }
                         .into(),
                         family: if nb {

@@ -376,6 +376,7 @@ fn a_document_too_large_for_a_link_says_so_with_the_size() {
         dims: vec!["x".into(), "y".into()],
         t,
         positions,
+        orientation: None,
     };
     h.state_mut().run(Command::LoadDemo(Box::new(demo)), false);
     let err = h.state().share_link().unwrap_err();
