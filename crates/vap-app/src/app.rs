@@ -1089,7 +1089,8 @@ impl VapApp {
 
     /// The movement the current encoding (or clone) decodes to, at the document's own times, with
     /// velocities and accelerations: columns `t`, each dim, `<dim>_vel`, `<dim>_acc` (per second,
-    /// per second²). It is decoded from the exported document itself, so it equals what
+    /// per second²; a pose's orientation as rotation matrices, angular velocity and acceleration).
+    /// It is decoded from the exported document itself, so it equals what
     /// `vap decode DOC.json --derivatives 2` writes for the file Export JSON saves.
     pub fn export_trajectory_csv(&self) -> Result<String, String> {
         let json = self.export_json()?;
@@ -1104,7 +1105,14 @@ impl VapApp {
             2,
         )
         .map_err(|e| e.to_string())?;
-        Ok(trajectory.to_csv(&doc.dims))
+        // A pose's orientation as rotations, as `vap decode` writes it.
+        Ok(match doc.orientation() {
+            Some(o) => {
+                let pose = trajectory.with_rotations(&doc.dims, &o);
+                pose.trajectory.to_csv_with(&pose.columns)
+            }
+            None => trajectory.to_csv(&doc.dims),
+        })
     }
 
     /// Saves [`Self::export_trajectory_csv`] (Export trajectory (CSV)).

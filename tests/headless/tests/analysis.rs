@@ -624,3 +624,79 @@ fn set_members_take_their_label_from_a_label_column() {
     assert!(err.starts_with("mixed.csv: line 62, column 4"), "{err}");
     assert_eq!(h.state().analysis.set.members.len(), 4);
 }
+
+/// A JIGSAWS file read as a pose: the 3-D view draws the decoded orientation as frames along
+/// the curve (each a rotation: orthonormal axes, right-handed), the export carries the
+/// orientation, and its trajectory CSV writes rotation matrices.
+#[test]
+fn the_3d_view_draws_a_poses_orientation_frames() {
+    use vap_io::{Arm, Group, JigsawsSelection};
+    let frames = 240;
+    let mut text = String::new();
+    for j in 0..frames {
+        let s = j as f64 / (frames - 1) as f64;
+        let mut f = [0.0f64; 76];
+        for arm in 0..4 {
+            for k in 0..3 {
+                f[19 * arm + 3 + 4 * k] = 1.0;
+            }
+        }
+        f[57..60].copy_from_slice(&[40.0 * s, 15.0 * (3.0 * s).sin(), -8.0 * s * s]);
+        // A turn of 2.5 s rad about z.
+        let (sin, cos) = (2.5 * s).sin_cos();
+        f[60..69].copy_from_slice(&[cos, -sin, 0.0, sin, cos, 0.0, 0.0, 0.0, 1.0]);
+        let line: Vec<String> = f.iter().map(|v| format!("{v:.6}")).collect();
+        text.push_str(&line.join(" "));
+        text.push('\n');
+    }
+    let mut h = harness(VapApp::with_document(None));
+    h.state_mut()
+        .open_bytes("Suturing_B001.txt", text.as_bytes())
+        .unwrap();
+    h.state_mut()
+        .choose_jigsaws(JigsawsSelection::new(Arm::SlaveRight, Group::Pose));
+    h.state_mut().analysis.open.orbit = true;
+    h.run_ok();
+    assert_eq!(h.state().doc().demo.dims.len(), 6);
+    let drawn = h.state().analysis.orbit.frames.clone();
+    assert_eq!(drawn.len(), vap_app::analysis::orbit::POSE_FRAMES);
+    for frame in &drawn {
+        let [x, y, z] = frame.axes;
+        for (a, b) in [(x, y), (y, z), (x, z)] {
+            assert!(a.dot(b).abs() < 1e-12);
+        }
+        assert!((x.cross(y) - z).length() < 1e-12, "right-handed");
+        // Near the true orientation at its time (a turn about z by 2.5·s).
+        let s = frame.t;
+        let angle = y.x.atan2(x.x).rem_euclid(std::f64::consts::TAU);
+        let want = (-2.5 * s).rem_euclid(std::f64::consts::TAU);
+        let diff = (angle - want).abs();
+        assert!(
+            diff.min(std::f64::consts::TAU - diff) < 0.02,
+            "{angle} vs {want} at s = {s}"
+        );
+    }
+    h.get_by_label_contains("Frames: the decoded orientation");
+    // The export carries the orientation and re-opens with it.
+    let json = h.state().export_json().unwrap();
+    let doc = vap_io::read_document("pose.vap.json", json.as_bytes()).unwrap();
+    assert_eq!(
+        doc.orientation.as_ref().map(|o| o.dims.clone()),
+        Some(
+            ["rx", "ry", "rz"]
+                .map(|c| format!("slave_right_{c}"))
+                .to_vec()
+        )
+    );
+    let csv = h.state().export_trajectory_csv().unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("slave_right_r1") && header.contains("slave_right_wz_acc"),
+        "{header}"
+    );
+    // Viewing other dims: no frames, and the view says why.
+    h.state_mut().analysis.orbit.dims = [0, 1, 3];
+    h.run_ok();
+    assert!(h.state().analysis.orbit.frames.is_empty());
+    h.get_by_label_contains("shows as frames when x, y and z are its three");
+}

@@ -106,7 +106,24 @@ pub struct OrbitState {
     pub handles_on_screen: Vec<HandleOnScreen>,
     /// The view's rectangle last frame.
     pub rect: Rect,
+    /// The orientation frames drawn last frame (a pose's data only).
+    pub frames: Vec<PoseFrame>,
     drag: Option<HandleDrag>,
+}
+
+/// How many orientation frames are drawn along a pose's decoded curve.
+pub const POSE_FRAMES: usize = 8;
+
+/// One orientation frame along a pose's curve: where it is and its axes in world coordinates
+/// (the columns of the decoded rotation, in the view's axis order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseFrame {
+    /// The normalised time t ∈ [0, 1] of the curve point it is drawn at.
+    pub t: f64,
+    /// The origin, in world (data) coordinates.
+    pub origin: DVec3,
+    /// The rotation's x, y and z axes in world coordinates.
+    pub axes: [DVec3; 3],
 }
 
 impl Default for OrbitState {
@@ -119,6 +136,7 @@ impl Default for OrbitState {
             camera: None,
             handles_on_screen: Vec::new(),
             rect: Rect::NOTHING,
+            frames: Vec::new(),
             drag: None,
         }
     }
@@ -163,6 +181,59 @@ impl AnalysisWindow for OrbitState {
     }
 }
 
+/// The colours of a frame's x, y and z axes (red, green, blue, muted for both themes).
+const FRAME_COLOURS: [Color32; 3] = [
+    Color32::from_rgb(214, 69, 65),
+    Color32::from_rgb(60, 160, 80),
+    Color32::from_rgb(66, 120, 214),
+];
+
+/// [`POSE_FRAMES`] frames evenly along the decoded `curve` (at the normalised times `grid`), for a pose whose position dims (the
+/// three before its orientation's, as a pose is read) are the view's three dims in any order;
+/// none otherwise. Each axis is the decoded rotation's column, its entries ordered as the
+/// view's axes.
+pub fn pose_frames(
+    orientation: Option<&vap_core::rotation::Orientation>,
+    dims: [usize; 3],
+    grid: &[f64],
+    curve: &nalgebra::DMatrix<f64>,
+) -> Vec<PoseFrame> {
+    let Some(o) = orientation else {
+        return Vec::new();
+    };
+    let Some(first) = o.first_dim.checked_sub(3) else {
+        return Vec::new();
+    };
+    let Some(rows) = dims
+        .iter()
+        .map(|&k| k.checked_sub(first).filter(|&r| r < 3))
+        .collect::<Option<Vec<usize>>>()
+    else {
+        return Vec::new();
+    };
+    if rows[0] == rows[1] || rows[1] == rows[2] || rows[0] == rows[2] {
+        return Vec::new();
+    }
+    let m = curve.ncols();
+    if m < 2 || curve.nrows() < o.first_dim + 3 || grid.len() != m {
+        return Vec::new();
+    }
+    (0..POSE_FRAMES)
+        .map(|k| {
+            let j = k * (m - 1) / (POSE_FRAMES - 1);
+            let column: Vec<f64> = curve.column(j).iter().copied().collect();
+            let r = o.rotation_at(&column);
+            let axes =
+                [0, 1, 2].map(|c| DVec3::new(r[(rows[0], c)], r[(rows[1], c)], r[(rows[2], c)]));
+            PoseFrame {
+                t: grid[j],
+                origin: DVec3::new(column[dims[0]], column[dims[1]], column[dims[2]]),
+                axes,
+            }
+        })
+        .collect()
+}
+
 fn contents_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     let d = model.editor.doc().dim_count();
     if d < 3 {
@@ -194,6 +265,28 @@ fn contents_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &m
     });
     ui.weak("Drag: orbit · wheel: zoom · drag a handle: move it in the view plane");
     view_ui(st, model, out, ui);
+    if let Some(o) = model
+        .editor
+        .derived()
+        .as_ref()
+        .and_then(|d| d.demo.orientation())
+    {
+        let turn = o.dims();
+        let names = &model.editor.doc().demo.dims[turn];
+        if st.frames.is_empty() {
+            ui.weak(format!(
+                "This pose's orientation ({}) shows as frames when x, y and z are its three \
+                 position dims.",
+                names.join(", ")
+            ));
+        } else {
+            ui.weak(format!(
+                "Frames: the decoded orientation ({}) at {POSE_FRAMES} points, x red, y green, \
+                 z blue; dragging a handle's orientation dims turns them, and they stay rotations.",
+                names.join(", ")
+            ));
+        }
+    }
 }
 
 fn view_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
@@ -297,6 +390,15 @@ fn view_ui(st: &mut OrbitState, model: &Model<'_>, out: &mut Intents, ui: &mut e
         })
         .collect();
     painter.add(Shape::line(curve_pts, Stroke::new(2.5, pal.curve)));
+    st.frames = pose_frames(derived.demo.orientation(), dims, &derived.grid, curve);
+    let length = 0.16 * radius;
+    for frame in &st.frames {
+        let origin = camera.project(frame.origin).0;
+        for (axis, colour) in frame.axes.iter().zip(FRAME_COLOURS) {
+            let end = camera.project(frame.origin + *axis * length).0;
+            painter.line_segment([origin, end], Stroke::new(2.0, colour));
+        }
+    }
 
     let points = &derived.points;
     let n = points.ncols() - 1;
