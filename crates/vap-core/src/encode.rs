@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::basis::{Basis, BasisKind};
 use crate::linalg::{lane_sum8, subtract_columns};
 use crate::solver::{KrylovInputs, Solver};
+use crate::timing::Timing;
 use crate::{CoreError, Demonstration, Real, Result};
 
 /// How the end points σ and ζ are chosen.
@@ -104,6 +105,8 @@ pub struct Encoding {
     endpoints: Endpoints,
     points: DMatrix<Real>,
     error: ErrorMeasures,
+    /// When the VAPs are attended: the basis is evaluated at the warped time u(t).
+    timing: Timing,
 }
 
 /// Positions and their time derivatives on a grid, each d × m′.
@@ -139,7 +142,20 @@ impl Encoding {
             endpoints,
             points,
             error,
+            timing: Timing::Uniform,
         })
+    }
+
+    /// The same points under `timing` (the basis evaluated at u(t)); the error measures are
+    /// kept, so pass points fitted at the warped times ([`crate::timing`]).
+    #[must_use]
+    pub fn with_timing(self, timing: Timing) -> Self {
+        Self { timing, ..self }
+    }
+
+    /// When the VAPs are attended.
+    pub fn timing(&self) -> Timing {
+        self.timing
     }
 
     /// The basis (with δ).
@@ -178,7 +194,11 @@ impl Encoding {
 
     /// The curve P·A(t′) on any normalised grid t′ ⊂ [0, 1], d × m′.
     pub fn decode(&self, t_norm: &[Real]) -> Result<DMatrix<Real>> {
-        let cols = self.basis.columns(t_norm)?;
+        let cols = if self.timing.is_uniform() {
+            self.basis.columns(t_norm)?
+        } else {
+            self.basis.columns(&self.timing.warp_all(t_norm))?
+        };
         Ok(&self.points * cols.transpose())
     }
 
@@ -192,12 +212,28 @@ impl Encoding {
                 value: duration_secs,
             });
         }
-        let v = self.basis.eval_with_derivatives(t_norm)?;
+        let warps: Vec<[Real; 3]> = t_norm.iter().map(|&t| self.timing.warp(t)).collect();
+        let u: Vec<Real> = if self.timing.is_uniform() {
+            t_norm.to_vec()
+        } else {
+            warps.iter().map(|w| w[0]).collect()
+        };
+        let v = self.basis.eval_with_derivatives(&u)?;
         let inv = 1.0 / duration_secs;
-        let d1 =
+        let mut d1 =
             v.d1.ok_or(CoreError::Numerical("missing first derivative"))?;
-        let d2 =
+        let mut d2 =
             v.d2.ok_or(CoreError::Numerical("missing second derivative"))?;
+        if !self.timing.is_uniform() {
+            // d/dt a(u(t)) = a′(u)·u′, d²/dt² = a″(u)·u′² + a′(u)·u″ (row j is time j).
+            for (j, &[_, du, ddu]) in warps.iter().enumerate() {
+                for i in 0..d1.ncols() {
+                    let (a1, a2) = (d1[(j, i)], d2[(j, i)]);
+                    d1[(j, i)] = a1 * du;
+                    d2[(j, i)] = a2 * du * du + a1 * ddu;
+                }
+            }
+        }
         Ok(Decoded {
             positions: &self.points * v.values.transpose(),
             velocity: (&self.points * d1.transpose()) * inv,
@@ -354,6 +390,7 @@ impl Encoder {
             endpoints,
             points,
             error,
+            timing: Timing::Uniform,
         })
     }
 

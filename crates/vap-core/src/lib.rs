@@ -8,6 +8,7 @@
 // Tests compare floats exactly on purpose (endpoint values, reproducibility).
 #![cfg_attr(test, allow(clippy::float_cmp))]
 
+pub mod attention;
 mod band;
 pub mod basis;
 pub mod clone;
@@ -29,6 +30,7 @@ pub mod rotation;
 mod simd;
 pub mod solver;
 pub mod synth;
+pub mod timing;
 
 pub use basis::{Basis, BasisKind};
 pub use demo::Demonstration;
