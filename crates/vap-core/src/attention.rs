@@ -116,18 +116,19 @@ pub fn search_timing(
                 simplex[2] = (contracted, ec, dc);
             } else {
                 // Shrink toward the best point.
-                for k in 1..3 {
-                    let p = simplex[k].0;
+                for vertex in simplex.iter_mut().skip(1) {
+                    let p = vertex.0;
                     let shrunk = [0.5 * (p[0] + best.0[0]), 0.5 * (p[1] + best.0[1])];
                     let (e, d) = fit(shrunk)?;
-                    simplex[k] = (shrunk, e, d);
+                    *vertex = (shrunk, e, d);
                 }
             }
         }
         order_simplex(&mut simplex);
     }
     let (p, l2, delta) = simplex[0];
-    let timing = if p == start {
+    // The start is the one vertex with both parameters exactly zero.
+    let timing = if p[0].to_bits() == 0 && p[1].to_bits() == 0 {
         Timing::Uniform
     } else {
         Timing::warped(p[0], p[1])?

@@ -73,7 +73,7 @@ impl Timing {
     pub fn is_uniform(&self) -> bool {
         match *self {
             Self::Uniform => true,
-            Self::Warped { skew, ends } => skew == 0.0 && ends == 0.0,
+            Self::Warped { skew, ends } => skew.abs() <= 0.0 && ends.abs() <= 0.0,
         }
     }
 
@@ -94,10 +94,11 @@ impl Timing {
         let s = m - ends / tau * sin;
         let ds = 1.0 - ends * cos;
         let dds = ends * tau * sin;
-        // Exact ends: u(0) = 0 and u(1) = 1 whatever the rounding of sin 2π.
-        let u = if t == 0.0 {
+        // Exact ends: u(0) = 0 and u(1) = 1 whatever the rounding of sin 2π (t was clamped,
+        // so `t >= 1.0` is t = 1 exactly and `t <= 0.0` is t = 0).
+        let u = if t <= 0.0 {
             0.0
-        } else if t == 1.0 {
+        } else if t >= 1.0 {
             1.0
         } else {
             s.clamp(0.0, 1.0)
