@@ -254,6 +254,20 @@ pub struct BasisArgs {
     /// as a fraction of the path's extent (its bounding-box diagonal).
     #[arg(long, value_name = "R", default_value_t = vap_core::near::DEFAULT_REACH, allow_negative_numbers = true, value_parser = args::parse_reach)]
     pub reach: f64,
+    /// When the VAPs are attended: `uniform` at i/n (the paper's), or `warped` by a smooth
+    /// two-parameter time warp fitted with δ (docs/method.md §16), which places them where the
+    /// movement has its detail.
+    #[arg(long, value_enum, default_value_t = TimingName::Uniform)]
+    pub timing: TimingName,
+}
+
+/// When the VAPs are attended (docs/method.md §16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TimingName {
+    /// At t = i/n.
+    Uniform,
+    /// At τ_i = u⁻¹(i/n), the warp u fitted to the movement.
+    Warped,
 }
 
 #[derive(Debug, Clone, Args)]

@@ -18,7 +18,8 @@ use vap_core::near::Fit;
 use vap_core::{Encoding, Real};
 use vap_io::VapDocument;
 use vap_io::document::{
-    BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, OrientationBlock, Trajectory,
+    BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, OrientationBlock, TimingBlock,
+    Trajectory,
 };
 
 use crate::cli::CloneArgs;
@@ -269,7 +270,8 @@ fn document(job: &Job, o: &Outcome, method: CloneMethod, s: Settings) -> Result<
         o.cloned.points.clone(),
         o.encoding.error(),
     )
-    .map_err(core)?;
+    .map_err(core)?
+    .with_timing(o.encoding.timing());
     let curve = clone_encoding.decode(&demo.t_norm()).map_err(core)?;
     let columns = |m: &DMatrix<Real>| -> Vec<Vec<Real>> {
         m.column_iter()
@@ -318,6 +320,7 @@ fn document(job: &Job, o: &Outcome, method: CloneMethod, s: Settings) -> Result<
         }),
         demonstration: Some(Trajectory::from_demonstration(demo)),
         orientation: OrientationBlock::of_demonstration(demo),
+        timing: TimingBlock::of(o.encoding.timing()),
         extra,
     };
     vap_io::document::validate(&job.file, &doc)

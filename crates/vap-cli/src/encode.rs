@@ -11,16 +11,18 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use vap_core::attention::encode_warped;
 use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
+use vap_core::timing::Timing;
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 use vap_io::encoded::{FitRecord, document_of};
 
 use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
 use crate::batch::{self, Batch, Style, Work};
-use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs};
+use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs, TimingName};
 use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
 use crate::output::{
@@ -39,6 +41,8 @@ pub struct Settings {
     pub fit: Fit,
     /// The near fit's reach r (a fraction of the extent).
     pub reach: Real,
+    /// Whether the attention timing is fitted (warped) or i/n.
+    pub timing: TimingName,
 }
 
 impl From<&BasisArgs> for Settings {
@@ -50,6 +54,7 @@ impl From<&BasisArgs> for Settings {
             endpoints: b.endpoints.into(),
             fit: b.fit.into(),
             reach: b.reach,
+            timing: b.timing,
         }
     }
 }
@@ -112,6 +117,36 @@ pub struct EncodeJson {
     /// The reach asked of a near fit.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reach_limit: Option<Real>,
+    /// When the VAPs are attended.
+    pub timing: TimingJson,
+}
+
+/// `"timing"`: `kind` (`uniform` or `warped`), the warp's `skew` and `ends` (warped only) and
+/// the n + 1 `attention_times` τ_i in normalised time.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingJson {
+    pub kind: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skew: Option<Real>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ends: Option<Real>,
+    pub attention_times: Vec<Real>,
+}
+
+impl TimingJson {
+    pub fn of(enc: &Encoding) -> Self {
+        let timing = enc.timing();
+        let (skew, ends) = match timing {
+            Timing::Warped { skew, ends } => (Some(skew), Some(ends)),
+            Timing::Uniform => (None, None),
+        };
+        Self {
+            kind: timing.name(),
+            skew,
+            ends,
+            attention_times: timing.attention_times(enc.basis().order()),
+        }
+    }
 }
 
 impl EncodeJson {
@@ -132,6 +167,7 @@ impl EncodeJson {
             fit: out.fit.name(),
             reach: out.reach,
             reach_limit: out.reach_limit,
+            timing: TimingJson::of(enc),
         }
     }
 }
@@ -197,7 +233,12 @@ pub fn shared_grid(first: &[Job], inputs: usize, s: Settings) -> Option<SharedGr
         (BasisName::Nbernstein, None | Some(DeltaArg::Auto))
     );
     let at_least = inputs.saturating_sub(1).saturating_add(first.len());
-    if !auto || s.fit != Fit::Free || s.endpoints != Endpoints::Pinned || at_least < SHARE_FROM {
+    if !auto
+        || s.fit != Fit::Free
+        || s.timing != TimingName::Uniform
+        || s.endpoints != Endpoints::Pinned
+        || at_least < SHARE_FROM
+    {
         return None;
     }
     let t = first.first()?.demo.t_norm();
@@ -224,6 +265,53 @@ fn encode_checked(
 
 /// The encoding, and whether δ was searched.
 fn fit(
+    demo: &Demonstration,
+    s: Settings,
+    shared: Option<&SharedGrid>,
+) -> vap_core::Result<(Encoding, bool)> {
+    if s.timing == TimingName::Warped {
+        return fit_warped(demo, s);
+    }
+    fit_uniform(demo, s, shared)
+}
+
+/// The warped timing (docs/method.md §16): searched with δ for the free fit; a near fit is then
+/// made at that timing (its δ searched again under the reach where δ is automatic).
+fn fit_warped(demo: &Demonstration, s: Settings) -> vap_core::Result<(Encoding, bool)> {
+    let auto = matches!(
+        (s.basis, s.delta),
+        (BasisName::Nbernstein, None | Some(DeltaArg::Auto))
+    );
+    let fixed = match (s.basis, s.delta) {
+        (BasisName::Nbernstein, Some(DeltaArg::Fixed(delta))) => {
+            Some(Basis::nbernstein(s.order, delta)?)
+        }
+        (BasisName::Nbernstein, _) => None,
+        (basis, _) => Some(Basis::new(basis.kind(0.0), s.order)?),
+    };
+    let (free, found) = encode_warped(demo, s.order, fixed.as_ref(), s.endpoints)?;
+    if s.fit == Fit::Free || found.timing.is_uniform() {
+        return match s.fit {
+            Fit::Free => Ok((free, auto)),
+            Fit::Near => fit_uniform(demo, s, None),
+        };
+    }
+    // The near fit at the found timing: the same samples at the warped times.
+    let u = found.timing.warp_all(&demo.t_norm());
+    let start = demo.times_secs()[0];
+    let span = demo.duration_secs();
+    let warped = Demonstration::new(
+        demo.name(),
+        demo.dims().to_vec(),
+        u.iter().map(|&u| start + u * span).collect(),
+        demo.positions().clone(),
+    )?;
+    let (near, delta_auto) = fit_uniform(&warped, s, None)?;
+    Ok((near.with_timing(found.timing), delta_auto))
+}
+
+/// The encoding at the uniform timing, and whether δ was searched.
+fn fit_uniform(
     demo: &Demonstration,
     s: Settings,
     shared: Option<&SharedGrid>,
@@ -480,6 +568,7 @@ pub fn compare(args: &CompareArgs) -> std::result::Result<String, Vec<CliError>>
                 endpoints: args.endpoints.into(),
                 fit: Fit::Free,
                 reach: vap_core::near::DEFAULT_REACH,
+                timing: TimingName::Uniform,
             };
             let out = encode_demo(&job.file, &job.demo, s);
             progress.step();

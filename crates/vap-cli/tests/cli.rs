@@ -61,6 +61,7 @@ fn check_encoding(v: &Value, order: usize, dims: &[&str], samples: usize, extra:
         "manipulability",
         "fit",
         "reach",
+        "timing",
     ];
     want.extend_from_slice(extra);
     want.sort_unstable();
@@ -91,6 +92,15 @@ fn check_encoding(v: &Value, order: usize, dims: &[&str], samples: usize, extra:
         assert!(num(e) >= 0.0, "{v}");
     }
     assert!(num(&v["manipulability"]) >= 1.0, "{v}");
+    // The attention timing: uniform by default, n + 1 increasing times from 0 to 1.
+    assert!(
+        ["uniform", "warped"].contains(&v["timing"]["kind"].as_str().unwrap()),
+        "{v}"
+    );
+    let tau: Vec<f64> = serde_json::from_value(v["timing"]["attention_times"].clone()).unwrap();
+    assert_eq!(tau.len(), order + 1, "{v}");
+    assert_eq!((tau[0], tau[order]), (0.0, 1.0), "{v}");
+    assert!(tau.windows(2).all(|w| w[1] > w[0]), "{v}");
 }
 
 /// Point k, coordinate c.

@@ -70,6 +70,7 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
             extra: Map::new(),
         }),
         orientation: doc.demo.orientation.clone(),
+        timing: None,
         extra,
     })
 }

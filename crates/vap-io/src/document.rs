@@ -9,7 +9,8 @@
 //!   "fit": { "kind": "near", "reach": 0.083, "reach_limit": 0.1 },
 //!   "clone": { "method": "shape", "original_sink": [x, y], "loss": 0.0 },
 //!   "demonstration": { "t": [...], "positions": [[x, y], ...] },
-//!   "orientation": { "dims": ["rx", "ry", "rz"], "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] } }
+//!   "orientation": { "dims": ["rx", "ry", "rz"], "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] },
+//!   "timing": { "kind": "warped", "skew": 0.8, "ends": -0.2 } }
 //! ```
 //!
 //! These structs are the file format, deliberately independent of vap-core's types so the
@@ -19,7 +20,8 @@
 //! chosen; a document without it reads as the free fit. `clone` is present for clones only;
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
 //! with its data. `orientation` marks three dims as rotation vectors relative to a reference
-//! rotation (docs/method.md §15), so a decoder turns them back into rotations.
+//! rotation (docs/method.md §15), so a decoder turns them back into rotations; `timing` is
+//! the attention timing (§16), uniform without it.
 //!
 //! f64 values round-trip bit for bit (serde_json's `float_roundtrip`); NaN and infinities cannot
 //! be written (JSON has none): [`to_json`] refuses them.
@@ -30,6 +32,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use vap_core::rotation::Orientation;
+use vap_core::timing::Timing;
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::{MAX_DOCUMENT_BYTES, MAX_JSON_DEPTH};
@@ -75,6 +78,9 @@ pub struct VapDocument {
     /// when none is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orientation: Option<OrientationBlock>,
+    /// When the VAPs are attended (docs/method.md §16); absent is the uniform timing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<TimingBlock>,
     /// Fields this version does not know, kept so that writing the document back keeps them.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
@@ -229,6 +235,60 @@ impl VapDocument {
     /// `trajectory`) as a demonstration.
     pub fn samples(&self) -> vap_core::Result<vap_core::Demonstration> {
         self.demonstration_of(self.demonstration.as_ref().unwrap_or(&self.trajectory))
+    }
+}
+
+/// `"timing"`: `"uniform"` (VAP i attended at i/n) or `"warped"` with the warp's `skew` and
+/// `ends` (the basis evaluated at u(t), docs/method.md §16).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimingBlock {
+    /// `"uniform"` or `"warped"`.
+    pub kind: String,
+    /// The warp's skew s (warped only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skew: Option<f64>,
+    /// The warp's ends k, |k| < 1 (warped only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ends: Option<f64>,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl TimingBlock {
+    /// The block of a timing: `None` for the uniform one (a document without the block).
+    pub fn of(timing: Timing) -> Option<Self> {
+        match timing {
+            Timing::Uniform => None,
+            Timing::Warped { skew, ends } => Some(Self {
+                kind: "warped".to_owned(),
+                skew: Some(skew),
+                ends: Some(ends),
+                extra: Map::new(),
+            }),
+        }
+    }
+
+    /// The timing this block names, checked.
+    pub fn timing(&self) -> std::result::Result<Timing, String> {
+        match (self.kind.as_str(), self.skew, self.ends) {
+            ("uniform", None, None) => Ok(Timing::Uniform),
+            ("uniform", ..) => {
+                Err("\"timing\" of kind \"uniform\" takes no \"skew\" or \"ends\"".to_owned())
+            }
+            ("warped", Some(skew), Some(ends)) => Timing::warped(skew, ends).map_err(|_| {
+                format!(
+                    "\"timing\" must have a finite \"skew\" (|s| ≤ 50) and \"ends\" of \
+                     magnitude below 1, got {skew} and {ends}"
+                )
+            }),
+            ("warped", ..) => {
+                Err("\"timing\" of kind \"warped\" needs \"skew\" and \"ends\"".to_owned())
+            }
+            (other, ..) => Err(format!(
+                "\"timing.kind\" must be \"uniform\" or \"warped\", got {other:?}"
+            )),
+        }
     }
 }
 
@@ -415,7 +475,8 @@ pub fn read_document(source_name: &str, bytes: &[u8]) -> Result<VapDocument> {
 ///   finite coordinates, times finite and strictly increasing;
 /// - `fit`: `kind` one of [`FIT_KINDS`], `reach` and `reach_limit` (where given) finite and ≥ 0;
 /// - `clone`: `original_sink` of `dims.len()` finite coordinates, a finite `loss`;
-/// - `orientation`: three consecutive names of `dims` and a 3 × 3 rotation as reference.
+/// - `orientation`: three consecutive names of `dims` and a 3 × 3 rotation as reference;
+/// - `timing`: `uniform`, or `warped` with a finite `skew` and |`ends`| < 1.
 pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
     let invalid = |problem: String| IoError::InvalidDocument {
         source_name: display_name(source_name),
@@ -493,6 +554,9 @@ pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
     }
     if let Some(block) = &doc.orientation {
         block.orientation(&doc.dims).map_err(invalid)?;
+    }
+    if let Some(block) = &doc.timing {
+        block.timing().map_err(invalid)?;
     }
     if let Some(clone) = &doc.clone {
         check_rows(
@@ -632,6 +696,7 @@ mod tests {
             clone: None,
             demonstration: None,
             orientation: None,
+            timing: None,
             extra: Map::new(),
         }
     }

@@ -16,8 +16,8 @@ use vap_core::near::Fit;
 use vap_core::{Basis, BasisKind, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
 use crate::document::{
-    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, OrientationBlock, Trajectory, VapDocument,
-    validate,
+    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, OrientationBlock, TimingBlock, Trajectory,
+    VapDocument, validate,
 };
 use crate::error::{IoError, Result, display_name};
 
@@ -84,6 +84,7 @@ pub fn document_of(
         clone: None,
         demonstration: Some(Trajectory::from_demonstration(demo)),
         orientation: OrientationBlock::of_demonstration(demo),
+        timing: TimingBlock::of(encoding.timing()),
         extra,
     };
     validate(demo.name(), &doc)?;
@@ -152,13 +153,20 @@ pub fn encoding_of(source_name: &str, doc: &VapDocument) -> Result<DocumentEncod
     let points = DMatrix::from_vec(d, doc.points.len(), flat);
     let samples_block = doc.demonstration.as_ref().unwrap_or(&doc.trajectory);
     let samples = doc.demonstration_of(samples_block).ok();
+    // `validate` checked the timing block.
+    let timing = doc
+        .timing
+        .as_ref()
+        .and_then(|b| b.timing().ok())
+        .unwrap_or_default();
     let unmeasured = Encoding::from_points(
         basis.clone(),
         endpoints,
         points.clone(),
         ErrorMeasures::default(),
     )
-    .map_err(|e| invalid(e.to_string()))?;
+    .map_err(|e| invalid(e.to_string()))?
+    .with_timing(timing);
     let error = match &samples {
         Some(s) => unmeasured
             .error_against(&s.t_norm(), s.positions())
@@ -166,7 +174,8 @@ pub fn encoding_of(source_name: &str, doc: &VapDocument) -> Result<DocumentEncod
         None => ErrorMeasures::default(),
     };
     let encoding = Encoding::from_points(basis, endpoints, points, error)
-        .map_err(|e| invalid(e.to_string()))?;
+        .map_err(|e| invalid(e.to_string()))?
+        .with_timing(timing);
     let fit = match doc.fit.as_ref().map(|f| f.kind.as_str()) {
         Some("near") => Fit::Near,
         _ => Fit::Free,
