@@ -22,7 +22,9 @@
 //!   demonstrations' average, its own gain from its start, and both with the samples at rest
 //!   left out;
 //! - **cloning**: 248 sink moves of 5 % of the extent, shape-keeping vs the paper's cosine
-//!   clone ([`evidence::clone_moves`]).
+//!   clone ([`evidence::clone_moves`]);
+//! - **attention timing**: the uniform against the warped timing, one more uniform VAP and the
+//!   trajectory-fitted DMP at K = n ([`timing::timing`]).
 //!
 //! Improvements are 100·(1 − e_NB/e_other) per demonstration; the report gives their median
 //! over the demonstrations, the ratio of the median errors, and on how many shapes the median
@@ -33,6 +35,7 @@
 mod evidence;
 mod plot;
 mod stats;
+mod timing;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -216,6 +219,7 @@ struct Results {
     delta_curves: Vec<DeltaCurve>,
     optimisation: evidence::Optimisation,
     clones: evidence::CloneMoves,
+    timing: timing::TimingEvidence,
     demos: Vec<DemoResult>,
     seconds: Real,
 }
@@ -270,6 +274,12 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         .map(|d| (d.shape.clone(), d.demo.clone()))
         .collect();
     let clones = evidence::clone_moves(&firsts)?;
+    progress("attention timing: uniform vs warped at n = 10, 20, 30");
+    let all: Vec<(String, Demonstration)> = demos
+        .iter()
+        .map(|d| (d.shape.clone(), d.demo.clone()))
+        .collect();
+    let timing = timing::timing(&all, &ORDERS)?;
 
     let results = Results {
         orders: ORDERS.to_vec(),
@@ -281,6 +291,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         delta_curves: curves,
         optimisation,
         clones,
+        timing,
         demos: demo_results,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -970,6 +981,7 @@ fn report(r: &Results) -> String {
     verdicts(&mut s, r);
     baseline_verdicts(&mut s, r);
     evidence::verdicts(&mut s, &r.optimisation, &r.clones);
+    timing::verdicts(&mut s, &r.timing);
     let _ = writeln!(s, "\nIn detail:\n");
     for h in &r.headline {
         let _ = writeln!(
@@ -1094,6 +1106,7 @@ fn report(r: &Results) -> String {
     excursion_table(&mut s, r);
     evidence::report_optimisation(&mut s, &r.optimisation);
     evidence::report_clones(&mut s, &r.clones);
+    timing::report_timing(&mut s, &r.timing);
     let _ = writeln!(s, "\n## Manipulability (μ, m = 1000)\n");
     let _ = writeln!(
         s,

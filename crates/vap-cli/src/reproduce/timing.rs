@@ -1,0 +1,246 @@
+//! Warped attention timing in `vap reproduce` (docs/reproduction.md, "Attention timing";
+//! docs/method.md §16): on every demonstration and order, N-Bernstein with the uniform timing,
+//! with the warped timing (two numbers more, fitted with δ), with the uniform timing and one
+//! more VAP (d numbers more: where else the warp's numbers could go), and the trajectory-fitted
+//! DMP with K = n weights (one weight per dim more than the VAPs' n − 1, for the warp's two
+//! numbers on 2-D data). All pinned, rmse over all samples and dims.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use vap_core::attention::encode_warped;
+use vap_core::delta::encode_auto;
+use vap_core::dmp::{Dmp, DmpParams};
+use vap_core::timing::Timing;
+use vap_core::{Demonstration, Endpoints, Real};
+
+use super::stats::{median, num, pct};
+use crate::error::{CliError, Result};
+
+/// One demonstration at one order.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TimingRow {
+    pub uniform: Real,
+    pub warped: Real,
+    /// The uniform timing at order n + 1.
+    pub uniform_next: Real,
+    /// The trajectory-fitted DMP, K = n.
+    pub dmp_traj: Real,
+    pub skew: Real,
+    pub ends: Real,
+    /// Fits the timing search made.
+    pub evaluations: usize,
+}
+
+/// One order over every demonstration.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingOrder {
+    pub order: usize,
+    /// Median rmse.
+    pub uniform: Real,
+    pub warped: Real,
+    pub uniform_next: Real,
+    pub dmp_traj: Real,
+    /// Median over demonstrations of 100·(1 − e_warped/e_other).
+    pub vs_uniform_pct: Real,
+    pub vs_uniform_next_pct: Real,
+    pub vs_dmp_traj_pct: Real,
+    /// Shapes whose median warped error is below the other's.
+    pub wins_vs_uniform: usize,
+    pub wins_vs_uniform_next: usize,
+    pub wins_vs_dmp_traj: usize,
+    /// Demonstrations where the warp gains less than 1 % over the uniform timing.
+    pub no_gain: usize,
+    /// Shapes whose median warped error is above uniform n + 1's, and above DMP's.
+    pub losing_to_uniform_next: Vec<String>,
+    pub losing_to_dmp_traj: Vec<String>,
+    pub median_evaluations: Real,
+    pub median_abs_skew: Real,
+    pub median_abs_ends: Real,
+    pub demos: usize,
+    pub shapes: usize,
+}
+
+/// The timing evidence, per order.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingEvidence {
+    pub orders: Vec<TimingOrder>,
+}
+
+fn dmp_traj_rmse(demo: &Demonstration, weights: usize) -> vap_core::Result<Real> {
+    let t = demo.t_norm();
+    let dmp = Dmp::fit(demo, &DmpParams::new(weights))?.refit_positions(&t, demo.positions())?;
+    Ok(dmp.error_against(&t, demo.positions())?.rmse)
+}
+
+fn row(demo: &Demonstration, n: usize) -> vap_core::Result<TimingRow> {
+    let (uniform, _) = encode_auto(demo, n, Endpoints::Pinned)?;
+    let (next, _) = encode_auto(demo, n + 1, Endpoints::Pinned)?;
+    let (warped, found) = encode_warped(demo, n, None, Endpoints::Pinned)?;
+    let (skew, ends) = match found.timing {
+        Timing::Warped { skew, ends } => (skew, ends),
+        Timing::Uniform => (0.0, 0.0),
+    };
+    Ok(TimingRow {
+        uniform: uniform.error().rmse,
+        warped: warped.error().rmse,
+        uniform_next: next.error().rmse,
+        dmp_traj: dmp_traj_rmse(demo, n)?,
+        skew,
+        ends,
+        evaluations: found.evaluations,
+    })
+}
+
+/// 100·(1 − a/b); 0 when both are 0.
+fn gain(a: Real, b: Real) -> Real {
+    if b > 0.0 { 100.0 * (1.0 - a / b) } else { 0.0 }
+}
+
+/// The evidence on `demos` (shape, demonstration) at `orders`.
+pub fn timing(demos: &[(String, Demonstration)], orders: &[usize]) -> Result<TimingEvidence> {
+    let rows: Vec<Vec<TimingRow>> = demos
+        .par_iter()
+        .map(|(_, d)| orders.iter().map(|&n| row(d, n)).collect())
+        .collect::<vap_core::Result<_>>()
+        .map_err(|e| CliError::core("LASA", e))?;
+    let mut shapes: Vec<&str> = demos.iter().map(|(s, _)| s.as_str()).collect();
+    shapes.dedup();
+    let orders = orders
+        .iter()
+        .enumerate()
+        .map(|(o, &order)| {
+            let col =
+                |f: &dyn Fn(&TimingRow) -> Real| median(rows.iter().map(|r| f(&r[o])).collect());
+            let shape_median = |shape: &str, f: &dyn Fn(&TimingRow) -> Real| {
+                median(
+                    demos
+                        .iter()
+                        .zip(&rows)
+                        .filter(|((s, _), _)| s == shape)
+                        .map(|(_, r)| f(&r[o]))
+                        .collect(),
+                )
+            };
+            let losing = |f: &dyn Fn(&TimingRow) -> Real| -> Vec<String> {
+                shapes
+                    .iter()
+                    .filter(|s| shape_median(s, &|r| r.warped) >= shape_median(s, f))
+                    .map(|s| (*s).to_owned())
+                    .collect()
+            };
+            let to_next = losing(&|r| r.uniform_next);
+            let to_dmp = losing(&|r| r.dmp_traj);
+            let to_uniform = losing(&|r| r.uniform);
+            TimingOrder {
+                order,
+                uniform: col(&|r| r.uniform),
+                warped: col(&|r| r.warped),
+                uniform_next: col(&|r| r.uniform_next),
+                dmp_traj: col(&|r| r.dmp_traj),
+                vs_uniform_pct: col(&|r| gain(r.warped, r.uniform)),
+                vs_uniform_next_pct: col(&|r| gain(r.warped, r.uniform_next)),
+                vs_dmp_traj_pct: col(&|r| gain(r.warped, r.dmp_traj)),
+                wins_vs_uniform: shapes.len() - to_uniform.len(),
+                wins_vs_uniform_next: shapes.len() - to_next.len(),
+                wins_vs_dmp_traj: shapes.len() - to_dmp.len(),
+                no_gain: rows
+                    .iter()
+                    .filter(|r| gain(r[o].warped, r[o].uniform) < 1.0)
+                    .count(),
+                losing_to_uniform_next: to_next,
+                losing_to_dmp_traj: to_dmp,
+                median_evaluations: col(&|r| r.evaluations as Real),
+                median_abs_skew: col(&|r| r.skew.abs()),
+                median_abs_ends: col(&|r| r.ends.abs()),
+                demos: rows.len(),
+                shapes: shapes.len(),
+            }
+        })
+        .collect();
+    Ok(TimingEvidence { orders })
+}
+
+fn names(v: &[String]) -> String {
+    if v.is_empty() {
+        "none".to_owned()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// The report's section.
+pub fn report_timing(s: &mut String, t: &TimingEvidence) {
+    let _ = writeln!(s, "\n## Attention timing: uniform vs warped\n");
+    let _ = writeln!(
+        s,
+        "Median rmse (mm) over the demonstrations. *uniform*: VAP i attended at i/n (the \
+         paper's); *warped*: the basis evaluated at a smooth two-parameter warp u(t) fitted \
+         jointly with δ (docs/method.md §16) — 2 numbers more; *uniform n+1*: one more VAP \
+         instead — d numbers more (2 on LASA), the other place the warp's numbers could go; \
+         *DMP traj K=n*: the trajectory-fitted DMP with n weights per dim, one more per dim than \
+         the VAPs' n − 1. Gains are medians over demonstrations of 100·(1 − e_warped/e_other), \
+         with the shapes whose median warped error is the lower.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| n | uniform | warped | uniform n+1 | DMP traj K=n | warped vs uniform | warped vs uniform n+1 | warped vs DMP traj K=n | fits per search |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for o in &t.orders {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} ({}/{}) | {} ({}/{}) | {} ({}/{}) | {} |",
+            o.order,
+            num(o.uniform),
+            num(o.warped),
+            num(o.uniform_next),
+            num(o.dmp_traj),
+            pct(o.vs_uniform_pct),
+            o.wins_vs_uniform,
+            o.shapes,
+            pct(o.vs_uniform_next_pct),
+            o.wins_vs_uniform_next,
+            o.shapes,
+            pct(o.vs_dmp_traj_pct),
+            o.wins_vs_dmp_traj,
+            o.shapes,
+            num(o.median_evaluations),
+        );
+    }
+    let _ = writeln!(s, "\nWhere warped timing loses:\n");
+    for o in &t.orders {
+        let _ = writeln!(
+            s,
+            "- n = {}: {} of {} demonstrations gain under 1 % from the warp (median |skew| {}, \
+             |ends| {}); shapes where one more uniform VAP does at least as well: {}; where the \
+             trajectory-fitted DMP with K = n does: {}.",
+            o.order,
+            o.no_gain,
+            o.demos,
+            num(o.median_abs_skew),
+            num(o.median_abs_ends),
+            names(&o.losing_to_uniform_next),
+            names(&o.losing_to_dmp_traj),
+        );
+    }
+}
+
+/// The plain-words verdict.
+pub fn verdicts(s: &mut String, t: &TimingEvidence) {
+    let range = |f: &dyn Fn(&TimingOrder) -> Real| {
+        let v: Vec<Real> = t.orders.iter().map(f).collect();
+        let lo = v.iter().copied().fold(Real::INFINITY, Real::min);
+        let hi = v.iter().copied().fold(Real::NEG_INFINITY, Real::max);
+        format!("{lo:.1}% to {hi:.1}%")
+    };
+    let _ = writeln!(
+        s,
+        "- **Warped attention timing**: two fitted numbers lower the median error by {} at equal \
+         n; against one more uniform VAP (as many or more numbers) the warp's median margin is {}, \
+         and against the trajectory-fitted DMP with K = n it is {}.",
+        range(&|o| o.vs_uniform_pct),
+        range(&|o| o.vs_uniform_next_pct),
+        range(&|o| o.vs_dmp_traj_pct),
+    );
+}
