@@ -13,7 +13,7 @@ use crate::app::{
     DemoChoice, ERROR_COLOR, Figure, JigsawsSource, Opening, Prefs, Status, Theme, basis_color,
     has_delta,
 };
-use crate::document::{Command, Family};
+use crate::document::{Command, Family, TimingMode};
 use crate::draw::Stroke as DrawnStroke;
 use crate::format::short_num;
 use crate::gallery::GALLERY;
@@ -626,6 +626,7 @@ fn fit_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
             out.push(Intent::EndGesture);
         }
     }
+    timing_ui(app, out, ui);
     if let Some(d) = &app.editor.derived() {
         ui.horizontal(|ui| {
             ui.label("VAP reach").on_hover_text(REACH_HELP);
@@ -639,6 +640,52 @@ fn fit_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
                 ui.weak(format!("limit {}", short_num(app.editor.doc().reach)));
             }
         });
+    }
+}
+
+/// What warped timing does, for its tooltip.
+const TIMING_HELP: &str = "When along the movement each VAP is attended. Uniform: VAP i at the i-th n-th of the time (the paper's). Warped: a smooth time warp with two numbers, fitted with δ, moves the attention times to where the movement has its detail (its turns, its slow approach), usually a clearly smaller error for the same n; the fit takes about 40 δ searches.";
+
+/// The uniform / warped attention-timing switch and the warp found.
+fn timing_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let mut timing = app.editor.doc().timing;
+    ui.horizontal(|ui| {
+        ui.label("timing").on_hover_text(TIMING_HELP);
+        ui.selectable_value(&mut timing, TimingMode::Uniform, "uniform")
+            .on_hover_text("VAP i attended at i/n: evenly spread in time.");
+        ui.selectable_value(&mut timing, TimingMode::Warped, "warped")
+            .on_hover_text(TIMING_HELP);
+    });
+    if timing != app.editor.doc().timing {
+        out.run(Command::SetTiming(timing), false);
+    }
+    if let Some(found) = app
+        .editor
+        .derived()
+        .as_ref()
+        .and_then(|d| d.timing_search.as_ref())
+    {
+        let (skew, ends) = match found.timing {
+            vap_core::timing::Timing::Warped { skew, ends } => (skew, ends),
+            vap_core::timing::Timing::Uniform => (0.0, 0.0),
+        };
+        let gain = if found.uniform_l2 > 0.0 {
+            100.0 * (1.0 - found.l2 / found.uniform_l2)
+        } else {
+            0.0
+        };
+        // The search measures the free fit; the near fit is made at the warp it found.
+        let which = if app.editor.doc().fit == Fit::Near {
+            "free-fit "
+        } else {
+            ""
+        };
+        ui.weak(format!(
+            "warp: skew {} · ends {} · {which}l2 {gain:.1}% below uniform",
+            short_num(skew),
+            short_num(ends)
+        ))
+        .on_hover_text("Skew > 0 moves the attention times later, < 0 earlier; ends > 0 spreads the VAPs at the ends and crowds them in the middle, < 0 the reverse. The basis plot shows the warped functions.");
     }
 }
 

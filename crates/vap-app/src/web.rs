@@ -194,6 +194,21 @@ impl WebHandle {
         self.command(Command::SetFit(fit))
     }
 
+    /// Chooses the attention timing, "uniform" or "warped".
+    #[wasm_bindgen(js_name = setTiming)]
+    pub fn set_timing(&self, name: &str) -> Option<String> {
+        let timing = match name {
+            "uniform" => crate::document::TimingMode::Uniform,
+            "warped" => crate::document::TimingMode::Warped,
+            other => {
+                return Some(format!(
+                    "setTiming takes \"uniform\" or \"warped\", got {other:?}"
+                ));
+            }
+        };
+        self.command(Command::SetTiming(timing))
+    }
+
     fn command(&self, c: Command) -> Option<String> {
         let r = self
             .with_app(|a| a.apply(c).err())

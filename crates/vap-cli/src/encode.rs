@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use vap_core::attention::encode_warped;
+use vap_core::attention::{encode_warped, warped_demonstration};
 use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
@@ -297,15 +297,7 @@ fn fit_warped(demo: &Demonstration, s: Settings) -> vap_core::Result<(Encoding, 
         };
     }
     // The near fit at the found timing: the same samples at the warped times.
-    let u = found.timing.warp_all(&demo.t_norm());
-    let start = demo.times_secs()[0];
-    let span = demo.duration_secs();
-    let warped = Demonstration::new(
-        demo.name(),
-        demo.dims().to_vec(),
-        u.iter().map(|&u| start + u * span).collect(),
-        demo.positions().clone(),
-    )?;
+    let warped = warped_demonstration(demo, found.timing)?;
     let (near, delta_auto) = fit_uniform(&warped, s, None)?;
     Ok((near.with_timing(found.timing), delta_auto))
 }

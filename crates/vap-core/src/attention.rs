@@ -142,6 +142,28 @@ pub fn search_timing(
     })
 }
 
+/// `demo`'s samples at their warped times u(t) (same start and duration, orientation kept):
+/// fitting any basis to it fits that basis under `timing` — how the near fit (§14) is made at a
+/// found timing.
+pub fn warped_demonstration(demo: &Demonstration, timing: Timing) -> Result<Demonstration> {
+    if timing.is_uniform() {
+        return Ok(demo.clone());
+    }
+    let start = demo.times_secs()[0];
+    let span = demo.duration_secs();
+    let u = timing.warp_all(&demo.t_norm());
+    let warped = Demonstration::new(
+        demo.name(),
+        demo.dims().to_vec(),
+        u.iter().map(|&u| start + u * span).collect(),
+        demo.positions().clone(),
+    )?;
+    match demo.orientation() {
+        Some(o) => warped.with_orientation(*o),
+        None => Ok(warped),
+    }
+}
+
 /// `demo` encoded with the warped timing of least error ([`search_timing`], at most
 /// [`DEFAULT_EVALUATIONS`] fits): N-Bernstein of `order` with δ searched jointly when `basis`
 /// is `None`, else the fixed `basis`.

@@ -13,7 +13,10 @@ use vap_core::delta::{DeltaResult, encode_auto};
 use vap_core::near::{Fit, NearOptions, NearReport, encode_near, encode_near_auto, reach};
 use vap_core::{Demonstration, Encoder, ErrorMeasures, Real};
 
-use crate::document::{DemoData, Document, Family, to_matrix};
+use vap_core::attention::{TimingResult, encode_warped, warped_demonstration};
+use vap_core::timing::Timing;
+
+use crate::document::{DemoData, Document, Family, TimingMode, to_matrix};
 
 /// Samples of the display grid for the decoded curve and basis plots.
 pub const DISPLAY_SAMPLES: usize = 1000;
@@ -29,6 +32,7 @@ struct FitKey {
     endpoints: vap_core::Endpoints,
     /// The near fit's reach (`None` for the free fit).
     near: Option<u64>,
+    timing: TimingMode,
 }
 
 impl PartialEq for FitKey {
@@ -40,6 +44,7 @@ impl PartialEq for FitKey {
             && self.delta == other.delta
             && self.endpoints == other.endpoints
             && self.near == other.near
+            && self.timing == other.timing
     }
 }
 
@@ -52,6 +57,7 @@ impl FitKey {
             delta: (!doc.delta_auto).then(|| doc.delta.to_bits()),
             endpoints: doc.endpoints,
             near: (doc.fit == Fit::Near).then(|| doc.reach.to_bits()),
+            timing: doc.timing,
         }
     }
 }
@@ -66,6 +72,10 @@ pub struct Derived {
     pub t_norm: Vec<Real>,
     /// The basis of the fit.
     pub basis: Basis,
+    /// The attention timing of the fit (the warp found, under the warped timing).
+    pub timing: Timing,
+    /// What the timing search did (warped timing only).
+    pub timing_search: Option<TimingResult>,
     /// Points of the fitted encoding (d × (n+1)).
     pub fitted_points: DMatrix<Real>,
     /// The fit's own error measures.
@@ -137,6 +147,15 @@ pub fn now_secs() -> f64 {
     }
 }
 
+/// The document's basis at its δ (N-Bernstein) or Bernstein's.
+fn fixed_basis_of(doc: &Document) -> Result<Basis, String> {
+    let kind = match doc.family {
+        Family::Bernstein => BasisKind::Bernstein,
+        Family::NBernstein => BasisKind::NBernstein { delta: doc.delta },
+    };
+    Basis::new(kind, doc.order).map_err(|e| e.to_string())
+}
+
 impl Derived {
     /// Brings `cache` up to date with `doc`. Returns the automatic δ when a search ran, so the
     /// caller can record it in the document. On an error `cache` is left as it was.
@@ -156,18 +175,29 @@ impl Derived {
 
     fn fit(key: FitKey, doc: &Document) -> Result<Self, String> {
         let start = now_secs();
-        let demo = doc.demo.to_demo()?;
+        let original = doc.demo.to_demo()?;
+        let auto_search = doc.family == Family::NBernstein && doc.delta_auto;
+        // Under the warped timing the warp is searched (with δ, for the free fit), then every
+        // fit below runs on the samples at their warped times (docs/method.md §16).
+        let timing_search = match doc.timing {
+            TimingMode::Uniform => None,
+            TimingMode::Warped => {
+                let fixed = if auto_search {
+                    None
+                } else {
+                    Some(fixed_basis_of(doc)?)
+                };
+                let (_, found) = encode_warped(&original, doc.order, fixed.as_ref(), doc.endpoints)
+                    .map_err(|e| e.to_string())?;
+                Some(found)
+            }
+        };
+        let timing = timing_search.as_ref().map_or(Timing::Uniform, |t| t.timing);
+        let demo = warped_demonstration(&original, timing).map_err(|e| e.to_string())?;
         let t_norm = demo.t_norm();
         let f = demo.positions();
-        let auto_search = doc.family == Family::NBernstein && doc.delta_auto;
         let opts = NearOptions::with_reach(doc.reach);
-        let fixed_basis = || {
-            let kind = match doc.family {
-                Family::Bernstein => BasisKind::Bernstein,
-                Family::NBernstein => BasisKind::NBernstein { delta: doc.delta },
-            };
-            Basis::new(kind, doc.order).map_err(|e| e.to_string())
-        };
+        let fixed_basis = || fixed_basis_of(doc);
         let (enc, auto, near) = match (doc.fit, auto_search) {
             // The search's own fit at δ* is the encoding (no second fit).
             (Fit::Free, true) => {
@@ -197,7 +227,9 @@ impl Derived {
         let basis = enc.basis().clone();
         let cols_samples = basis.columns(&t_norm).map_err(|e| e.to_string())?;
         let grid: Vec<Real> = vap_core::demo::uniform_grid(DISPLAY_SAMPLES);
-        let cols_grid = basis.columns(&grid).map_err(|e| e.to_string())?;
+        let cols_grid = basis
+            .columns(&timing.warp_all(&grid))
+            .map_err(|e| e.to_string())?;
         let fitted_points = enc.points().clone();
         let manipulability = vap_core::manipulability::manipulability(
             &basis,
@@ -208,8 +240,11 @@ impl Derived {
         let d = demo.dim_count();
         Ok(Self {
             key,
-            t_norm,
+            // The samples' own normalised times: what the views plot against.
+            t_norm: original.t_norm(),
             basis,
+            timing,
+            timing_search,
             fitted_error: enc.error(),
             auto,
             near,
@@ -229,7 +264,7 @@ impl Derived {
             reach: fitted_reach,
             error_per_sample: Vec::new(),
             decode_ms: 0.0,
-            demo,
+            demo: original,
         })
     }
 

@@ -162,6 +162,31 @@ pub struct Document {
     pub points: Option<Vec<Vec<f64>>>,
     /// Set when the sink was dragged.
     pub clone: Option<CloneState>,
+    /// When the VAPs are attended: at i/n, or at a warp fitted with δ (docs/method.md §16).
+    /// Autosaves without it are uniform (what they showed).
+    #[serde(default)]
+    pub timing: TimingMode,
+}
+
+/// The attention timings the editor offers: the warp's two numbers are fitted, not set by hand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimingMode {
+    /// VAP i attended at i/n (the paper's).
+    #[default]
+    Uniform,
+    /// The basis evaluated at a fitted smooth warp u(t).
+    Warped,
+}
+
+impl TimingMode {
+    /// `"uniform"` or `"warped"`, as in the VAP document.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Uniform => "uniform",
+            Self::Warped => "warped",
+        }
+    }
 }
 
 pub use crate::limits::MAX_EDITOR_ORDER;
@@ -187,6 +212,8 @@ pub enum Command {
     SetFit(Fit),
     /// The near fit's reach r (a fraction of the extent, ≥ 0).
     SetReach(f64),
+    /// Uniform or warped attention timing.
+    SetTiming(TimingMode),
     /// Which dims to show.
     SetViewDims([usize; 2]),
     /// Drag point `index` to `to` (d values): a VAP moves alone, the source shifts everything
@@ -241,6 +268,7 @@ impl Document {
             reach: DEFAULT_REACH,
             points: None,
             clone: None,
+            timing: TimingMode::Uniform,
         }
     }
 
@@ -321,6 +349,10 @@ impl Document {
             }
             Command::SetFit(fit) => {
                 self.fit = fit;
+                self.clear_edits();
+            }
+            Command::SetTiming(timing) => {
+                self.timing = timing;
                 self.clear_edits();
             }
             Command::SetReach(reach) => {
@@ -495,5 +527,46 @@ mod tests {
         assert!(near.near.is_some() && near.auto_delta.is_some());
         // The δ recorded in the document is the near search's.
         assert_eq!(near.auto_delta, near.basis.kind().delta());
+    }
+
+    #[test]
+    fn the_warped_timing_fits_as_the_core_does_and_round_trips_through_export() {
+        let mut doc = example();
+        doc.apply(Command::SetFit(Fit::Free)).unwrap();
+        let mut uniform = None;
+        Derived::update(&mut uniform, &doc).unwrap();
+        let uniform = uniform.unwrap();
+        doc.points = Some(vec![vec![0.0, 0.0]; doc.order + 1]);
+        doc.apply(Command::SetTiming(TimingMode::Warped)).unwrap();
+        assert_eq!(doc.points, None, "switching the timing refits");
+        let mut warped = None;
+        // The editor records the δ the search found, as it does for the uniform timing.
+        doc.delta = Derived::update(&mut warped, &doc).unwrap().unwrap();
+        let warped = warped.unwrap();
+        // The core's warped fit of the same samples, exactly.
+        let demo = doc.demo.to_demo().unwrap();
+        let (core, found) =
+            vap_core::attention::encode_warped(&demo, doc.order, None, doc.endpoints).unwrap();
+        assert_eq!(warped.timing, found.timing);
+        assert_eq!(warped.fitted_points, *core.points());
+        assert!(warped.fitted_error.l2 < uniform.fitted_error.l2);
+        assert!((warped.error.l2 - warped.fitted_error.l2).abs() < 1e-12 * warped.error.l2);
+        // The curve shown is the encoding's decode on the display grid.
+        assert!((&warped.curve - core.decode(&warped.grid).unwrap()).amax() < 1e-12);
+        // Export writes the warp; import restores the warped timing and the same fit.
+        let vd = crate::export::vap_from_document(&doc, &warped).unwrap();
+        let block = vd.timing.as_ref().unwrap();
+        assert_eq!(block.timing().unwrap(), found.timing);
+        let back = crate::export::document_from_vap("sharp.vap.json", &vd).unwrap();
+        assert_eq!(back.timing, TimingMode::Warped);
+        let mut again = None;
+        Derived::update(&mut again, &back).unwrap();
+        assert_eq!(again.unwrap().points, warped.points);
+        // And the document decodes, outside the editor, to the curve the editor shows.
+        let read = vap_io::encoded::encoding_of("sharp.vap.json", &vd).unwrap();
+        assert_eq!(read.encoding.timing(), found.timing);
+        let at_samples = read.encoding.decode(&demo.t_norm()).unwrap();
+        let gap = (at_samples - warped.curve_at_samples()).amax();
+        assert!(gap < 1e-12, "{gap}");
     }
 }

@@ -13,7 +13,7 @@ use vap_io::VapDocument;
 use vap_io::document::{BasisBlock, CURRENT_VERSION, CloneBlock, FORMAT, FitBlock, Trajectory};
 
 use crate::derived::Derived;
-use crate::document::{CloneState, DemoData, Document, Family, default_view_dims};
+use crate::document::{CloneState, DemoData, Document, Family, TimingMode, default_view_dims};
 
 /// The VAP document for the current state.
 pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocument, String> {
@@ -70,7 +70,7 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
             extra: Map::new(),
         }),
         orientation: doc.demo.orientation.clone(),
-        timing: None,
+        timing: vap_io::document::TimingBlock::of(derived.timing),
         extra,
     })
 }
@@ -152,5 +152,11 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
         view_dims,
         points: edited.then(|| vd.points.clone()),
         clone,
+        // The warp itself is fitted again from the samples (deterministic: the same samples
+        // and settings give the same warp as the tool that wrote it).
+        timing: match vd.timing.as_ref().map(|t| t.kind.as_str()) {
+            Some("warped") => TimingMode::Warped,
+            _ => TimingMode::Uniform,
+        },
     })
 }

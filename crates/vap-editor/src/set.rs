@@ -328,6 +328,7 @@ impl SetState {
             reach: vap_core::near::DEFAULT_REACH,
             points: Some(from_matrix(out.optimized.encoding.points())),
             clone: None,
+            timing: crate::document::TimingMode::Uniform,
         })
     }
 }

@@ -700,3 +700,26 @@ fn the_3d_view_draws_a_poses_orientation_frames() {
     assert!(h.state().analysis.orbit.frames.is_empty());
     h.get_by_label_contains("shows as frames when x, y and z are its three");
 }
+
+/// The timing switch beside the fit switch: "warped" fits the warp with δ, says what it found
+/// and how much lower the error is, and the basis plot's functions peak at the warped times.
+#[test]
+fn the_timing_switch_fits_a_warp_and_reports_it() {
+    let mut h = harness(VapApp::with_document(None));
+    h.run_ok();
+    let uniform_l2 = h.state().derived().as_ref().unwrap().error.l2;
+    h.get_by_label("warped").click();
+    h.run_ok();
+    let d = h.state().derived().as_ref().unwrap();
+    assert!(!d.timing.is_uniform(), "{:?}", d.timing);
+    assert!(d.error.l2 < uniform_l2, "{} vs {uniform_l2}", d.error.l2);
+    let search = d.timing_search.clone().unwrap();
+    h.get_by_label_contains("below uniform");
+    // Undo returns to the uniform timing and its fit.
+    h.state_mut().undo();
+    h.run_ok();
+    let d = h.state().derived().as_ref().unwrap();
+    assert!(d.timing.is_uniform());
+    assert!((d.error.l2 - uniform_l2).abs() <= 1e-12 * uniform_l2);
+    assert!(search.l2 <= search.uniform_l2);
+}

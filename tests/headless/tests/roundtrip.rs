@@ -94,6 +94,7 @@ fn document() -> impl Strategy<Value = Document> {
                             original_sink: sink,
                             loss: loss.abs(),
                         }),
+                        timing: vap_app::document::TimingMode::Uniform,
                     }
                 },
             )

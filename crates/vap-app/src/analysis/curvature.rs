@@ -51,7 +51,14 @@ pub fn update_state(st: &mut CurvatureState, model: &Model<'_>) {
     }
     let enc_key = (
         raw_key ^ d.basis.order() as u64,
-        matrix_fingerprint(&d.points) ^ d.basis.kind().delta().map_or(0, f64::to_bits),
+        matrix_fingerprint(&d.points)
+            ^ d.basis.kind().delta().map_or(0, f64::to_bits)
+            ^ match d.timing {
+                vap_core::timing::Timing::Uniform => 0,
+                vap_core::timing::Timing::Warped { skew, ends } => {
+                    skew.to_bits().rotate_left(7) ^ ends.to_bits().rotate_left(13)
+                }
+            },
     );
     if st.enc_key != Some(enc_key) {
         st.encoded = Encoding::from_points(
@@ -60,6 +67,7 @@ pub fn update_state(st: &mut CurvatureState, model: &Model<'_>) {
             d.points.clone(),
             ErrorMeasures::default(),
         )
+        .map(|e| e.with_timing(d.timing))
         .and_then(|e| e.curvature(&d.grid))
         .map_err(|e| e.to_string());
         st.log_range = st.encoded.as_ref().ok().and_then(|k| log_percentiles(k));
