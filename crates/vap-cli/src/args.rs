@@ -176,6 +176,30 @@ pub fn parse_fixed_delta(s: &str) -> Result<f64, String> {
     Ok(d)
 }
 
+/// `--period`: `auto` (estimated from the samples) or a cycle's length in seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PeriodArg {
+    /// Estimated from the samples (several cycles).
+    Auto,
+    /// This many seconds.
+    Secs(f64),
+}
+
+/// `auto` or a positive finite number of seconds.
+pub fn parse_period(s: &str) -> Result<PeriodArg, String> {
+    if s.trim().eq_ignore_ascii_case("auto") {
+        return Ok(PeriodArg::Auto);
+    }
+    let p: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("period must be `auto` or a number of seconds: {s:?}"))?;
+    if !(p.is_finite() && p > 0.0) {
+        return Err(format!("period must be positive and finite, got {s}"));
+    }
+    Ok(PeriodArg::Secs(p))
+}
+
 /// The near fit's reach: a finite fraction of the extent, at least 0.
 pub fn parse_reach(s: &str) -> Result<f64, String> {
     let r: f64 = s

@@ -302,6 +302,15 @@ pub struct EncodeArgs {
     /// demonstrations give a JSON array of documents, and with --jsonl one document a line.
     #[arg(long, conflicts_with = "json")]
     pub document: bool,
+    /// A repeated movement on the periodic basis (docs/method.md §17): --order N points form a
+    /// closed polygon (no source or sink), δ automatic or given; the whole file is one cycle
+    /// (its first sample is its last) unless --period says otherwise.
+    #[arg(long)]
+    pub periodic: bool,
+    /// With --periodic: one cycle's length in seconds, or `auto` to estimate it from a file of
+    /// several cycles (all of them are fitted together) [default: the whole file].
+    #[arg(long, value_name = "auto|S", requires = "periodic", value_parser = args::parse_period)]
+    pub period: Option<args::PeriodArg>,
 }
 
 #[derive(Debug, Clone, Args)]

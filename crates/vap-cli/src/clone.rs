@@ -321,6 +321,7 @@ fn document(job: &Job, o: &Outcome, method: CloneMethod, s: Settings) -> Result<
         demonstration: Some(Trajectory::from_demonstration(demo)),
         orientation: OrientationBlock::of_demonstration(demo),
         timing: TimingBlock::of(o.encoding.timing()),
+        periodic: None,
         extra,
     };
     vap_io::document::validate(&job.file, &doc)

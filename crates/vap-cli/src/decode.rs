@@ -8,7 +8,8 @@
 //! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
 //! read from `--times FILE`. A document with an orientation (docs/method.md §15) writes its
 //! three rotation-vector dims as the rotation matrix's nine entries, the angular velocity and
-//! its derivative (`--orientation vector` keeps the vectors).
+//! its derivative (`--orientation vector` keeps the vectors). A periodic document
+//! (docs/method.md §17) decodes at any times — it repeats — and with `--rate` until `--until`.
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -17,13 +18,13 @@ use clap::{Args, ValueEnum};
 use nalgebra::DMatrix;
 use serde::Serialize;
 use vap_core::Real;
-use vap_io::encoded::encoding_of;
-use vap_io::trajectory::{decode_trajectory, times_at_rate};
+use vap_io::encoded::{encoding_of, periodic_of};
+use vap_io::trajectory::{END_SLACK, Trajectory, decode_trajectory, times_at_rate};
 
 use crate::args::{self, check_basis_size};
 use crate::error::{CliError, Result};
 use crate::input::MAX_INPUT_BYTES;
-use crate::output::to_json;
+use crate::output::{fmt_num, to_json};
 
 /// How `vap decode` writes a document's orientation dims.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -70,6 +71,15 @@ pub struct DecodeArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = TrajectoryFormat::Csv)]
     pub format: TrajectoryFormat,
+    /// A periodic document (`vap encode --periodic`) with --rate: decode until this time in
+    /// seconds on the movement's clock, past the recording's end (the movement repeats).
+    #[arg(
+        long,
+        value_name = "S",
+        allow_negative_numbers = true,
+        requires = "rate"
+    )]
+    pub until: Option<f64>,
     /// For a document with an orientation (`vap encode --group pose`): write it as rotation
     /// matrices (every one orthonormal with determinant 1) or as the stored rotation vectors.
     #[arg(long, value_enum, default_value_t = OrientationFormat::Matrix)]
@@ -104,6 +114,16 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
     let file = args.file.display().to_string();
     let bytes = read_bounded(&args.file, &file)?;
     let doc = vap_io::read_document(&file, &bytes)?;
+    if let Some(periodic) = periodic_of(&file, &doc)? {
+        let tr = decode_periodic(args, &doc, &periodic)?;
+        let columns = tr.columns(&doc.dims);
+        return write_out(args, &doc, tr, doc.dims.clone(), columns);
+    } else if args.until.is_some() {
+        return Err(CliError::other(
+            "--until",
+            "decodes past the end of a periodic document only; this one is open (it has an end)",
+        ));
+    }
     let read = encoding_of(&file, &doc)?;
     let order = read.encoding.basis().order();
     let (times, what) = match (&args.times, args.rate) {
@@ -135,6 +155,76 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
             (tr, doc.dims.clone(), columns)
         }
     };
+    write_out(args, &doc, tr, dims, columns)
+}
+
+/// A periodic document's trajectory at the times asked for: `--times` (any times: the movement
+/// repeats), `--rate` from the start to `--until` (default: the end of the recording), or the
+/// document's trajectory times.
+fn decode_periodic(
+    args: &DecodeArgs,
+    doc: &vap_io::VapDocument,
+    enc: &vap_core::periodic::PeriodicEncoding,
+) -> Result<Trajectory> {
+    let start = doc
+        .trajectory
+        .t
+        .first()
+        .copied()
+        .unwrap_or(enc.start_secs());
+    let times = match (&args.times, args.rate) {
+        (Some(path), _) => read_times(path, &path.display().to_string())?,
+        (None, Some(rate)) => {
+            let end = args.until.unwrap_or(start + doc.duration_secs);
+            if !(end.is_finite() && end > start) {
+                return Err(CliError::other(
+                    "--until",
+                    format!("must be after the start, {}, got {end}", fmt_num(start)),
+                ));
+            }
+            let count = ((end - start) * rate * (1.0 + END_SLACK)).floor() as usize + 1;
+            if count > MAX_PERIODIC_TIMES {
+                return Err(CliError::other(
+                    "--rate",
+                    format!(
+                        "{count} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
+                        fmt_num(start),
+                        fmt_num(end)
+                    ),
+                ));
+            }
+            (0..count).map(|k| start + k as Real / rate).collect()
+        }
+        (None, None) => doc.trajectory.t.clone(),
+    };
+    if times.len() > MAX_PERIODIC_TIMES {
+        return Err(CliError::other(
+            "--times",
+            format!("{} times: at most {MAX_PERIODIC_TIMES}", times.len()),
+        ));
+    }
+    let core = |e| CliError::core(&doc.name, e);
+    let d = enc.decode_with_derivatives(&times).map_err(core)?;
+    Ok(Trajectory {
+        t: times,
+        positions: d.positions,
+        velocities: (args.derivatives >= 1).then_some(d.velocity),
+        accelerations: (args.derivatives >= 2).then_some(d.acceleration),
+    })
+}
+
+/// The most times a periodic document is decoded at (the open basis is bounded by its basis
+/// matrix, [`check_basis_size`]).
+const MAX_PERIODIC_TIMES: usize = 2_000_000;
+
+/// Writes the trajectory in the format asked for, to `--output` or as the text to print.
+fn write_out(
+    args: &DecodeArgs,
+    doc: &vap_io::VapDocument,
+    tr: Trajectory,
+    dims: Vec<String>,
+    columns: Vec<String>,
+) -> Result<String> {
     let bytes = match args.format {
         TrajectoryFormat::Npy => tr.to_npy(),
         TrajectoryFormat::Json => to_json(&TrajectoryJson {

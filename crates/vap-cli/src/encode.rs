@@ -20,7 +20,7 @@ use vap_core::timing::Timing;
 use vap_core::{Basis, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 use vap_io::encoded::{FitRecord, document_of};
 
-use crate::args::{DeltaArg, check_basis_size, check_orders_fit};
+use crate::args::{DeltaArg, PeriodArg, check_basis_size, check_orders_fit};
 use crate::batch::{self, Batch, Style, Work};
 use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs, TimingName};
 use crate::error::{CliError, Result};
@@ -28,6 +28,7 @@ use crate::input::{self, Job, Pick};
 use crate::output::{
     SINGULAR_NOTE, fmt_mu, fmt_num, json_text, mu_note, shown, shown_list, to_json,
 };
+use crate::periodic;
 use crate::progress::Progress;
 
 /// What to encode with.
@@ -371,6 +372,8 @@ struct EncodeWork {
     settings: Settings,
     shared: Option<SharedGrid>,
     piece: Piece,
+    /// `--periodic` (with its `--period`), else `None`.
+    periodic: Option<Option<PeriodArg>>,
 }
 
 impl Work for EncodeWork {
@@ -378,6 +381,19 @@ impl Work for EncodeWork {
     type Out = Vec<String>;
 
     fn unit(&self, job: &Job, _unit: usize) -> Result<String> {
+        if let Some(period) = self.periodic {
+            let s = self.settings;
+            let out = periodic::encode(&job.file, &job.demo, s.order, s.delta, period)?;
+            return match self.piece {
+                Piece::Summary => {
+                    let mut text = String::new();
+                    periodic::summary(&mut text, job, &out);
+                    Ok(text)
+                }
+                Piece::Json { with_file } => periodic::json(job, &out, with_file),
+                Piece::Document => periodic::document(job, &out),
+            };
+        }
         let out = encode_demo_shared(&job.file, &job.demo, self.settings, self.shared.as_ref())?;
         match self.piece {
             Piece::Summary => {
@@ -405,6 +421,24 @@ impl Work for EncodeWork {
 /// `vap encode`: the text (JSON or summary) to print; with `--jsonl`, printed as it comes.
 pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
     let settings = Settings::from(&args.basis);
+    if args.periodic {
+        // The periodic basis is its own: the open basis's options do not apply to it.
+        let refused = [
+            (settings.basis != BasisName::Nbernstein, "--basis"),
+            (settings.fit != Fit::Free, "--fit near"),
+            (settings.timing != TimingName::Uniform, "--timing warped"),
+            (settings.endpoints != Endpoints::Pinned, "--endpoints paper"),
+        ];
+        if let Some((_, option)) = refused.iter().find(|(bad, _)| *bad) {
+            return Err(vec![CliError::other(
+                "--periodic",
+                format!(
+                    "a closed polygon has no {option} (the periodic basis has no ends, no near \
+                     fit and no warp)"
+                ),
+            )]);
+        }
+    }
     let pick = Pick::new(args.demo, args.all_demos);
     let batch = Batch::new(&args.files, &args.batch, args.read.hints(), pick)?;
     let style = batch.style(args.json || args.document, args.all_demos, "\n");
@@ -421,8 +455,13 @@ pub fn run(args: &EncodeArgs) -> std::result::Result<String, Vec<CliError>> {
         style,
         |first| EncodeWork {
             settings,
-            shared: shared_grid(first, inputs, settings),
+            shared: if args.periodic {
+                None
+            } else {
+                shared_grid(first, inputs, settings)
+            },
             piece,
+            periodic: args.periodic.then_some(args.period),
         },
         &progress,
         1,

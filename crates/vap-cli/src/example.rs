@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use vap_core::Demonstration;
+use vap_core::loops;
 use vap_core::synth::{EXAMPLES, example, synthesize};
 
 use crate::cli::ExampleArgs;
@@ -13,16 +14,36 @@ use crate::error::{CliError, Result};
 /// What `vap example` does: `Ok(Some(text))` is printed, `Ok(None)` means a file was written.
 pub fn run(args: &ExampleArgs) -> Result<Option<String>> {
     if args.list {
-        return Ok(Some(EXAMPLES.iter().map(|n| format!("{n}\n")).collect()));
+        return Ok(Some(
+            EXAMPLES
+                .iter()
+                .map(|n| format!("{n}\n"))
+                .chain(
+                    LOOPS
+                        .iter()
+                        .map(|(n, _)| format!("{n}  (periodic: vap encode --periodic)\n")),
+                )
+                .collect(),
+        ));
     }
     let name = args.name.as_deref().unwrap_or_default();
-    let spec = example(name).ok_or_else(|| {
-        CliError::other(
-            name,
-            format!("no such example; the examples are {}", EXAMPLES.join(", ")),
-        )
-    })?;
-    let demo = synthesize(&spec).map_err(|e| CliError::core(name, e))?;
+    let demo = match LOOPS.iter().find(|(n, _)| *n == name) {
+        Some((_, make)) => make().map_err(|e| CliError::core(name, e))?,
+        None => {
+            let spec = example(name).ok_or_else(|| {
+                let all: Vec<&str> = EXAMPLES
+                    .iter()
+                    .copied()
+                    .chain(LOOPS.iter().map(|(n, _)| *n))
+                    .collect();
+                CliError::other(
+                    name,
+                    format!("no such example; the examples are {}", all.join(", ")),
+                )
+            })?;
+            synthesize(&spec).map_err(|e| CliError::core(name, e))?
+        }
+    };
     let csv = to_csv(&demo);
     match &args.out {
         None => Ok(Some(csv)),
@@ -36,6 +57,17 @@ pub fn run(args: &ExampleArgs) -> Result<Option<String>> {
         }
     }
 }
+
+/// The repeated movements of [`vap_core::loops`] (docs/method.md §17), by name: one cycle each
+/// (its closing sample included), except `suture-loops`, three cycles whose period
+/// `--period auto` estimates.
+type MakeLoop = fn() -> vap_core::Result<Demonstration>;
+const LOOPS: [(&str, MakeLoop); 4] = [
+    ("circle-loop", loops::circle),
+    ("figure-eight", loops::figure_eight),
+    ("rounded-square", loops::rounded_square),
+    ("suture-loops", loops::multi_cycle),
+];
 
 /// CSV with the header `t,<dims…>` and one row per sample. Numbers use Rust's `{}` for f64: the
 /// shortest decimal that reads back to the same bits, never in exponent notation.

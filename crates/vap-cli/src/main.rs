@@ -20,6 +20,7 @@ mod input;
 mod manipulability;
 mod optimize;
 mod output;
+mod periodic;
 mod progress;
 mod reproduce;
 

@@ -71,6 +71,7 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
         }),
         orientation: doc.demo.orientation.clone(),
         timing: vap_io::document::TimingBlock::of(derived.timing),
+        periodic: None,
         extra,
     })
 }

@@ -10,7 +10,8 @@
 //!   "clone": { "method": "shape", "original_sink": [x, y], "loss": 0.0 },
 //!   "demonstration": { "t": [...], "positions": [[x, y], ...] },
 //!   "orientation": { "dims": ["rx", "ry", "rz"], "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] },
-//!   "timing": { "kind": "warped", "skew": 0.8, "ends": -0.2 } }
+//!   "timing": { "kind": "warped", "skew": 0.8, "ends": -0.2 },
+//!   "periodic": { "period_secs": 2.0, "start_secs": 0.0, "estimated": false } }
 //! ```
 //!
 //! These structs are the file format, deliberately independent of vap-core's types so the
@@ -21,7 +22,8 @@
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
 //! with its data. `orientation` marks three dims as rotation vectors relative to a reference
 //! rotation (docs/method.md §15), so a decoder turns them back into rotations; `timing` is
-//! the attention timing (§16), uniform without it.
+//! the attention timing (§16), uniform without it; `periodic` is the cycle of a periodic
+//! encoding (basis kind `"periodic"`, n points forming a closed polygon, §17).
 //!
 //! f64 values round-trip bit for bit (serde_json's `float_roundtrip`); NaN and infinities cannot
 //! be written (JSON has none): [`to_json`] refuses them.
@@ -81,6 +83,9 @@ pub struct VapDocument {
     /// When the VAPs are attended (docs/method.md §16); absent is the uniform timing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<TimingBlock>,
+    /// The cycle of a periodic encoding (basis kind `"periodic"`, docs/method.md §17).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic: Option<PeriodicBlock>,
     /// Fields this version does not know, kept so that writing the document back keeps them.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
@@ -292,6 +297,25 @@ impl TimingBlock {
     }
 }
 
+/// `"periodic"`: the cycle of a periodic encoding, whose n points form a closed polygon
+/// (`basis.kind` `"periodic"`, `points` n of them, none of them a source or sink).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PeriodicBlock {
+    /// The period T in seconds.
+    pub period_secs: f64,
+    /// The time of phase 0, in seconds on the movement's clock.
+    pub start_secs: f64,
+    /// Whether the period was estimated from the samples (else given or the whole file).
+    #[serde(default)]
+    pub estimated: bool,
+    /// Unknown fields, kept.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// The basis kind of a periodic encoding.
+pub const PERIODIC_KIND: &str = "periodic";
+
 /// The fit kinds a document may name.
 pub const FIT_KINDS: [&str; 2] = ["free", "near"];
 
@@ -469,7 +493,8 @@ pub fn read_document(source_name: &str, bytes: &[u8]) -> Result<VapDocument> {
 ///
 /// - `format` is [`FORMAT`], `version` in 1 ..= [`CURRENT_VERSION`];
 /// - at least one dim; `basis.order` ≥ 1; `basis.delta`, where given, positive and finite;
-/// - `points`: order + 1 of them, each of `dims.len()` finite coordinates;
+/// - `points`: order + 1 of them (a periodic basis: order, ≥ 3, with a `periodic` block of
+///   positive finite period), each of `dims.len()` finite coordinates;
 /// - `duration_secs` finite and > 0;
 /// - `trajectory` (and `demonstration`): as many positions as times, each of `dims.len()`
 ///   finite coordinates, times finite and strictly increasing;
@@ -517,12 +542,49 @@ pub fn validate(source_name: &str, doc: &VapDocument) -> Result<()> {
             "\"basis.delta\" must be positive and finite, got {delta}"
         )));
     }
-    if doc.points.len() != order.saturating_add(1) {
-        return Err(invalid(format!(
-            "\"points\" must hold order + 1 = {} points, got {}",
-            order.saturating_add(1),
-            doc.points.len()
-        )));
+    let periodic = doc.basis.kind == PERIODIC_KIND;
+    match (&doc.periodic, periodic) {
+        (Some(block), true) => {
+            if !(block.period_secs.is_finite() && block.period_secs > 0.0) {
+                return Err(invalid(format!(
+                    "\"periodic.period_secs\" must be positive and finite, got {}",
+                    block.period_secs
+                )));
+            }
+            if !block.start_secs.is_finite() {
+                return Err(invalid(format!(
+                    "\"periodic.start_secs\" must be finite, got {}",
+                    block.start_secs
+                )));
+            }
+            if order < 3 || doc.points.len() != order {
+                return Err(invalid(format!(
+                    "a periodic basis of order {order} must hold {order} points (at least 3), \
+                     got {}",
+                    doc.points.len()
+                )));
+            }
+        }
+        (None, true) => {
+            return Err(invalid(
+                "a \"periodic\" basis needs a \"periodic\" block with its period".to_owned(),
+            ));
+        }
+        (Some(_), false) => {
+            return Err(invalid(format!(
+                "a \"periodic\" block belongs to a periodic basis, not {:?}",
+                doc.basis.kind
+            )));
+        }
+        (None, false) => {
+            if doc.points.len() != order.saturating_add(1) {
+                return Err(invalid(format!(
+                    "\"points\" must hold order + 1 = {} points, got {}",
+                    order.saturating_add(1),
+                    doc.points.len()
+                )));
+            }
+        }
     }
     check_rows("points", &doc.points, d).map_err(invalid)?;
     if !(doc.duration_secs.is_finite() && doc.duration_secs > 0.0) {
@@ -697,6 +759,7 @@ mod tests {
             demonstration: None,
             orientation: None,
             timing: None,
+            periodic: None,
             extra: Map::new(),
         }
     }

@@ -15,9 +15,11 @@ use serde_json::{Map, Value, json};
 use vap_core::near::Fit;
 use vap_core::{Basis, BasisKind, Demonstration, Encoding, Endpoints, ErrorMeasures, Real};
 
+use vap_core::periodic::{PeriodicBasis, PeriodicEncoding};
+
 use crate::document::{
-    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, OrientationBlock, TimingBlock, Trajectory,
-    VapDocument, validate,
+    BasisBlock, CURRENT_VERSION, FORMAT, FitBlock, OrientationBlock, PERIODIC_KIND, PeriodicBlock,
+    TimingBlock, Trajectory, VapDocument, validate,
 };
 use crate::error::{IoError, Result, display_name};
 
@@ -85,6 +87,7 @@ pub fn document_of(
         demonstration: Some(Trajectory::from_demonstration(demo)),
         orientation: OrientationBlock::of_demonstration(demo),
         timing: TimingBlock::of(encoding.timing()),
+        periodic: None,
         extra,
     };
     validate(demo.name(), &doc)?;
@@ -282,4 +285,79 @@ mod tests {
             "{e}"
         );
     }
+}
+
+/// The VAP document of a periodic encoding fitted to `demo` (docs/method.md §17): basis kind
+/// `"periodic"`, its n points, the trajectory at the demonstration's own times, the samples, and
+/// the `periodic` block (`estimated`: whether the period was estimated from the samples).
+pub fn periodic_document_of(
+    demo: &Demonstration,
+    encoding: &PeriodicEncoding,
+    estimated: bool,
+) -> Result<VapDocument> {
+    let invalid = |problem: String| IoError::InvalidDocument {
+        source_name: display_name(demo.name()),
+        problem,
+    };
+    let curve = encoding
+        .decode(demo.times_secs())
+        .map_err(|e| invalid(e.to_string()))?;
+    let doc = VapDocument {
+        format: FORMAT.into(),
+        version: CURRENT_VERSION,
+        name: demo.name().to_owned(),
+        dims: demo.dims().to_vec(),
+        basis: BasisBlock {
+            kind: PERIODIC_KIND.into(),
+            order: encoding.basis().order(),
+            delta: Some(encoding.basis().delta()),
+            extra: Map::new(),
+        },
+        endpoints: "closed".into(),
+        points: columns(encoding.points()),
+        duration_secs: demo.duration_secs(),
+        trajectory: Trajectory {
+            t: demo.times_secs().to_vec(),
+            positions: columns(&curve),
+            extra: Map::new(),
+        },
+        fit: None,
+        clone: None,
+        demonstration: Some(Trajectory::from_demonstration(demo)),
+        orientation: OrientationBlock::of_demonstration(demo),
+        timing: None,
+        periodic: Some(PeriodicBlock {
+            period_secs: encoding.period_secs(),
+            start_secs: encoding.start_secs(),
+            estimated,
+            extra: Map::new(),
+        }),
+        extra: Map::new(),
+    };
+    validate(demo.name(), &doc)?;
+    Ok(doc)
+}
+
+/// The periodic encoding a document holds (basis kind `"periodic"`), its error measured on the
+/// samples it carries; `None` for a document of an open basis.
+pub fn periodic_of(source_name: &str, doc: &VapDocument) -> Result<Option<PeriodicEncoding>> {
+    validate(source_name, doc)?;
+    let Some(block) = doc.periodic.as_ref() else {
+        return Ok(None);
+    };
+    let invalid = |problem: String| IoError::InvalidDocument {
+        source_name: display_name(source_name),
+        problem,
+    };
+    let delta = doc
+        .basis
+        .delta
+        .ok_or_else(|| invalid("a periodic basis needs \"basis.delta\"".to_owned()))?;
+    let basis = PeriodicBasis::new(doc.basis.order, delta).map_err(|e| invalid(e.to_string()))?;
+    let d = doc.dims.len();
+    let flat: Vec<Real> = doc.points.iter().flatten().copied().collect();
+    let points = DMatrix::from_vec(d, doc.points.len(), flat);
+    PeriodicEncoding::from_points(basis, points, block.start_secs, block.period_secs)
+        .map(Some)
+        .map_err(|e| invalid(e.to_string()))
 }
