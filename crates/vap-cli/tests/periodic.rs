@@ -64,10 +64,9 @@ fn a_loop_encodes_as_a_closed_polygon_that_decodes_continuously_over_any_span() 
     ]));
     assert_eq!(header, ["t", "x", "y", "x_vel", "y_vel", "x_acc", "y_acc"]);
     assert_eq!(rows.len(), 301);
-    for j in 0..100 {
+    for (j, first) in rows.iter().take(100).enumerate() {
         for k in [100, 200] {
-            for c in 1..7 {
-                let (a, b) = (rows[j][c], rows[j + k][c]);
+            for (c, (&a, &b)) in first.iter().zip(&rows[j + k]).enumerate().skip(1) {
                 assert!(
                     (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                     "row {j} col {c}: {a} vs {b}"
