@@ -117,7 +117,7 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
     if let Some(periodic) = periodic_of(&file, &doc)? {
         let tr = decode_periodic(args, &doc, &periodic)?;
         let columns = tr.columns(&doc.dims);
-        return write_out(args, &doc, tr, doc.dims.clone(), columns);
+        return write_out(args, &doc, &tr, &doc.dims, columns);
     } else if args.until.is_some() {
         return Err(CliError::other(
             "--until",
@@ -155,7 +155,7 @@ pub fn run(args: &DecodeArgs) -> Result<String> {
             (tr, doc.dims.clone(), columns)
         }
     };
-    write_out(args, &doc, tr, dims, columns)
+    write_out(args, &doc, &tr, &dims, columns)
 }
 
 /// A periodic document's trajectory at the times asked for: `--times` (any times: the movement
@@ -221,15 +221,15 @@ const MAX_PERIODIC_TIMES: usize = 2_000_000;
 fn write_out(
     args: &DecodeArgs,
     doc: &vap_io::VapDocument,
-    tr: Trajectory,
-    dims: Vec<String>,
+    tr: &Trajectory,
+    dims: &[String],
     columns: Vec<String>,
 ) -> Result<String> {
     let bytes = match args.format {
         TrajectoryFormat::Npy => tr.to_npy(),
         TrajectoryFormat::Json => to_json(&TrajectoryJson {
             name: &doc.name,
-            dims: &dims,
+            dims,
             columns,
             t: &tr.t,
             positions: rows(&tr.positions),

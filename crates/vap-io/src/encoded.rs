@@ -215,78 +215,6 @@ fn columns(m: &DMatrix<Real>) -> Vec<Vec<Real>> {
         .collect()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use vap_core::encode::encode;
-
-    fn demo() -> Demonstration {
-        let m = 60;
-        let f = DMatrix::from_fn(2, m, |c, j| {
-            let t = j as Real / (m - 1) as Real;
-            if c == 0 { t.sin() * 3.0 } else { t * t - 0.5 }
-        });
-        Demonstration::uniform("wave", vec!["x".into(), "y".into()], 20.0, f).unwrap()
-    }
-
-    #[test]
-    fn a_document_reads_back_to_the_same_encoding() {
-        let demo = demo();
-        let enc = encode(
-            &demo,
-            &Basis::nbernstein(8, 37.5).unwrap(),
-            Endpoints::Pinned,
-        )
-        .unwrap();
-        let record = FitRecord {
-            fit: Fit::Free,
-            reach: Some(0.25),
-            reach_limit: None,
-            delta_auto: true,
-        };
-        let doc = document_of(&demo, &enc, &record).unwrap();
-        let text = crate::to_json(&doc).unwrap();
-        let back = crate::read_document("wave.json", text.as_bytes()).unwrap();
-        let read = encoding_of("wave.json", &back).unwrap();
-        assert_eq!(read.encoding.points(), enc.points());
-        assert_eq!(read.encoding.basis(), enc.basis());
-        assert_eq!(read.record, record);
-        assert_eq!(read.samples.as_ref(), Some(&demo));
-        assert_eq!(read.duration_secs, demo.duration_secs());
-        let (a, b) = (read.encoding.error(), enc.error());
-        assert!((a.l2 - b.l2).abs() <= 1e-12 * b.l2, "{a:?} vs {b:?}");
-    }
-
-    #[test]
-    fn unknown_bases_and_endpoints_are_named() {
-        let demo = demo();
-        let enc = encode(&demo, &Basis::bernstein(4).unwrap(), Endpoints::Pinned).unwrap();
-        let record = FitRecord {
-            fit: Fit::Free,
-            reach: None,
-            reach_limit: None,
-            delta_auto: false,
-        };
-        let mut doc = document_of(&demo, &enc, &record).unwrap();
-        doc.basis.kind = "spline".into();
-        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
-        assert!(
-            e.starts_with("d.json: invalid VAP document") && e.contains("\"spline\""),
-            "{e}"
-        );
-        doc.basis.kind = "nbernstein".into();
-        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
-        assert!(e.contains("\"basis.delta\" is missing"), "{e}");
-        doc.basis.kind = "bernstein".into();
-        doc.endpoints = "loose".into();
-        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
-        assert!(
-            e.contains("\"endpoints\"") && e.contains("\"loose\""),
-            "{e}"
-        );
-    }
-}
-
 /// The VAP document of a periodic encoding fitted to `demo` (docs/method.md §17): basis kind
 /// `"periodic"`, its n points, the trajectory at the demonstration's own times, the samples, and
 /// the `periodic` block (`estimated`: whether the period was estimated from the samples).
@@ -360,4 +288,76 @@ pub fn periodic_of(source_name: &str, doc: &VapDocument) -> Result<Option<Period
     PeriodicEncoding::from_points(basis, points, block.start_secs, block.period_secs)
         .map(Some)
         .map_err(|e| invalid(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vap_core::encode::encode;
+
+    fn demo() -> Demonstration {
+        let m = 60;
+        let f = DMatrix::from_fn(2, m, |c, j| {
+            let t = j as Real / (m - 1) as Real;
+            if c == 0 { t.sin() * 3.0 } else { t * t - 0.5 }
+        });
+        Demonstration::uniform("wave", vec!["x".into(), "y".into()], 20.0, f).unwrap()
+    }
+
+    #[test]
+    fn a_document_reads_back_to_the_same_encoding() {
+        let demo = demo();
+        let enc = encode(
+            &demo,
+            &Basis::nbernstein(8, 37.5).unwrap(),
+            Endpoints::Pinned,
+        )
+        .unwrap();
+        let record = FitRecord {
+            fit: Fit::Free,
+            reach: Some(0.25),
+            reach_limit: None,
+            delta_auto: true,
+        };
+        let doc = document_of(&demo, &enc, &record).unwrap();
+        let text = crate::to_json(&doc).unwrap();
+        let back = crate::read_document("wave.json", text.as_bytes()).unwrap();
+        let read = encoding_of("wave.json", &back).unwrap();
+        assert_eq!(read.encoding.points(), enc.points());
+        assert_eq!(read.encoding.basis(), enc.basis());
+        assert_eq!(read.record, record);
+        assert_eq!(read.samples.as_ref(), Some(&demo));
+        assert_eq!(read.duration_secs, demo.duration_secs());
+        let (a, b) = (read.encoding.error(), enc.error());
+        assert!((a.l2 - b.l2).abs() <= 1e-12 * b.l2, "{a:?} vs {b:?}");
+    }
+
+    #[test]
+    fn unknown_bases_and_endpoints_are_named() {
+        let demo = demo();
+        let enc = encode(&demo, &Basis::bernstein(4).unwrap(), Endpoints::Pinned).unwrap();
+        let record = FitRecord {
+            fit: Fit::Free,
+            reach: None,
+            reach_limit: None,
+            delta_auto: false,
+        };
+        let mut doc = document_of(&demo, &enc, &record).unwrap();
+        doc.basis.kind = "spline".into();
+        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
+        assert!(
+            e.starts_with("d.json: invalid VAP document") && e.contains("\"spline\""),
+            "{e}"
+        );
+        doc.basis.kind = "nbernstein".into();
+        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
+        assert!(e.contains("\"basis.delta\" is missing"), "{e}");
+        doc.basis.kind = "bernstein".into();
+        doc.endpoints = "loose".into();
+        let e = encoding_of("d.json", &doc).unwrap_err().to_string();
+        assert!(
+            e.contains("\"endpoints\"") && e.contains("\"loose\""),
+            "{e}"
+        );
+    }
 }
