@@ -24,7 +24,10 @@
 //! - **cloning**: 248 sink moves of 5 % of the extent, shape-keeping vs the paper's cosine
 //!   clone ([`evidence::clone_moves`]);
 //! - **attention timing**: the uniform against the warped timing, one more uniform VAP and the
-//!   trajectory-fitted DMP at K = n ([`timing::timing`]).
+//!   trajectory-fitted DMP at K = n ([`timing::timing`]);
+//! - **periodic movements**: the periodic fit against the open fit, a Fourier series and the
+//!   rhythmic DMP on synthetic loops, and its continuity across the wrap
+//!   ([`periodic::periodic`]).
 //!
 //! Improvements are 100·(1 − e_NB/e_other) per demonstration; the report gives their median
 //! over the demonstrations, the ratio of the median errors, and on how many shapes the median
@@ -33,6 +36,7 @@
 //! `.mat` files.
 
 mod evidence;
+mod periodic;
 mod plot;
 mod stats;
 mod timing;
@@ -220,6 +224,7 @@ struct Results {
     optimisation: evidence::Optimisation,
     clones: evidence::CloneMoves,
     timing: timing::TimingEvidence,
+    periodic: periodic::PeriodicEvidence,
     demos: Vec<DemoResult>,
     seconds: Real,
 }
@@ -280,6 +285,8 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         .map(|d| (d.shape.clone(), d.demo.clone()))
         .collect();
     let timing = timing::timing(&all, &ORDERS)?;
+    progress("periodic loops: periodic vs open, Fourier and rhythmic DMP");
+    let periodic = periodic::periodic()?;
 
     let results = Results {
         orders: ORDERS.to_vec(),
@@ -292,6 +299,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         optimisation,
         clones,
         timing,
+        periodic,
         demos: demo_results,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -1107,6 +1115,7 @@ fn report(r: &Results) -> String {
     evidence::report_optimisation(&mut s, &r.optimisation);
     evidence::report_clones(&mut s, &r.clones);
     timing::report_timing(&mut s, &r.timing);
+    periodic::report_periodic(&mut s, &r.periodic);
     let _ = writeln!(s, "\n## Manipulability (μ, m = 1000)\n");
     let _ = writeln!(
         s,
