@@ -423,7 +423,7 @@ try {
 
   // ----- the gallery -----
   const gallery = await page.evaluate(() => window.vapStudio.gallery());
-  check(gallery.length === 5, `the gallery has 5 examples (${gallery.map((e) => e.name).join(", ")})`);
+  check(gallery.length === 6, `the gallery has 6 examples (${gallery.map((e) => e.name).join(", ")})`);
   for (const e of gallery) {
     const err = await page.evaluate((n) => window.vapStudio.openExample(n), e.name);
     const d = await page.evaluate(() => window.vapStudio.document());

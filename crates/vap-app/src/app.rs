@@ -123,12 +123,13 @@ pub fn load_autosave_with_history(
 pub const BUNDLED_EXAMPLE: (&str, &str) = (GALLERY[0].file, GALLERY[0].csv);
 
 /// The bundled examples as (file name, CSV text), in gallery order (see [`crate::gallery`]).
-pub const EXAMPLES: [(&str, &str); 5] = [
+pub const EXAMPLES: [(&str, &str); 6] = [
     BUNDLED_EXAMPLE,
     (GALLERY[1].file, GALLERY[1].csv),
     (GALLERY[2].file, GALLERY[2].csv),
     (GALLERY[3].file, GALLERY[3].csv),
     (GALLERY[4].file, GALLERY[4].csv),
+    (GALLERY[5].file, GALLERY[5].csv),
 ];
 
 pub use crate::view::{Figure, Prefs, Theme};
@@ -564,6 +565,10 @@ impl VapApp {
     /// movement changed, so say what happened and how to go back).
     fn drag_message(&self, i: usize) -> Option<String> {
         let doc = self.editor.doc();
+        if doc.family.is_closed() {
+            // Every point of a closed polygon moves alone: nothing to explain.
+            return None;
+        }
         let n = doc.order;
         if i == n {
             let loss = doc.clone.as_ref().map_or(0.0, |c| c.loss);
@@ -1378,7 +1383,7 @@ pub const ERROR_COLOR: egui::Color32 = egui::Color32::from_rgb(205, 40, 40);
 
 /// Whether the family has a δ.
 pub fn has_delta(family: Family) -> bool {
-    family == Family::NBernstein
+    family.has_delta()
 }
 
 #[cfg(test)]

@@ -221,6 +221,12 @@ pub fn canvas_ui(mut app: CanvasCtx<'_>, ui: &mut egui::Ui) -> Intents {
             )
         })
         .collect();
+    // A periodic encoding's polygon is closed: its last point joins its first.
+    let closed = app.editor.doc().family.is_closed();
+    let mut poly = poly;
+    if closed && let Some(&first) = poly.first() {
+        poly.push(first);
+    }
     scene.push(Prim::Line {
         points: poly,
         width: 1.2,
@@ -266,7 +272,8 @@ pub fn canvas_ui(mut app: CanvasCtx<'_>, ui: &mut egui::Ui) -> Intents {
             y: at.y,
             visible: visible[i],
         });
-        let colour = pal.handle(i, n);
+        // A closed polygon has no source or sink: every point is a VAP.
+        let colour = if closed { pal.vap } else { pal.handle(i, n) };
         let r = (!app.draw_mode).then(|| {
             let id = ui.scope_id().with(("vap-handle", i));
             let hit = Rect::from_center_size(at, Vec2::splat(2.0 * HANDLE_RADIUS + 4.0));
@@ -367,7 +374,7 @@ pub fn canvas_ui(mut app: CanvasCtx<'_>, ui: &mut egui::Ui) -> Intents {
         .collect();
     // Source and sink first: their labels take the best spots.
     point_labels.sort_by_key(|&(i, _)| (i != 0 && i != n, i));
-    let placed = place_labels(&point_labels, n, &handle_spots, legend, rect);
+    let placed = place_labels(&point_labels, n, closed, &handle_spots, legend, rect);
     for (r, text) in &placed {
         labels.push(Prim::Text {
             pos: r.min,
@@ -551,6 +558,7 @@ const LABEL_SIZE: f32 = 13.0;
 fn place_labels(
     points: &[(usize, Pos2)],
     n: usize,
+    closed: bool,
     handles: &[Pos2],
     legend: Rect,
     canvas: Rect,
@@ -558,7 +566,11 @@ fn place_labels(
     let mut placed: Vec<(Rect, String)> = Vec::with_capacity(points.len());
     let handle_box = |c: Pos2| Rect::from_center_size(c, Vec2::splat(2.0 * HANDLE_RADIUS));
     for &(i, at) in points {
-        let text = point_label(i, n);
+        let text = if closed {
+            format!("point {i}")
+        } else {
+            point_label(i, n)
+        };
         // Width of proportional 13-point text, a little generous.
         let size = vec2(7.4 * text.chars().count() as f32 + 2.0, LABEL_SIZE + 3.0);
         let gap = HANDLE_RADIUS + 3.0;

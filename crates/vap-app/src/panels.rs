@@ -244,7 +244,7 @@ pub fn gallery_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui)
     crate::view::in_free_area(
         egui::Window::new("Gallery"),
         app.free_rect,
-        // Wide and tall enough for all five examples at 1280 × 800 (the area caps it).
+        // Wide and tall enough for every example at 1280 × 800 (the area caps it; it scrolls).
         egui::vec2(470.0, 900.0),
     )
     .open(&mut open)
@@ -519,6 +519,8 @@ fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui
             .on_hover_text("The paper's basis: each point's pull is focused in time by δ, so the VAPs stay near the part of the movement they shape.");
         ui.selectable_value(&mut family, Family::Bernstein, Family::Bernstein.label())
             .on_hover_text("Plain Bernstein, a Bézier curve: every point pulls on the whole movement, so as n grows the inner points fly far away.");
+        ui.selectable_value(&mut family, Family::Periodic, Family::Periodic.label())
+            .on_hover_text("For a repeated movement (a loop, a suturing cycle): the points form a closed polygon with no source or sink, and the curve closes smoothly on itself. Each point pulls on the part of the cycle near it, focused by δ.");
     });
     if family != app.editor.doc().family {
         out.run(Command::SetFamily(family), false);
@@ -534,6 +536,13 @@ fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui
     }
     if r.drag_stopped() {
         out.push(Intent::EndGesture);
+    }
+    let closed = app.editor.doc().family.is_closed();
+    if closed {
+        ui.weak(format!(
+            "{} points in a closed polygon",
+            app.editor.doc().order + 1
+        ));
     }
 
     if has_delta(app.editor.doc().family) {
@@ -575,6 +584,10 @@ fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui
         });
     }
 
+    if closed {
+        period_ui(app, out, ui);
+        return;
+    }
     fit_ui(app, out, ui);
 
     let mut endpoints = app.editor.doc().endpoints;
@@ -590,6 +603,50 @@ fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui
     });
     if endpoints != app.editor.doc().endpoints {
         out.run(Command::SetEndpoints(endpoints), false);
+    }
+}
+
+/// The periodic family's cycle: the whole recording, or a period estimated from its repeats.
+fn period_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
+    let period = app.editor.doc().period;
+    ui.horizontal(|ui| {
+        ui.label("cycle").on_hover_text(
+            "How long one repetition lasts. The whole recording: it is one cycle that ends where it \
+             began. Estimated: the recording holds several cycles, all fitted together to one.",
+        );
+        if ui
+            .selectable_label(period.is_none(), "whole recording")
+            .on_hover_text("The recording is one cycle: its last sample closes the loop")
+            .clicked()
+            && period.is_some()
+        {
+            out.run(Command::SetPeriod(None), false);
+        }
+        if ui
+            .selectable_label(period.is_some(), "estimate")
+            .on_hover_text("Find the period from the recording's repeats (its autocorrelation, refined by the fit)")
+            .clicked()
+        {
+            let found = app
+                .editor
+                .derived()
+                .as_ref()
+                .and_then(|d| vap_core::periodic::estimate_period(&d.demo));
+            match found {
+                Some(p) => out.run(Command::SetPeriod(Some(p)), false),
+                None => out.push(Intent::Info(
+                    "No repetition found: the recording looks like one cycle.".to_owned(),
+                )),
+            }
+        }
+    });
+    if let Some(d) = app.editor.derived().as_ref().and_then(|d| d.periodic.as_ref()) {
+        let duration = app.editor.derived().as_ref().map_or(0.0, |d| d.demo.duration_secs());
+        ui.weak(format!(
+            "period {} s, {} cycles",
+            short_num(d.period_secs()),
+            short_num(duration / d.period_secs())
+        ));
     }
 }
 

@@ -14,6 +14,7 @@ use vap_core::near::{Fit, NearOptions, NearReport, encode_near, encode_near_auto
 use vap_core::{Demonstration, Encoder, ErrorMeasures, Real};
 
 use vap_core::attention::{TimingResult, encode_warped, warped_demonstration};
+use vap_core::periodic::{PeriodicEncoding, encode_periodic, phases_of, search_delta};
 use vap_core::timing::Timing;
 
 use crate::document::{DemoData, Document, Family, TimingMode, to_matrix};
@@ -33,6 +34,7 @@ struct FitKey {
     /// The near fit's reach (`None` for the free fit).
     near: Option<u64>,
     timing: TimingMode,
+    period: Option<u64>,
 }
 
 impl PartialEq for FitKey {
@@ -45,6 +47,7 @@ impl PartialEq for FitKey {
             && self.endpoints == other.endpoints
             && self.near == other.near
             && self.timing == other.timing
+            && self.period == other.period
     }
 }
 
@@ -58,6 +61,7 @@ impl FitKey {
             endpoints: doc.endpoints,
             near: (doc.fit == Fit::Near).then(|| doc.reach.to_bits()),
             timing: doc.timing,
+            period: doc.period.map(f64::to_bits),
         }
     }
 }
@@ -76,6 +80,9 @@ pub struct Derived {
     pub timing: Timing,
     /// What the timing search did (warped timing only).
     pub timing_search: Option<TimingResult>,
+    /// The periodic encoding (its basis and cycle) of the periodic family; `basis` is then
+    /// the open N-Bernstein basis of the same order and δ, for views that know no other.
+    pub periodic: Option<PeriodicEncoding>,
     /// Points of the fitted encoding (d × (n+1)).
     pub fitted_points: DMatrix<Real>,
     /// The fit's own error measures.
@@ -147,11 +154,12 @@ pub fn now_secs() -> f64 {
     }
 }
 
-/// The document's basis at its δ (N-Bernstein) or Bernstein's.
+/// The document's basis at its δ (N-Bernstein) or Bernstein's (the periodic family's open
+/// stand-in: N-Bernstein at its δ).
 fn fixed_basis_of(doc: &Document) -> Result<Basis, String> {
     let kind = match doc.family {
         Family::Bernstein => BasisKind::Bernstein,
-        Family::NBernstein => BasisKind::NBernstein { delta: doc.delta },
+        Family::NBernstein | Family::Periodic => BasisKind::NBernstein { delta: doc.delta },
     };
     Basis::new(kind, doc.order).map_err(|e| e.to_string())
 }
@@ -174,6 +182,9 @@ impl Derived {
     }
 
     fn fit(key: FitKey, doc: &Document) -> Result<Self, String> {
+        if doc.family == Family::Periodic {
+            return Self::fit_periodic(key, doc);
+        }
         let start = now_secs();
         let original = doc.demo.to_demo()?;
         let auto_search = doc.family == Family::NBernstein && doc.delta_auto;
@@ -245,6 +256,7 @@ impl Derived {
             basis,
             timing,
             timing_search,
+            periodic: None,
             fitted_error: enc.error(),
             auto,
             near,
@@ -265,6 +277,73 @@ impl Derived {
             error_per_sample: Vec::new(),
             decode_ms: 0.0,
             demo: original,
+        })
+    }
+
+    /// The periodic family (docs/method.md §17): `order + 1` points of a closed polygon at the
+    /// document's period (the whole recording without one), δ searched when automatic; the
+    /// display grid is one cycle, φ from 0 to 1 (the curve closes).
+    fn fit_periodic(key: FitKey, doc: &Document) -> Result<Self, String> {
+        let start = now_secs();
+        let demo = doc.demo.to_demo()?;
+        let err = |e: vap_core::CoreError| e.to_string();
+        let points_count = doc.order + 1;
+        let (phases, _) = phases_of(&demo, doc.period).map_err(err)?;
+        let f = demo.positions();
+        let delta_auto = doc.delta_auto;
+        let delta = if delta_auto {
+            search_delta(points_count, &phases, f).map_err(err)?.0
+        } else {
+            doc.delta
+        };
+        let encoding = encode_periodic(&demo, points_count, Some(delta), doc.period).map_err(err)?;
+        let periodic_basis = *encoding.basis();
+        let fitted_points = encoding.points().clone();
+        let cols_samples = periodic_basis.columns(&phases);
+        let residual = f - &fitted_points * cols_samples.transpose();
+        let grid: Vec<Real> = vap_core::demo::uniform_grid(DISPLAY_SAMPLES);
+        let cols_grid = periodic_basis.columns(&grid);
+        // μ on 1000 phases of one cycle, by SVD (+∞ when numerically singular).
+        let probe = periodic_basis.columns(&vap_core::demo::uniform_grid(
+            vap_core::manipulability::DEFAULT_SAMPLES,
+        ));
+        let sv = probe.singular_values();
+        let manipulability = match (sv.max(), sv.min()) {
+            (hi, lo) if lo > 0.0 => hi / lo,
+            _ => Real::INFINITY,
+        };
+        let fitted_reach = reach(&fitted_points, f);
+        let d = demo.dim_count();
+        Ok(Self {
+            key,
+            t_norm: demo.t_norm(),
+            basis: fixed_basis_of(&Document {
+                delta,
+                ..doc.clone()
+            })?,
+            timing: Timing::Uniform,
+            timing_search: None,
+            periodic: Some(encoding),
+            fitted_error: ErrorMeasures::of(&residual),
+            auto: None,
+            near: None,
+            auto_delta: delta_auto.then_some(delta),
+            fitted_reach,
+            extent: vap_core::near::extent(f),
+            manipulability,
+            fit_ms: (now_secs() - start) * 1000.0,
+            cols_samples,
+            grid,
+            cols_grid,
+            points: fitted_points.clone(),
+            fitted_points,
+            points_key: Some(Vec::new()), // forces the first refresh
+            curve: DMatrix::zeros(d, 0),
+            error: ErrorMeasures::default(),
+            reach: fitted_reach,
+            error_per_sample: Vec::new(),
+            decode_ms: 0.0,
+            demo,
         })
     }
 

@@ -111,6 +111,10 @@ pub enum Family {
     NBernstein,
     /// Plain Bernstein.
     Bernstein,
+    /// The periodic basis of a repeated movement (docs/method.md §17): the points form a
+    /// closed polygon with no source or sink. The document's `order` is the number of points
+    /// minus one, so every point list holds `order + 1` points as for the open bases.
+    Periodic,
 }
 
 impl Family {
@@ -119,7 +123,18 @@ impl Family {
         match self {
             Self::NBernstein => "N-Bernstein",
             Self::Bernstein => "Bernstein",
+            Self::Periodic => "Periodic",
         }
+    }
+
+    /// Whether the family has a δ.
+    pub fn has_delta(self) -> bool {
+        matches!(self, Self::NBernstein | Self::Periodic)
+    }
+
+    /// Whether the points form a closed polygon (no source or sink).
+    pub fn is_closed(self) -> bool {
+        self == Self::Periodic
     }
 }
 
@@ -166,6 +181,9 @@ pub struct Document {
     /// Autosaves without it are uniform (what they showed).
     #[serde(default)]
     pub timing: TimingMode,
+    /// The periodic family's cycle in seconds; `None`: the whole recording is one cycle.
+    #[serde(default)]
+    pub period: Option<f64>,
 }
 
 /// The attention timings the editor offers: the warp's two numbers are fitted, not set by hand.
@@ -214,6 +232,8 @@ pub enum Command {
     SetReach(f64),
     /// Uniform or warped attention timing.
     SetTiming(TimingMode),
+    /// The periodic family's cycle in seconds (`None`: the whole recording).
+    SetPeriod(Option<f64>),
     /// Which dims to show.
     SetViewDims([usize; 2]),
     /// Drag point `index` to `to` (d values): a VAP moves alone, the source shifts everything
@@ -269,6 +289,7 @@ impl Document {
             points: None,
             clone: None,
             timing: TimingMode::Uniform,
+            period: None,
         }
     }
 
@@ -318,9 +339,18 @@ impl Document {
             }
             Command::SetFamily(family) => {
                 self.family = family;
+                // A closed polygon needs 3 points (order 2).
+                if family.is_closed() && self.order < 2 {
+                    self.order = 2.min(self.max_order());
+                }
                 self.clear_edits();
             }
             Command::SetOrder(order) => {
+                if self.family.is_closed() && order < 2 {
+                    return Err(format!(
+                        "a closed polygon needs at least 3 points (order 2), got order {order}"
+                    ));
+                }
                 if order < 1 || order > self.max_order() {
                     return Err(format!(
                         "order must be between 1 and {} for {} samples, got {order}",
@@ -353,6 +383,15 @@ impl Document {
             }
             Command::SetTiming(timing) => {
                 self.timing = timing;
+                self.clear_edits();
+            }
+            Command::SetPeriod(period) => {
+                if let Some(p) = period
+                    && !(p.is_finite() && p > 0.0)
+                {
+                    return Err(format!("the period must be positive and finite, got {p}"));
+                }
+                self.period = period;
                 self.clear_edits();
             }
             Command::SetReach(reach) => {
@@ -391,7 +430,12 @@ impl Document {
         if !to.iter().all(|v| v.is_finite()) {
             return Err("a point must have finite coordinates".into());
         }
-        if index == 0 {
+        if self.family.is_closed() {
+            // A closed polygon has no source or sink: every point moves alone.
+            let mut points = drag.base.clone();
+            points[index] = to;
+            self.points = Some(points);
+        } else if index == 0 {
             let shifted = shift_source(&to_matrix(&drag.base), &to).map_err(|e| e.to_string())?;
             if !shifted.iter().all(|v| v.is_finite()) {
                 return Err("the shifted points are not finite".into());

@@ -28,6 +28,7 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
         json!({ "delta_auto": doc.delta_auto, "view_dims": doc.view_dims, "edited": doc.points.is_some(),
                 "nbernstein_delta": doc.delta, "reach": doc.reach }),
     );
+    let closed = doc.family.is_closed();
     Ok(VapDocument {
         format: FORMAT.into(),
         version: CURRENT_VERSION,
@@ -37,12 +38,18 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
             kind: match doc.family {
                 Family::NBernstein => "nbernstein".into(),
                 Family::Bernstein => "bernstein".into(),
+                Family::Periodic => vap_io::document::PERIODIC_KIND.into(),
             },
-            order: doc.order,
-            delta: (doc.family == Family::NBernstein).then_some(doc.delta),
+            // A periodic basis is named by its number of points (the editor's order + 1).
+            order: if closed { doc.order + 1 } else { doc.order },
+            delta: doc.family.has_delta().then_some(doc.delta),
             extra: Map::new(),
         },
-        endpoints: doc.endpoints.name().into(),
+        endpoints: if closed {
+            "closed".into()
+        } else {
+            doc.endpoints.name().into()
+        },
         points: derived.points_rows(),
         duration_secs: demo.duration_secs(),
         trajectory: Trajectory {
@@ -53,11 +60,13 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
                 .collect(),
             extra: Map::new(),
         },
-        fit: Some(FitBlock::new(
-            doc.fit.name(),
-            derived.fitted_reach,
-            (doc.fit == Fit::Near).then_some(doc.reach),
-        )),
+        fit: (!closed).then(|| {
+            FitBlock::new(
+                doc.fit.name(),
+                derived.fitted_reach,
+                (doc.fit == Fit::Near).then_some(doc.reach),
+            )
+        }),
         clone: doc.clone.as_ref().map(|c| CloneBlock {
             method: c.method.name().into(),
             original_sink: c.original_sink.clone(),
@@ -71,7 +80,15 @@ pub fn vap_from_document(doc: &Document, derived: &Derived) -> Result<VapDocumen
         }),
         orientation: doc.demo.orientation.clone(),
         timing: vap_io::document::TimingBlock::of(derived.timing),
-        periodic: None,
+        periodic: derived
+            .periodic
+            .as_ref()
+            .map(|p| vap_io::document::PeriodicBlock {
+                period_secs: p.period_secs(),
+                start_secs: p.start_secs(),
+                estimated: doc.period.is_some(),
+                extra: Map::new(),
+            }),
         extra,
     })
 }
@@ -93,6 +110,7 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
     let family = match vd.basis.kind.as_str() {
         "nbernstein" => Family::NBernstein,
         "bernstein" => Family::Bernstein,
+        vap_io::document::PERIODIC_KIND => Family::Periodic,
         other => {
             return Err(format!(
                 "{file}: the editor shows N-Bernstein and Bernstein encodings, not {other:?}"
@@ -143,7 +161,11 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
     Ok(Document {
         demo: demo.into(),
         family,
-        order: vd.basis.order,
+        order: if family.is_closed() {
+            vd.basis.order.saturating_sub(1).max(1)
+        } else {
+            vd.basis.order
+        },
         delta,
         // A δ written by hand stays that δ; only documents that say so follow the search.
         delta_auto: flag("delta_auto").unwrap_or(false),
@@ -153,6 +175,12 @@ pub fn document_from_vap(file: &str, vd: &VapDocument) -> Result<Document, Strin
         view_dims,
         points: edited.then(|| vd.points.clone()),
         clone,
+        // The whole recording unless the cycle is shorter.
+        period: vd
+            .periodic
+            .as_ref()
+            .map(|p| p.period_secs)
+            .filter(|&p| (p - vd.duration_secs).abs() > 1e-12 * vd.duration_secs),
         // The warp itself is fitted again from the samples (deterministic: the same samples
         // and settings give the same warp as the tool that wrote it).
         timing: match vd.timing.as_ref().map(|t| t.kind.as_str()) {

@@ -23,10 +23,12 @@ pub struct Example {
     pub csv: &'static str,
     /// The order n it opens at (with the automatic δ and the near fit).
     pub order: usize,
+    /// Whether it opens on the periodic basis (a repeated movement, its period estimated).
+    pub periodic: bool,
 }
 
 /// The gallery, in the order it is shown (the first is loaded on a first start).
-pub const GALLERY: [Example; 5] = [
+pub const GALLERY: [Example; 6] = [
     Example {
         name: "sharp-turn",
         file: "sharp-turn.csv",
@@ -39,6 +41,7 @@ pub const GALLERY: [Example; 5] = [
                it sharp.",
         csv: include_str!("../../../assets/examples/sharp-turn.csv"),
         order: 12,
+        periodic: false,
     },
     Example {
         name: "reach",
@@ -50,6 +53,7 @@ pub const GALLERY: [Example; 5] = [
                a middle VAP and see that only the nearby part of the curve bends.",
         csv: include_str!("../../../assets/examples/reach.csv"),
         order: 6,
+        periodic: false,
     },
     Example {
         name: "passage",
@@ -61,6 +65,7 @@ pub const GALLERY: [Example; 5] = [
                movement is cloned and keeps its shape, turns included.",
         csv: include_str!("../../../assets/examples/passage.csv"),
         order: 12,
+        periodic: false,
     },
     Example {
         name: "loop-3d",
@@ -71,6 +76,7 @@ pub const GALLERY: [Example; 5] = [
                dimensions. Turn on Labels to see which VAP steers which part of the loop.",
         csv: include_str!("../../../assets/examples/loop-3d.csv"),
         order: 12,
+        periodic: false,
     },
     Example {
         name: "tremor",
@@ -83,14 +89,40 @@ pub const GALLERY: [Example; 5] = [
                leaves the tremor out. Compare it with a stroke you draw yourself.",
         csv: include_str!("../../../assets/examples/tremor.csv"),
         order: 10,
+        periodic: false,
+    },
+    Example {
+        name: "suture-loops",
+        file: "suture-loops.csv",
+        title: "Repeated suturing loops",
+        text: "Three loops of a suturing-like movement with tremor, one after the other. It \
+               opens on the periodic basis: 15 points form a closed polygon (no source, no \
+               sink), the period is estimated from the repeats, and all three loops are fitted \
+               to one cycle. Try: drag a point and watch the loop bend near it and stay closed \
+               and smooth; switch the cycle to the whole recording and see the fit fall apart; \
+               compare N-Bernstein with as many points.",
+        csv: include_str!("../../../assets/examples/suture-loops.csv"),
+        order: 14,
+        periodic: true,
     },
 ];
 
-/// The document an example opens as: its samples at its own order, automatic δ, the near fit.
+/// The document an example opens as: its samples at its own order, automatic δ, the near fit
+/// (a periodic example: the periodic basis at its estimated period).
 pub fn document(name: &str) -> Option<crate::document::Document> {
-    let order = example(name)?.order;
+    let e = example(name)?;
     let mut doc = crate::document::Document::new(demo(name)?);
-    doc.order = order.min(doc.max_order());
+    doc.order = e.order.min(doc.max_order());
+    if e.periodic {
+        // The fit setting stays the editor's default: the periodic basis has no near fit, and
+        // switching back to an open basis finds it.
+        doc.family = crate::document::Family::Periodic;
+        doc.period = doc
+            .demo
+            .to_demo()
+            .ok()
+            .and_then(|d| vap_core::periodic::estimate_period(&d));
+    }
     Some(doc)
 }
 

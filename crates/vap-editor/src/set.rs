@@ -329,6 +329,7 @@ impl SetState {
             points: Some(from_matrix(out.optimized.encoding.points())),
             clone: None,
             timing: crate::document::TimingMode::Uniform,
+            period: None,
         })
     }
 }

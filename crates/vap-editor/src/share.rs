@@ -13,6 +13,12 @@ use crate::gallery;
 
 /// The link fragment (without `#`) for `doc`, or a message saying why there is none.
 pub fn fragment_of(doc: &Document) -> Result<String, String> {
+    if doc.family.is_closed() {
+        return Err(
+            "share links hold open encodings; use Export JSON to share a periodic one as a file"
+                .to_owned(),
+        );
+    }
     share::encode(&shared_of(doc)).map_err(|e| match e {
         IoError::TooLarge {
             limit,
@@ -42,8 +48,9 @@ pub fn shared_of(doc: &Document) -> SharedDocument {
     };
     SharedDocument {
         source,
+        // `fragment_of` refuses the periodic family before it gets here.
         basis: match doc.family {
-            Family::NBernstein => SharedBasis::NBernstein,
+            Family::NBernstein | Family::Periodic => SharedBasis::NBernstein,
             Family::Bernstein => SharedBasis::Bernstein,
         },
         order: doc.order,

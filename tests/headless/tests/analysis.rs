@@ -723,3 +723,47 @@ fn the_timing_switch_fits_a_warp_and_reports_it() {
     assert!((d.error.l2 - uniform_l2).abs() <= 1e-12 * uniform_l2);
     assert!(search.l2 <= search.uniform_l2);
 }
+
+/// The periodic gallery example: a closed polygon of 15 points at the estimated period; a
+/// dragged point moves alone and the curve stays closed; the export is a periodic document
+/// that decodes, outside the editor, to the curve shown.
+#[test]
+fn the_periodic_example_is_a_closed_polygon_that_stays_closed_when_dragged() {
+    use vap_app::document::{Command, Family};
+    let mut h = harness(VapApp::with_document(None));
+    h.state_mut().open_example("suture-loops").unwrap();
+    h.run_ok();
+    let doc = h.state().doc().clone();
+    assert_eq!(doc.family, Family::Periodic);
+    let period = doc.period.unwrap();
+    assert!((period - 2.0).abs() < 2e-3, "{period}");
+    let d = h.state().derived().as_ref().unwrap();
+    assert_eq!(d.points.ncols(), 15);
+    let closes = |c: &nalgebra::DMatrix<f64>| (c.column(0) - c.column(c.ncols() - 1)).amax();
+    assert!(closes(&d.curve) < 1e-9, "the curve closes");
+    assert!(d.error.rmse < 0.3, "{}", d.error.rmse);
+    let fitted = d.points.clone();
+    // Drag point 0 (an open basis's source, which would move everything): only it moves.
+    let mut to: Vec<f64> = fitted.column(0).iter().copied().collect();
+    to[0] += 4.0;
+    h.state_mut()
+        .apply(Command::DragPoint { index: 0, to })
+        .unwrap();
+    h.run_ok();
+    let d = h.state().derived().as_ref().unwrap();
+    assert!((d.points[(0, 0)] - fitted[(0, 0)] - 4.0).abs() < 1e-12);
+    assert_eq!(d.points.columns(1, 14), fitted.columns(1, 14));
+    assert!(closes(&d.curve) < 1e-9, "still closed after the drag");
+    // The export decodes outside the editor to the curve the editor shows.
+    let json = h.state().export_json().unwrap();
+    let vd = vap_io::read_document("loops.vap.json", json.as_bytes()).unwrap();
+    assert_eq!(vd.basis.kind, "periodic");
+    assert_eq!(vd.points.len(), 15);
+    let enc = vap_io::encoded::periodic_of("loops.vap.json", &vd).unwrap().unwrap();
+    let at = enc.decode(&vd.trajectory.t).unwrap();
+    let shown = d.curve_at_samples();
+    assert!((at - shown).amax() < 1e-9);
+    // Share links hold open encodings only: refused with what to do instead.
+    let err = h.state().share_link().unwrap_err();
+    assert!(err.contains("Export JSON"), "{err}");
+}

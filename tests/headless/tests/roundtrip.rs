@@ -95,6 +95,7 @@ fn document() -> impl Strategy<Value = Document> {
                             loss: loss.abs(),
                         }),
                         timing: vap_app::document::TimingMode::Uniform,
+                        period: None,
                     }
                 },
             )
