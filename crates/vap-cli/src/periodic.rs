@@ -14,7 +14,6 @@ use vap_core::periodic::{PeriodicEncoding, encode_periodic, estimate_period};
 use vap_core::{Demonstration, Real};
 
 use crate::args::{DeltaArg, PeriodArg};
-use crate::encode::ErrorJson;
 use crate::error::{CliError, Result};
 use crate::input::Job;
 use crate::output::{fmt_num, json_text, shown, shown_list};
@@ -89,6 +88,14 @@ pub fn encode(
         period: source,
         max,
     })
+}
+
+/// `"error"`: the docs/method.md §13 error object.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct ErrorJson {
+    l2: Real,
+    rmse: Real,
+    max: Real,
 }
 
 /// The `vap encode --periodic --json` object.
