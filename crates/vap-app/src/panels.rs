@@ -640,8 +640,17 @@ fn period_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
             }
         }
     });
-    if let Some(d) = app.editor.derived().as_ref().and_then(|d| d.periodic.as_ref()) {
-        let duration = app.editor.derived().as_ref().map_or(0.0, |d| d.demo.duration_secs());
+    if let Some(d) = app
+        .editor
+        .derived()
+        .as_ref()
+        .and_then(|d| d.periodic.as_ref())
+    {
+        let duration = app
+            .editor
+            .derived()
+            .as_ref()
+            .map_or(0.0, |d| d.demo.duration_secs());
         ui.weak(format!(
             "period {} s, {} cycles",
             short_num(d.period_secs()),

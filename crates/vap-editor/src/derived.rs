@@ -296,7 +296,8 @@ impl Derived {
         } else {
             doc.delta
         };
-        let encoding = encode_periodic(&demo, points_count, Some(delta), doc.period).map_err(err)?;
+        let encoding =
+            encode_periodic(&demo, points_count, Some(delta), doc.period).map_err(err)?;
         let periodic_basis = *encoding.basis();
         let fitted_points = encoding.points().clone();
         let cols_samples = periodic_basis.columns(&phases);

@@ -759,7 +759,9 @@ fn the_periodic_example_is_a_closed_polygon_that_stays_closed_when_dragged() {
     let vd = vap_io::read_document("loops.vap.json", json.as_bytes()).unwrap();
     assert_eq!(vd.basis.kind, "periodic");
     assert_eq!(vd.points.len(), 15);
-    let enc = vap_io::encoded::periodic_of("loops.vap.json", &vd).unwrap().unwrap();
+    let enc = vap_io::encoded::periodic_of("loops.vap.json", &vd)
+        .unwrap()
+        .unwrap();
     let at = enc.decode(&vd.trajectory.t).unwrap();
     let shown = d.curve_at_samples();
     assert!((at - shown).amax() < 1e-9);
