@@ -765,6 +765,17 @@ fn the_periodic_example_is_a_closed_polygon_that_stays_closed_when_dragged() {
     let at = enc.decode(&vd.trajectory.t).unwrap();
     let shown = d.curve_at_samples();
     assert!((at - shown).amax() < 1e-9);
+    // The curvature window measures the closed curve: κ finite, the same at both ends of the
+    // cycle.
+    h.state_mut().analysis.open.curvature = true;
+    h.run_ok();
+    let kappa = h.state().analysis.curvature.encoded.clone().unwrap();
+    assert!(kappa.iter().all(|k| k.is_finite() && *k >= 0.0));
+    let (first, last) = (kappa[0], kappa[kappa.len() - 1]);
+    assert!(
+        (first - last).abs() <= 1e-9 * first.max(1e-12),
+        "{first} vs {last}"
+    );
     // Share links hold open encodings only: refused with what to do instead.
     let err = h.state().share_link().unwrap_err();
     assert!(err.contains("Export JSON"), "{err}");

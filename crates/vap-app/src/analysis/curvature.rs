@@ -58,21 +58,59 @@ pub fn update_state(st: &mut CurvatureState, model: &Model<'_>) {
                 vap_core::timing::Timing::Warped { skew, ends } => {
                     skew.to_bits().rotate_left(7) ^ ends.to_bits().rotate_left(13)
                 }
-            },
+            }
+            ^ d.periodic
+                .as_ref()
+                .map_or(0, |p| p.period_secs().to_bits().rotate_left(21) ^ 1),
     );
     if st.enc_key != Some(enc_key) {
-        st.encoded = Encoding::from_points(
-            d.basis.clone(),
-            model.editor.doc().endpoints,
-            d.points.clone(),
-            ErrorMeasures::default(),
-        )
-        .map(|e| e.with_timing(d.timing))
-        .and_then(|e| e.curvature(&d.grid))
-        .map_err(|e| e.to_string());
+        st.encoded = match &d.periodic {
+            // A closed polygon: κ over one cycle, from the periodic basis's own derivatives.
+            Some(p) => periodic_curvature(p, &d.points, &d.grid),
+            None => open_curvature(d, model),
+        };
         st.log_range = st.encoded.as_ref().ok().and_then(|k| log_percentiles(k));
         st.enc_key = Some(enc_key);
     }
+}
+
+/// κ of the current points of a periodic encoding at the phases `grid` (one cycle).
+fn periodic_curvature(
+    p: &vap_core::periodic::PeriodicEncoding,
+    points: &nalgebra::DMatrix<Real>,
+    grid: &[Real],
+) -> Result<Vec<Real>, String> {
+    let enc = vap_core::periodic::PeriodicEncoding::from_points(
+        *p.basis(),
+        points.clone(),
+        p.start_secs(),
+        p.period_secs(),
+    )
+    .map_err(|e| e.to_string())?;
+    let times: Vec<Real> = grid
+        .iter()
+        .map(|&phi| p.start_secs() + phi * p.period_secs())
+        .collect();
+    let d = enc
+        .decode_with_derivatives(&times)
+        .map_err(|e| e.to_string())?;
+    curvature(&d.velocity, &d.acceleration).map_err(|e| e.to_string())
+}
+
+/// κ of the current points of an open encoding on the display grid.
+fn open_curvature(
+    d: &vap_editor::derived::Derived,
+    model: &Model<'_>,
+) -> Result<Vec<Real>, String> {
+    Encoding::from_points(
+        d.basis.clone(),
+        model.editor.doc().endpoints,
+        d.points.clone(),
+        ErrorMeasures::default(),
+    )
+    .map(|e| e.with_timing(d.timing))
+    .and_then(|e| e.curvature(&d.grid))
+    .map_err(|e| e.to_string())
 }
 
 /// The 5th and 95th percentiles of log₁₀ κ over the finite, positive values.
