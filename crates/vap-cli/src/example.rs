@@ -18,11 +18,7 @@ pub fn run(args: &ExampleArgs) -> Result<Option<String>> {
             EXAMPLES
                 .iter()
                 .map(|n| format!("{n}\n"))
-                .chain(
-                    LOOPS
-                        .iter()
-                        .map(|(n, _)| format!("{n}  (periodic: vap encode --periodic)\n")),
-                )
+                .chain(LOOPS.iter().map(|(n, _)| format!("{n}\n")))
                 .collect(),
         ));
     }
