@@ -5,7 +5,9 @@
 //! κ = δ/(4π²) — the circle's Gaussian: near its centre κ·cos 2π(φ − φ_i) ≈ κ − δ(φ − φ_i)²/2,
 //! the Gaussian of precision δ of the open N-Bernstein basis — and the weights are normalised,
 //!
-//!     z_i(φ) = exp(κ cos 2π(φ − φ_i)) / Σ_j exp(κ cos 2π(φ − φ_j)),
+//! ```text
+//! z_i(φ) = exp(κ cos 2π(φ − φ_i)) / Σ_j exp(κ cos 2π(φ − φ_j)),
+//! ```
 //!
 //! so the basis is positive and sums to one: the curve F(φ) = P·z(φ) stays inside the closed
 //! polygon's hull and a dragged point pulls the curve near it, as the open VAPs do. Every z_i is
