@@ -427,6 +427,23 @@ try {
   for (const e of gallery) {
     const err = await page.evaluate((n) => window.vapStudio.openExample(n), e.name);
     const d = await page.evaluate(() => window.vapStudio.document());
+    if (d.basis.kind === "periodic") {
+      // A closed polygon: n points for order n, a cycle; share links hold open encodings only.
+      const refused = await page.evaluate(() => {
+        try {
+          window.vapStudio.shareLink();
+          return null;
+        } catch (x) {
+          return String(x);
+        }
+      });
+      check(
+        err === null && d.name === e.name && d.points.length === d.basis.order && d.periodic.period_secs > 0
+          && finite(d.trajectory.positions) && refused !== null && refused.includes("Export JSON"),
+        `gallery: ${e.title} loads on the periodic basis (${d.points.length} points, period ${d.periodic.period_secs.toFixed(3)} s; no share link: ${refused})`,
+      );
+      continue;
+    }
     const link = await page.evaluate(() => window.vapStudio.shareLink());
     report[`link_chars_${e.name}`] = link.length;
     check(
