@@ -17,8 +17,8 @@
 //! Evaluation is in log space (log-sum-exp), so no κ over- or underflows.
 //!
 //! Fitting is least squares by SVD (the design is ill-conditioned at small δ, where every bump
-//! is nearly flat); δ is searched on a log grid over [0.1, 1e5] with golden-section refinement
-//! of the best cell, as the open basis's automatic δ (§3). A demonstration of several cycles is
+//! is nearly flat); δ is searched on a log grid over [0.1, 1e5] with Brent's refinement of the
+//! best cell, as the open basis's automatic δ (§3). A demonstration of several cycles is
 //! fitted with all its samples at their phase (t − t₀)/T mod 1.
 
 use nalgebra::DMatrix;
@@ -31,8 +31,10 @@ const TAU: Real = std::f64::consts::TAU;
 pub const DELTA_RANGE: (Real, Real) = (0.1, 1e5);
 /// Points of the search's log grid.
 const DELTA_GRID: usize = 31;
-/// Golden-section steps in the best cell.
+/// Brent steps in the best cell, at most.
 const DELTA_REFINE: usize = 30;
+/// Brent's tolerance in log₁₀ δ.
+const DELTA_TOL_LOG10: Real = 1e-6;
 
 /// The periodic basis of n functions (n ≥ 3) at precision δ.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,7 +319,7 @@ pub fn fit_points(
 }
 
 /// δ* of the periodic basis of order n for `f` at `phases`: the least l2 over a log grid of
-/// [`DELTA_RANGE`], refined by golden section in the best grid cell. Returns (δ*, l2).
+/// [`DELTA_RANGE`], refined by Brent's method in the best grid cell. Returns (δ*, l2).
 pub fn search_delta(order: usize, phases: &[Real], f: &DMatrix<Real>) -> Result<(Real, Real)> {
     let (lo, hi) = (DELTA_RANGE.0.log10(), DELTA_RANGE.1.log10());
     let at = |x: Real| -> Result<Real> {
@@ -331,33 +333,15 @@ pub fn search_delta(order: usize, phases: &[Real], f: &DMatrix<Real>) -> Result<
     let best = (0..DELTA_GRID)
         .min_by(|&a, &b| values[a].total_cmp(&values[b]))
         .unwrap_or(0);
-    let (mut a, mut b) = (
+    // Brent's method in the best grid cell, started at the grid's best point.
+    let (x, l2) = crate::delta::brent(
         grid[best.saturating_sub(1)],
         grid[(best + 1).min(DELTA_GRID - 1)],
-    );
-    let golden = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - golden * (b - a);
-    let mut d = a + golden * (b - a);
-    let (mut fc, mut fd) = (at(c)?, at(d)?);
-    for _ in 0..DELTA_REFINE {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - golden * (b - a);
-            fc = at(c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + golden * (b - a);
-            fd = at(d)?;
-        }
-    }
-    let (x, l2) = [(grid[best], values[best]), (c, fc), (d, fd)]
-        .into_iter()
-        .min_by(|p, q| p.1.total_cmp(&q.1))
-        .unwrap_or((grid[best], values[best]));
+        (grid[best], values[best]),
+        DELTA_TOL_LOG10,
+        DELTA_REFINE,
+        at,
+    )?;
     Ok((10f64.powf(x), l2))
 }
 
@@ -460,12 +444,14 @@ pub fn estimate_period(demo: &Demonstration) -> Option<Real> {
     // The autocorrelation's peak is biased by the shape and the tremor (about 1 %), which over
     // several cycles misaligns their phases; the period is refined to the one whose periodic
     // fit (order REFINE_ORDER, δ searched once at the rough period) has the least error, by
-    // golden section within ±5 %.
+    // Brent's method within ±5 %.
     Some(refine_period(demo, rough).unwrap_or(rough))
 }
 
 /// The order of the fit that refines an estimated period.
 const REFINE_ORDER: usize = 15;
+/// Brent steps refining an estimated period, at most.
+const REFINE_EVALS: usize = 40;
 
 fn refine_period(demo: &Demonstration, rough: Real) -> Result<Real> {
     let f = demo.positions();
@@ -477,27 +463,16 @@ fn refine_period(demo: &Demonstration, rough: Real) -> Result<Real> {
         let (phases, _) = phases_of(demo, Some(period))?;
         Ok(fit_points(&basis, &phases, f)?.1)
     };
-    let golden = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (0.95 * rough, 1.05 * rough);
-    let mut c = b - golden * (b - a);
-    let mut d = a + golden * (b - a);
-    let (mut fc, mut fd) = (error(c)?, error(d)?);
-    for _ in 0..40 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - golden * (b - a);
-            fc = error(c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + golden * (b - a);
-            fd = error(d)?;
-        }
-    }
-    Ok(if fc < fd { c } else { d })
+    let start = (rough, error(rough)?);
+    let (period, _) = crate::delta::brent(
+        0.95 * rough,
+        1.05 * rough,
+        start,
+        1e-7 * rough,
+        REFINE_EVALS,
+        error,
+    )?;
+    Ok(period)
 }
 
 #[cfg(test)]
