@@ -60,6 +60,7 @@ fn reproduce_writes_a_report_whose_numbers_the_other_commands_confirm() {
         "## The optimisation, read honestly",
         "## Attention timing: uniform vs warped",
         "## Periodic movements",
+        "## Orientations",
         "| figure-eight | 15 |",
         "## Cloning: 24 sink moves",
         "| passage (example) |",

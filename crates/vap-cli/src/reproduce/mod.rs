@@ -27,7 +27,9 @@
 //!   trajectory-fitted DMP at K = n ([`timing::timing`]);
 //! - **periodic movements**: the periodic fit against the open fit, a Fourier series and the
 //!   rhythmic DMP on synthetic loops, and its continuity across the wrap
-//!   ([`periodic::periodic`]).
+//!   ([`periodic::periodic`]);
+//! - **orientations**: synthetic tool motions encoded as rotation vectors against nine free
+//!   dims ([`orientation::orientation`]).
 //!
 //! Improvements are 100·(1 − e_NB/e_other) per demonstration; the report gives their median
 //! over the demonstrations, the ratio of the median errors, and on how many shapes the median
@@ -36,6 +38,7 @@
 //! `.mat` files.
 
 mod evidence;
+mod orientation;
 mod periodic;
 mod plot;
 mod stats;
@@ -225,6 +228,7 @@ struct Results {
     clones: evidence::CloneMoves,
     timing: timing::TimingEvidence,
     periodic: periodic::PeriodicEvidence,
+    orientation: orientation::OrientationEvidence,
     demos: Vec<DemoResult>,
     seconds: Real,
 }
@@ -287,6 +291,8 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
     let timing = timing::timing(&all, &ORDERS)?;
     progress("periodic loops: periodic vs open, Fourier and rhythmic DMP");
     let periodic = periodic::periodic()?;
+    progress("orientations: rotation vectors vs nine free dims");
+    let orientation = orientation::orientation()?;
 
     let results = Results {
         orders: ORDERS.to_vec(),
@@ -300,6 +306,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
         clones,
         timing,
         periodic,
+        orientation,
         demos: demo_results,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -1116,6 +1123,7 @@ fn report(r: &Results) -> String {
     evidence::report_clones(&mut s, &r.clones);
     timing::report_timing(&mut s, &r.timing);
     periodic::report_periodic(&mut s, &r.periodic);
+    orientation::report_orientation(&mut s, &r.orientation);
     let _ = writeln!(s, "\n## Manipulability (μ, m = 1000)\n");
     let _ = writeln!(
         s,
