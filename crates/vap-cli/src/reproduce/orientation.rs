@@ -45,7 +45,10 @@ pub struct OrientationEvidence {
 
 /// The motions: a wrist sweep, one and a half turns about a wandering axis, a slow drift with
 /// a 1 Hz wobble. Each as rotations at s ∈ [0, 1].
-fn motions() -> Vec<(&'static str, Box<dyn Fn(Real) -> Matrix3<Real>>)> {
+/// A named motion: its rotation at s ∈ [0, 1].
+type Motion = (&'static str, Box<dyn Fn(Real) -> Matrix3<Real>>);
+
+fn motions() -> Vec<Motion> {
     vec![
         (
             "wrist sweep",
@@ -115,15 +118,14 @@ fn row(
         n,
         Endpoints::Pinned,
     )?;
-    let at = |m: &DMatrix<Real>, j: usize| Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)]);
     let (mut log_angle, mut log_orthonormal, mut log_det) = (0.0f64, 0.0f64, 0.0f64);
-    for grid in [&s, &fine] {
+    for (on_samples, grid) in [(true, &s), (false, &fine)] {
         let decoded = log_enc.decode(grid)?;
-        for j in 0..grid.len() {
-            let r = track.rotation(&at(&decoded, j));
+        for (j, col) in decoded.column_iter().enumerate() {
+            let r = track.rotation(&Vector3::new(col[0], col[1], col[2]));
             log_orthonormal = log_orthonormal.max(orthonormal_error(&r));
             log_det = log_det.max((r.determinant() - 1.0).abs());
-            if std::ptr::eq(grid, &s) {
+            if on_samples {
                 log_angle = log_angle.max(angle_between(&r, &rotations[j]));
             }
         }
@@ -132,13 +134,13 @@ fn row(
     let nine = DMatrix::from_fn(9, FRAMES, |k, j| rotations[j][(k / 3, k % 3)]);
     let (nine_enc, _) = encode_auto(&demo(motion, &t, nine)?, n, Endpoints::Pinned)?;
     let (mut nine_angle, mut nine_orthonormal, mut nine_det) = (0.0f64, 0.0f64, 0.0f64);
-    for grid in [&s, &fine] {
+    for (on_samples, grid) in [(true, &s), (false, &fine)] {
         let decoded = nine_enc.decode(grid)?;
-        for j in 0..grid.len() {
-            let m = Matrix3::from_fn(|a, b| decoded[(3 * a + b, j)]);
+        for (j, col) in decoded.column_iter().enumerate() {
+            let m = Matrix3::from_fn(|a, b| col[3 * a + b]);
             nine_orthonormal = nine_orthonormal.max(orthonormal_error(&m));
             nine_det = nine_det.max((m.determinant() - 1.0).abs());
-            if std::ptr::eq(grid, &s) {
+            if on_samples {
                 nine_angle = nine_angle.max(angle_between(&polar(&m), &rotations[j]));
             }
         }
