@@ -528,8 +528,14 @@ fn encoding_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui
 
     let mut order = app.editor.doc().order;
     let max = app.editor.doc().max_order();
+    // A closed polygon needs at least 3 points (order 2).
+    let min = if app.editor.doc().family.is_closed() {
+        2
+    } else {
+        1
+    };
     let r = ui
-        .add(egui::Slider::new(&mut order, 1..=max).text("order n"))
+        .add(egui::Slider::new(&mut order, min..=max.max(min)).text("order n"))
         .on_hover_text("How many points encode the movement: n + 1 of them, the source, n − 1 VAPs and the sink. More points follow the movement more closely but each one matters less.");
     if order != app.editor.doc().order {
         out.run(Command::SetOrder(order), r.dragged());
