@@ -25,7 +25,7 @@ use crate::cli::DmpArgs;
 use crate::encode::ErrorJson;
 use crate::error::{CliError, Result};
 use crate::input::{Job, Pick};
-use crate::output::{fmt_mu, fmt_num, json_text, mu_note, shown, shown_list};
+use crate::output::{demo_line, fmt_mu, fmt_num, json_text, mu_note};
 use crate::progress::Progress;
 
 /// One fitted DMP and its error.
@@ -199,18 +199,7 @@ pub fn run(args: &DmpArgs) -> std::result::Result<String, Vec<CliError>> {
 /// `rows`: K, μ and the fit.
 fn summary(out: &mut String, job: &Job, rows: &[(usize, Real, &Outcome)]) {
     let demo = &job.demo;
-    // Writing to a String cannot fail.
-    let _ = writeln!(
-        out,
-        "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        shown(&job.file),
-        job.demo_index,
-        shown(demo.name()),
-        demo.sample_count(),
-        demo.dim_count(),
-        shown_list(demo.dims()),
-        fmt_num(demo.duration_secs()),
-    );
+    demo_line(out, &job.file, job.demo_index, demo);
     let Some((_, _, first)) = rows.first() else {
         return;
     };

@@ -26,7 +26,7 @@ use crate::cli::{BasisArgs, BasisName, CompareArgs, EncodeArgs, TimingName};
 use crate::error::{CliError, Result};
 use crate::input::{self, Job, Pick};
 use crate::output::{
-    SINGULAR_NOTE, fmt_mu, fmt_num, json_text, mu_note, shown, shown_list, to_json,
+    SINGULAR_NOTE, demo_line, fmt_mu, fmt_num, json_text, mu_note, shown, to_json,
 };
 use crate::periodic;
 use crate::progress::Progress;
@@ -473,18 +473,7 @@ fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let demo = &job.demo;
     let enc = &o.encoding;
     let n = enc.basis().order();
-    // Writing to a String cannot fail.
-    let _ = writeln!(
-        out,
-        "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        shown(&job.file),
-        job.demo_index,
-        shown(demo.name()),
-        demo.sample_count(),
-        demo.dim_count(),
-        shown_list(demo.dims()),
-        fmt_num(demo.duration_secs()),
-    );
+    demo_line(out, &job.file, job.demo_index, demo);
     let delta = match enc.basis().kind().delta() {
         Some(d) if o.delta_auto => format!(", δ = {} (automatic)", fmt_num(d)),
         Some(d) => format!(", δ = {}", fmt_num(d)),

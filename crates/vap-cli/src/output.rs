@@ -62,6 +62,21 @@ pub fn fmt_mu(mu: f64) -> String {
     }
 }
 
+/// The first line of a summary: `FILE (demo K, "NAME"): m samples × d dims (DIMS), T s`.
+pub fn demo_line(out: &mut String, file: &str, demo_index: usize, demo: &vap_core::Demonstration) {
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        out,
+        "{} (demo {demo_index}, \"{}\"): {} samples × {} dims ({}), {} s",
+        shown(file),
+        shown(demo.name()),
+        demo.sample_count(),
+        demo.dim_count(),
+        shown_list(demo.dims()),
+        fmt_num(demo.duration_secs()),
+    );
+}
+
 /// A number for people: 6 significant digits, plain notation from 1e-4 to 1e9, scientific
 /// outside, `inf`/`NaN` as Rust writes them.
 pub fn fmt_num(v: f64) -> String {

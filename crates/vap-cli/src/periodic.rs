@@ -16,7 +16,7 @@ use vap_core::{Demonstration, Real};
 use crate::args::{DeltaArg, PeriodArg};
 use crate::error::{CliError, Result};
 use crate::input::Job;
-use crate::output::{fmt_num, json_text, shown, shown_list};
+use crate::output::{demo_line, fmt_num, json_text};
 
 /// How the period of one encoding was found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -162,17 +162,7 @@ pub fn document(job: &Job, o: &Outcome) -> Result<String> {
 pub fn summary(out: &mut String, job: &Job, o: &Outcome) {
     let demo = &job.demo;
     let enc = &o.encoding;
-    let _ = writeln!(
-        out,
-        "{} (demo {}, \"{}\"): {} samples × {} dims ({}), {} s",
-        shown(&job.file),
-        job.demo_index,
-        shown(demo.name()),
-        demo.sample_count(),
-        demo.dim_count(),
-        shown_list(demo.dims()),
-        fmt_num(demo.duration_secs()),
-    );
+    demo_line(out, &job.file, job.demo_index, demo);
     let _ = writeln!(
         out,
         "basis: periodic, {} points (a closed polygon), δ = {}{}",

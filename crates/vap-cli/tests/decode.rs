@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use common::{stderr, tmp, vap, vap_json, vap_ok, write};
+use common::{parse_csv, stderr, tmp, vap, vap_json, vap_ok, write};
 
 /// A bundled example written as CSV.
 fn example(dir: &Path, name: &str) -> String {
@@ -22,21 +22,6 @@ fn example(dir: &Path, name: &str) -> String {
 
 fn matrix(v: &Value) -> Vec<Vec<f64>> {
     serde_json::from_value(v.clone()).unwrap()
-}
-
-/// The header and rows of a CSV that `vap decode` printed.
-fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
 }
 
 /// `vap encode FILE --document` into `dir/name.json`.
@@ -89,7 +74,7 @@ fn decode_at_the_documents_times_reproduces_its_trajectory() {
     let dir = tmp("own-times");
     let file = example(&dir, "passage");
     let (path, doc) = document(&dir, &file, &[]);
-    let (header, rows) = csv(&vap_ok(&["decode", &path]));
+    let (header, rows) = parse_csv(&vap_ok(&["decode", &path]));
     assert_eq!(header, ["t", "x", "y"]);
     let t: Vec<f64> = serde_json::from_value(doc["trajectory"]["t"].clone()).unwrap();
     let want = matrix(&doc["trajectory"]["positions"]);
@@ -112,7 +97,7 @@ fn decode_at_a_rate_with_derivatives_matches_finite_differences() {
     let (path, doc) = document(&dir, &file, &["--order", "15"]);
     let duration = doc["duration_secs"].as_f64().unwrap();
     let rate = 1000.0;
-    let (header, rows) = csv(&vap_ok(&[
+    let (header, rows) = parse_csv(&vap_ok(&[
         "decode",
         &path,
         "--rate",
@@ -189,7 +174,7 @@ fn decode_reads_times_from_a_file_and_writes_json_or_a_file() {
         out.to_str().unwrap(),
     ]);
     assert!(printed.is_empty());
-    let (header, rows) = csv(&std::fs::read_to_string(&out).unwrap());
+    let (header, rows) = parse_csv(&std::fs::read_to_string(&out).unwrap());
     assert_eq!((header.len(), rows.len()), (3, 3));
     // The same rows as .npy: the header dict, data from a multiple of 64 bytes, C order.
     let npy_path = dir.join("out.npy");
@@ -222,7 +207,7 @@ fn decode_of_a_clone_ends_at_its_new_sink() {
     let file = example(&dir, "reach");
     let clone = vap_ok(&["clone", &file, "--sink", "50,30", "--json"]);
     let path = write(&dir, "clone.json", clone);
-    let (_, rows) = csv(&vap_ok(&["decode", &path, "--rate", "10"]));
+    let (_, rows) = parse_csv(&vap_ok(&["decode", &path, "--rate", "10"]));
     let last = rows.last().unwrap();
     assert!(
         (last[1] - 50.0).abs() < 1e-9 && (last[2] - 30.0).abs() < 1e-9,

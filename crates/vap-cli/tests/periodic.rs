@@ -6,27 +6,13 @@
 
 mod common;
 
-use common::{stderr, tmp, vap, vap_json, vap_ok, write};
+use common::{parse_csv, stderr, tmp, vap, vap_json, vap_ok, write};
 
 fn example(dir: &std::path::Path, name: &str) -> String {
     let path = dir.join(format!("{name}.csv"));
     let out = vap(&["example", name, "--out", path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     path.to_str().unwrap().to_owned()
-}
-
-fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
 }
 
 #[test]
@@ -52,7 +38,7 @@ fn a_loop_encodes_as_a_closed_polygon_that_decodes_continuously_over_any_span() 
     let path = write(&dir, "eight.json", &doc);
     // Three periods at 50 Hz: each period's samples are the first period's, with velocity and
     // acceleration, to rounding.
-    let (header, rows) = csv(&vap_ok(&[
+    let (header, rows) = parse_csv(&vap_ok(&[
         "decode",
         &path,
         "--rate",
@@ -76,7 +62,7 @@ fn a_loop_encodes_as_a_closed_polygon_that_decodes_continuously_over_any_span() 
     }
     // Any times, before the start too.
     let times = write(&dir, "times.txt", "t\n-2\n0\n4\n");
-    let (_, at) = csv(&vap_ok(&["decode", &path, "--times", &times]));
+    let (_, at) = parse_csv(&vap_ok(&["decode", &path, "--times", &times]));
     assert!((at[0][1] - at[1][1]).abs() < 1e-9 && (at[2][2] - at[1][2]).abs() < 1e-9);
 }
 

@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde_json::Value;
 
-use common::{stderr, tmp, vap, vap_json, vap_ok, write};
+use common::{parse_csv, stderr, tmp, vap, vap_json, vap_ok, write};
 
 /// Frames of the slave-right arm at 30 Hz: a known position and a known orientation, which
 /// turns by 0.3 + 3.5·s rad (past π) about a wandering axis.
@@ -55,20 +55,6 @@ fn rotation_of(header: &[String], row: &[f64]) -> Matrix3<f64> {
     Matrix3::from_fn(|i, k| row[at(&format!("slave_right_r{}", 3 * i + k + 1))])
 }
 
-fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
-
 /// The angle between two rotations: ‖A − B‖_F = 2√2·sin(θ/2), precise near 0.
 fn angle(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     2.0 * ((a - b).norm() / (2.0 * 2f64.sqrt())).min(1.0).asin()
@@ -108,7 +94,7 @@ fn a_pose_encodes_and_decodes_to_rotations_near_the_truth() {
     let path = write(&dir, "pose.json", &doc_text);
 
     // At the samples and on a grid 4× finer: every matrix a rotation to rounding, near the truth.
-    let (header, rows) = csv(&vap_ok(&["decode", &path, "--derivatives", "1"]));
+    let (header, rows) = parse_csv(&vap_ok(&["decode", &path, "--derivatives", "1"]));
     assert_eq!(
         header[..4],
         ["t", "slave_right_x", "slave_right_y", "slave_right_z"]
@@ -141,14 +127,14 @@ fn a_pose_encodes_and_decodes_to_rotations_near_the_truth() {
             "frame {j}: {got} vs {w}"
         );
     }
-    let (header, fine) = csv(&vap_ok(&["decode", &path, "--rate", "120"]));
+    let (header, fine) = parse_csv(&vap_ok(&["decode", &path, "--rate", "120"]));
     assert!(fine.len() > 3 * FRAMES);
     for row in &fine {
         let r = rotation_of(&header, row);
         assert!(orthonormal_error(&r) < 1e-12 && (r.determinant() - 1.0).abs() < 1e-12);
     }
     // `--orientation vector` writes the stored rotation vectors instead.
-    let (header, _) = csv(&vap_ok(&["decode", &path, "--orientation", "vector"]));
+    let (header, _) = parse_csv(&vap_ok(&["decode", &path, "--orientation", "vector"]));
     assert_eq!(header[1..], dims);
 }
 
@@ -177,7 +163,7 @@ fn a_pose_clones_to_a_new_end_pose() {
     let clone = vap_json(&args);
     assert_eq!(clone["orientation"]["dims"][0], "slave_right_rx");
     let path = write(&dir, "clone.json", clone.to_string());
-    let (header, rows) = csv(&vap_ok(&["decode", &path]));
+    let (header, rows) = parse_csv(&vap_ok(&["decode", &path]));
     let last = rows.last().unwrap();
     let end = rotation_of(&header, last);
     assert!(angle(&end, &target) < 1e-12, "{}", angle(&end, &target));

@@ -139,6 +139,21 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 
 // ----- CSV -----
 
+/// The header and rows of CSV that `vap` printed (every field a number after the header).
+pub fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
 /// A CSV `t,d0,d1,…` with `m` rows of a smooth curve; dim c of row j is `f(c, t_j)`.
 pub fn csv(dims: usize, m: usize, f: impl Fn(usize, f64) -> f64) -> String {
     let names: Vec<String> = (0..dims).map(|c| format!("d{c}")).collect();
