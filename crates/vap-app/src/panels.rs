@@ -482,7 +482,7 @@ fn data_section_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui
                 }
             })
             .response
-            .on_hover_text("Which of the arm's recorded quantities to encode: position, rotation, velocities, the gripper angle, or Pose: position and orientation, the rotation as three rotation-vector dims that always decode to rotations (the 3-D view draws its frames)");
+            .on_hover_text("Which of the arm's recorded quantities to encode: position, rotation, velocities, the gripper angle, or Pose: position and orientation, the rotation as four unit-quaternion dims that always decode to rotations (the 3-D view draws its frames)");
     }
     if let Some(sel) = jig {
         out.push(Intent::ChooseJigsaws(sel));

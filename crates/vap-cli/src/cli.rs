@@ -210,8 +210,8 @@ pub enum GroupName {
     Gripper,
     /// All 19 columns.
     All,
-    /// Position and orientation: x, y, z and the rotation as three rotation-vector dims
-    /// (`*_rx`, `*_ry`, `*_rz`, relative to the first frame) that decode to rotations.
+    /// Position and orientation: x, y, z and the rotation as four unit-quaternion dims
+    /// (`*_qw`, `*_qx`, `*_qy`, `*_qz`, relative to the first frame) that decode to rotations.
     Pose,
 }
 
@@ -450,7 +450,7 @@ pub struct CloneArgs {
     /// For a pose (a JIGSAWS file read with `--group pose`, or its document): the new end
     /// orientation as a rotation matrix, nine numbers row by row `R11,R12,…,R33`; --sink then
     /// gives the other dims only (x, y, z). The orientation is cloned by the ramp to the
-    /// rotation vector of this rotation nearest the old end's (so it turns the short way).
+    /// coordinates of this rotation nearest the old end's (so it turns the short way).
     #[arg(long, value_name = "R11,…,R33", allow_hyphen_values = true, value_parser = args::parse_point)]
     pub sink_rotation: Option<Point>,
     /// A new source (the points are translated there first). With several demonstrations they

@@ -177,16 +177,15 @@ fn check_sink(job: &Job, args: &CloneArgs) -> Result<()> {
     ))
 }
 
-/// The new sink in every dim: `--sink`, with `--sink-rotation` the orientation's three dims
-/// from that rotation (checked by [`check_sink`]).
+/// The new sink in every dim: `--sink`, with `--sink-rotation` the orientation's dims from
+/// that rotation (checked by [`check_sink`]).
 fn full_sink(job: &Job, encoding: &Encoding, args: &CloneArgs) -> Result<Vec<Real>> {
     let (Some(rotation), Some(o)) = (&args.sink_rotation, job.demo.orientation()) else {
         return Ok(args.sink.0.clone());
     };
     let r = nalgebra::Matrix3::from_row_slice(&rotation.0);
     let old = encoding.sink();
-    let near = nalgebra::Vector3::from_column_slice(&old[o.dims()]);
-    let omega = o.vector_of(&r, &near, 0).map_err(|e| {
+    let coordinates = o.coordinates_of(&r, &old[o.dims()], 0).map_err(|e| {
         CliError::other(
             "--sink-rotation",
             e.to_string().replacen("sample 0 is", "is", 1),
@@ -195,7 +194,7 @@ fn full_sink(job: &Job, encoding: &Encoding, args: &CloneArgs) -> Result<Vec<Rea
     let mut others = args.sink.0.iter().copied();
     Ok((0..job.demo.dim_count())
         .map(|i| match i.checked_sub(o.first_dim) {
-            Some(k) if k < 3 => omega[k],
+            Some(k) if k < coordinates.len() => coordinates[k],
             _ => others.next().unwrap_or(Real::NAN),
         })
         .collect())

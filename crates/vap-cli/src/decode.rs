@@ -7,8 +7,8 @@
 //! (units per second²). The times are the document's trajectory times by default, or from the
 //! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
 //! read from `--times FILE`. A document with an orientation (docs/method.md §15) writes its
-//! three rotation-vector dims as the rotation matrix's nine entries, the angular velocity and
-//! its derivative (`--orientation vector` keeps the vectors). A periodic document
+//! orientation dims (quaternions or rotation vectors) as the rotation matrix's nine entries, the
+//! angular velocity and its derivative (`--orientation coordinates` keeps the stored dims). A periodic document
 //! (docs/method.md §17) decodes at any times — it repeats — and with `--rate` until `--until`.
 
 use std::io::Read as _;
@@ -32,8 +32,9 @@ pub enum OrientationFormat {
     /// The rotation matrix's nine entries, row-major (`<base>r1` … `<base>r9`), the angular
     /// velocity in rad/s (`<base>wx` …) and its derivative (`<base>wx_acc` …).
     Matrix,
-    /// The three rotation-vector dims as stored, like any other dim.
-    Vector,
+    /// The orientation's dims as stored (quaternions or rotation vectors), like any other dim.
+    #[value(alias = "vector")]
+    Coordinates,
 }
 
 /// How `vap decode` writes the trajectory.
@@ -81,7 +82,7 @@ pub struct DecodeArgs {
     )]
     pub until: Option<f64>,
     /// For a document with an orientation (`vap encode --group pose`): write it as rotation
-    /// matrices (every one orthonormal with determinant 1) or as the stored rotation vectors.
+    /// matrices (every one orthonormal with determinant 1) or as the stored coordinates.
     #[arg(long, value_enum, default_value_t = OrientationFormat::Matrix)]
     pub orientation: OrientationFormat,
     /// Write to this file instead of standard output.

@@ -13,14 +13,15 @@ use serde_json::Value;
 use common::{parse_csv, stderr, tmp, vap, vap_json, vap_ok, write};
 
 /// Frames of the slave-right arm at 30 Hz: a known position and a known orientation, which
-/// turns by 0.3 + 3.5·s rad (past π) about a wandering axis.
+/// turns by 0.3 + 3π·s rad (one and a half turns, where rotation vectors fail: method.md §15)
+/// about a wandering axis.
 const FRAMES: usize = 300;
 
 fn truth(j: usize) -> (Vector3<f64>, Matrix3<f64>) {
     let s = j as f64 / (FRAMES - 1) as f64;
     let position = Vector3::new(0.04 * s, 0.015 * (3.0 * s).sin(), -0.008 * s * s);
     let axis = Vector3::new(0.4 * (2.0 * s).sin(), 0.3, 1.0).normalize();
-    let r = *Rotation3::from_scaled_axis(axis * (0.3 + 3.5 * s)).matrix();
+    let r = *Rotation3::from_scaled_axis(axis * (0.3 + 3.0 * std::f64::consts::PI * s)).matrix();
     (position, r)
 }
 
@@ -81,12 +82,18 @@ fn a_pose_encodes_and_decodes_to_rotations_near_the_truth() {
     let dims: Vec<String> = serde_json::from_value(doc["dims"].clone()).unwrap();
     assert_eq!(
         dims,
-        ["x", "y", "z", "rx", "ry", "rz"].map(|c| format!("slave_right_{c}"))
+        ["x", "y", "z", "qw", "qx", "qy", "qz"].map(|c| format!("slave_right_{c}"))
     );
     assert_eq!(
         doc["orientation"]["dims"],
-        serde_json::json!(["slave_right_rx", "slave_right_ry", "slave_right_rz"])
+        serde_json::json!([
+            "slave_right_qw",
+            "slave_right_qx",
+            "slave_right_qy",
+            "slave_right_qz"
+        ])
     );
+    assert_eq!(doc["orientation"]["chart"], "quaternion");
     let reference: Vec<Vec<f64>> =
         serde_json::from_value(doc["orientation"]["reference"].clone()).unwrap();
     let first = Matrix3::from_fn(|i, k| reference[i][k]);
@@ -133,8 +140,8 @@ fn a_pose_encodes_and_decodes_to_rotations_near_the_truth() {
         let r = rotation_of(&header, row);
         assert!(orthonormal_error(&r) < 1e-12 && (r.determinant() - 1.0).abs() < 1e-12);
     }
-    // `--orientation vector` writes the stored rotation vectors instead.
-    let (header, _) = parse_csv(&vap_ok(&["decode", &path, "--orientation", "vector"]));
+    // `--orientation coordinates` writes the stored quaternions instead.
+    let (header, _) = parse_csv(&vap_ok(&["decode", &path, "--orientation", "coordinates"]));
     assert_eq!(header[1..], dims);
 }
 
@@ -161,7 +168,7 @@ fn a_pose_clones_to_a_new_end_pose() {
         "--json",
     ];
     let clone = vap_json(&args);
-    assert_eq!(clone["orientation"]["dims"][0], "slave_right_rx");
+    assert_eq!(clone["orientation"]["dims"][0], "slave_right_qw");
     let path = write(&dir, "clone.json", clone.to_string());
     let (header, rows) = parse_csv(&vap_ok(&["decode", &path]));
     let last = rows.last().unwrap();
@@ -177,21 +184,21 @@ fn a_pose_clones_to_a_new_end_pose() {
         assert!(orthonormal_error(&r) < 1e-12 && (r.determinant() - 1.0).abs() < 1e-12);
     }
 
-    // --sink with all six dims next to --sink-rotation, a sink rotation that is not one, and
+    // --sink with all seven dims next to --sink-rotation, a sink rotation that is not one, and
     // data without an orientation: each refused with what to give.
-    let six = format!("{sink},0,0,0");
+    let seven = format!("{sink},1,0,0,0");
     let err = stderr(&vap(&[
         "clone",
         &file,
         "--group",
         "pose",
         "--sink",
-        &six,
+        &seven,
         "--sink-rotation",
         &sink_rotation,
     ]));
     assert!(
-        err.contains("--sink gives the dims other than the orientation's: 3 coordinates (slave_right_x, slave_right_y, slave_right_z), got 6"),
+        err.contains("--sink gives the dims other than the orientation's: 3 coordinates (slave_right_x, slave_right_y, slave_right_z), got 7"),
         "{err}"
     );
     let scaled = (0..9)

@@ -326,9 +326,9 @@ pub fn clone_to_sink_in(
 }
 
 /// Clones a pose (docs/method.md §15): the dims other than the orientation's by `method` (in
-/// their own space: a similarity never mixes millimetres with radians), the three orientation
-/// dims by the ramp. The ramp adds (k/n)·(ω̄ − ω) to the k-th point's rotation vector, so the
-/// orientation ends exactly at the new one, each point's orientation changes by at most the
+/// their own space: a similarity never mixes millimetres with radians), the orientation's
+/// dims by the ramp. The ramp adds (k/n)·(c̄ − c) to the k-th point's chart coordinates, so the
+/// orientation ends exactly at the new one, each point's coordinates move by at most the
 /// sink's change, and every decoded orientation is still a rotation. `extent` is the
 /// movement's extent in the other dims (as for [`clone_to_sink_in`]).
 ///

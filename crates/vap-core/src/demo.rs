@@ -16,7 +16,7 @@ pub struct Demonstration {
     dims: Vec<String>,
     times_secs: Vec<Real>,
     positions: DMatrix<Real>,
-    /// Three dims that are an orientation track (rotation vectors), where the data has one.
+    /// The dims that are an orientation track (chart coordinates), where the data has one.
     orientation: Option<Orientation>,
 }
 
@@ -71,7 +71,7 @@ impl Demonstration {
         })
     }
 
-    /// The same demonstration with three of its dims marked as an orientation track (checked:
+    /// The same demonstration with some of its dims marked as an orientation track (checked:
     /// the dims exist and the reference is a rotation).
     pub fn with_orientation(mut self, orientation: Orientation) -> Result<Self> {
         orientation.check(self.dim_count())?;
@@ -161,10 +161,10 @@ impl Demonstration {
         let positions = self.positions.select_rows(indices);
         let dims = indices.iter().map(|&i| self.dims[i].clone()).collect();
         let selected = Self::new(self.name.clone(), dims, self.times_secs.clone(), positions)?;
-        // The orientation stays where its three dims stay together and in order.
+        // The orientation stays where its dims stay together and in order.
         let kept = self.orientation.and_then(|o| {
             let at = indices
-                .windows(3)
+                .windows(o.dims().len())
                 .position(|w| w.iter().copied().eq(o.dims()))?;
             Some(Orientation { first_dim: at, ..o })
         });

@@ -1,21 +1,22 @@
 //! Orientations that stay rotations (docs/method.md §15).
 //!
-//! An orientation track R_1 … R_m (3 × 3 rotation matrices) is encoded as three ordinary dims:
-//! the rotation vectors ω_j = log(R_1ᵀ R_j) relative to the first orientation, unwrapped so
-//! that ω moves continuously (a tool that turns 1.5 times has |ω| growing past π rather than
-//! jumping back). Any curve of rotation vectors decodes to rotations through the exponential
-//! map, R(t) = R_1 · exp(ω(t)): a decoded matrix is orthonormal with determinant 1 to
-//! rounding, whatever the encoding did between the samples. Nine free dims (the matrix
-//! entries) would decode to matrices that are not rotations; unit quaternions need a fourth
-//! dim, a renormalisation and a hemisphere rule.
+//! An orientation track R_1 … R_m (3 × 3 rotation matrices) is encoded as ordinary dims in a
+//! [`Chart`], relative to a reference rotation (the first frame). The default chart is four
+//! dims, the unit quaternions of R_1ᵀ R_j, each of the sign nearest the previous one (hemisphere
+//! continuity): S³ covers SO(3) twice without a singular point, so a smooth motion gives a
+//! smooth quaternion curve whatever its axis does. Any four coordinates decode to a rotation
+//! through q/|q|: a decoded matrix is orthonormal with determinant 1 to rounding, whatever the
+//! encoding did between the samples. The rotation-vector chart (three dims, the log map,
+//! unwrapped) reads older documents; it is singular at every vector of length 2πk, which a
+//! motion coming near a full turn from its start about a changing axis reaches. Nine free dims
+//! (the matrix entries) would decode to matrices that are not rotations.
 //!
-//! Both maps are written to keep their precision at every angle: the logarithm from the
-//! quaternion of the matrix (the largest of its four components first, so nothing cancels)
-//! and θ = 2·atan2(|v|, w), not acos of the trace (which loses half the digits near 0 and π);
-//! the exponential by Rodrigues' formula with the Taylor series of sin θ/θ and
-//! (1 − cos θ)/θ² near 0.
+//! The maps keep their precision at every angle: the quaternion of a matrix from its largest
+//! component (Shepperd, nothing cancels), the logarithm as θ = 2·atan2(|v|, w) (not acos of
+//! the trace, which loses half the digits near 0 and π), the exponential by Rodrigues' formula
+//! with the Taylor series of sin θ/θ and (1 − cos θ)/θ² near 0.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3, Vector4};
 
 use crate::{CoreError, Real, Result};
 
@@ -174,94 +175,283 @@ pub fn angle_between(a: &Matrix3<Real>, b: &Matrix3<Real>) -> Real {
     log(&(a.transpose() * b)).norm()
 }
 
-/// An orientation track as three dims: the reference (the first rotation) and the unwrapped
-/// rotation vectors relative to it, 3 × m.
+/// How an orientation is written as coordinates (docs/method.md §15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Chart {
+    /// Four dims (w, x, y, z): the unit quaternion of Rᵣᵀ R, of the sign nearest the previous
+    /// sample's; decoded through q/|q|. No singular point: the default.
+    #[default]
+    Quaternion,
+    /// Three dims: the rotation vector log(Rᵣᵀ R), unwrapped; decoded through the exponential
+    /// map. Singular where |ω| = 2πk, k ≥ 1 (every such vector is the reference itself).
+    Vector,
+}
+
+impl Chart {
+    /// Both charts.
+    pub const ALL: [Self; 2] = [Self::Quaternion, Self::Vector];
+
+    /// How many dims a point of the chart has.
+    pub const fn dim_count(self) -> usize {
+        match self {
+            Self::Quaternion => 4,
+            Self::Vector => 3,
+        }
+    }
+
+    /// The name a document writes (`"quaternion"`, `"vector"`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Quaternion => "quaternion",
+            Self::Vector => "vector",
+        }
+    }
+
+    /// The chart of a document's name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The suffixes of its dims' names (a JIGSAWS arm's pose names them `qw, qx, qy, qz` or
+    /// `rx, ry, rz`).
+    pub const fn dim_suffixes(self) -> &'static [&'static str] {
+        match self {
+            Self::Quaternion => &["qw", "qx", "qy", "qz"],
+            Self::Vector => &["rx", "ry", "rz"],
+        }
+    }
+
+    /// The rotation of chart coordinates `c` (relative to the reference; `c` has
+    /// [`Chart::dim_count`] values). A quaternion of length 0 or not finite reads as the
+    /// identity, so every input decodes to a rotation.
+    pub fn rotation(self, c: &[Real]) -> Matrix3<Real> {
+        match self {
+            Self::Quaternion => {
+                let q = Vector4::new(c[0], c[1], c[2], c[3]);
+                let n = q.norm();
+                if n > 0.0 && n.is_finite() {
+                    quaternion_rotation(&(q / n))
+                } else {
+                    Matrix3::identity()
+                }
+            }
+            Self::Vector => exp(&Vector3::new(c[0], c[1], c[2])),
+        }
+    }
+
+    /// The coordinates of rotation `r` (relative to the reference), of its equivalents the
+    /// one nearest `near` (the quaternion's sign, the rotation vector's whole turns).
+    pub fn coordinates(self, r: &Matrix3<Real>, near: &[Real]) -> Vec<Real> {
+        match self {
+            Self::Quaternion => {
+                let q = Vector4::from(quaternion(r));
+                let near = Vector4::new(near[0], near[1], near[2], near[3]);
+                let q = if q.dot(&near) < 0.0 { -q } else { q };
+                q.as_slice().to_vec()
+            }
+            Self::Vector => {
+                let near = Vector3::new(near[0], near[1], near[2]);
+                unwrap(log(r), &near).as_slice().to_vec()
+            }
+        }
+    }
+
+    /// The coordinates of the identity (the reference itself).
+    pub fn identity(self) -> Vec<Real> {
+        match self {
+            Self::Quaternion => vec![1.0, 0.0, 0.0, 0.0],
+            Self::Vector => vec![0.0; 3],
+        }
+    }
+
+    /// The angular velocity w (in the reference's frame before `reference` turns it: Ṙ Rᵀ =
+    /// [w]×) of R(t) = `reference` · R(c(t)), given c and ċ = `dot`.
+    pub fn angular_velocity(
+        self,
+        reference: &Matrix3<Real>,
+        c: &[Real],
+        dot: &[Real],
+    ) -> Vector3<Real> {
+        match self {
+            Self::Quaternion => {
+                let (q, q_dot) = (
+                    Vector4::from_column_slice(c),
+                    Vector4::from_column_slice(dot),
+                );
+                let n2 = q.norm_squared();
+                if !(n2 > 0.0 && n2.is_finite()) {
+                    return Vector3::zeros();
+                }
+                reference * (vector_part(&q_dot, &q) * (2.0 / n2))
+            }
+            Self::Vector => angular_velocity(
+                reference,
+                &Vector3::from_column_slice(c),
+                &Vector3::from_column_slice(dot),
+            ),
+        }
+    }
+
+    /// The angular acceleration ẇ of [`Chart::angular_velocity`], given c̈ = `ddot` as well.
+    pub fn angular_acceleration(
+        self,
+        reference: &Matrix3<Real>,
+        c: &[Real],
+        dot: &[Real],
+        ddot: &[Real],
+    ) -> Vector3<Real> {
+        match self {
+            Self::Quaternion => {
+                let q = Vector4::from_column_slice(c);
+                let (q_dot, q_ddot) = (
+                    Vector4::from_column_slice(dot),
+                    Vector4::from_column_slice(ddot),
+                );
+                let n2 = q.norm_squared();
+                if !(n2 > 0.0 && n2.is_finite()) {
+                    return Vector3::zeros();
+                }
+                // ω = 2 Im(q̇ q*)/|q|²; Im(q̇ q̇*) = 0, so ω̇ = 2 Im(q̈ q*)/|q|² − ω·2(q·q̇)/|q|².
+                let omega = vector_part(&q_dot, &q) * (2.0 / n2);
+                reference
+                    * (vector_part(&q_ddot, &q) * (2.0 / n2) - omega * (2.0 * q.dot(&q_dot) / n2))
+            }
+            Self::Vector => angular_acceleration(
+                reference,
+                &Vector3::from_column_slice(c),
+                &Vector3::from_column_slice(dot),
+                &Vector3::from_column_slice(ddot),
+            ),
+        }
+    }
+}
+
+/// Im(a b*) of quaternions a, b stored (w, x, y, z): b₀a⃗ − a₀b⃗ − a⃗ × b⃗.
+fn vector_part(a: &Vector4<Real>, b: &Vector4<Real>) -> Vector3<Real> {
+    let av = Vector3::new(a[1], a[2], a[3]);
+    let bv = Vector3::new(b[1], b[2], b[3]);
+    av * b[0] - bv * a[0] - av.cross(&bv)
+}
+
+/// The rotation of unit quaternion `q` = (w, x, y, z).
+fn quaternion_rotation(q: &Vector4<Real>) -> Matrix3<Real> {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
+/// An orientation track as chart coordinates: the reference (the first rotation) and the
+/// coordinates of R_1ᵀ R_j, each the equivalent nearest the previous sample's,
+/// `chart.dim_count()` × m.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RotationTrack {
     /// R_1, the first orientation.
     pub reference: Matrix3<Real>,
-    /// ω_j = log(R_1ᵀ R_j), unwrapped: each the equivalent vector (ω + 2πk·ω̂) nearest the
-    /// previous one, 3 × m.
-    pub vectors: DMatrix<Real>,
+    /// How the coordinates are written.
+    pub chart: Chart,
+    /// The coordinates, one column per sample.
+    pub coordinates: DMatrix<Real>,
 }
 
 impl RotationTrack {
-    /// The track of `rotations` (each within [`ROTATION_TOLERANCE`] of a rotation; the nearest
-    /// rotation is used). An empty track is refused.
+    /// The track of `rotations` in the default chart (quaternions). Each rotation must be
+    /// within [`ROTATION_TOLERANCE`] of one (the nearest is used); an empty track is refused.
     pub fn new(rotations: &[Matrix3<Real>]) -> Result<Self> {
+        Self::in_chart(rotations, Chart::default())
+    }
+
+    /// The track of `rotations` in `chart`.
+    pub fn in_chart(rotations: &[Matrix3<Real>], chart: Chart) -> Result<Self> {
         let Some(first) = rotations.first() else {
             return Err(CoreError::EmptyDemonstration {
                 samples: 0,
-                dims: 3,
+                dims: chart.dim_count(),
             });
         };
         let reference = nearest_rotation(first, 0)?;
-        let mut vectors = DMatrix::zeros(3, rotations.len());
-        let mut previous = Vector3::zeros();
+        let mut coordinates = DMatrix::zeros(chart.dim_count(), rotations.len());
+        let mut previous = chart.identity();
         for (j, r) in rotations.iter().enumerate() {
             let r = nearest_rotation(r, j)?;
-            let omega = unwrap(log(&(reference.transpose() * r)), &previous);
-            vectors.set_column(j, &omega);
-            previous = omega;
+            let c = chart.coordinates(&(reference.transpose() * r), &previous);
+            coordinates.column_mut(j).copy_from_slice(&c);
+            previous = c;
         }
-        Ok(Self { reference, vectors })
+        Ok(Self {
+            reference,
+            chart,
+            coordinates,
+        })
     }
 
-    /// The rotation of rotation vector `omega` relative to the reference: R_1 · exp(ω).
-    pub fn rotation(&self, omega: &Vector3<Real>) -> Matrix3<Real> {
-        self.reference * exp(omega)
+    /// The rotation of chart coordinates `c` relative to the reference.
+    pub fn rotation(&self, c: &[Real]) -> Matrix3<Real> {
+        self.reference * self.chart.rotation(c)
     }
 
-    /// The rotation vector of orientation `r` relative to the reference, of its equivalents
-    /// the one nearest `near` — for cloning to a new end pose, the new sink of the three
-    /// orientation dims, nearest the old sink so the clone turns the short way from it. `r`
-    /// is checked as an input sample is (`index` names it).
-    pub fn vector_of(
+    /// The coordinates of orientation `r` relative to the reference, of its equivalents the
+    /// one nearest `near` — for cloning to a new end pose, the new sink of the orientation
+    /// dims, nearest the old sink so the clone turns the short way from it. `r` is checked as
+    /// an input sample is (`index` names it).
+    pub fn coordinates_of(
         &self,
         r: &Matrix3<Real>,
-        near: &Vector3<Real>,
+        near: &[Real],
         index: usize,
-    ) -> Result<Vector3<Real>> {
-        Orientation::of_track(self, 0).vector_of(r, near, index)
+    ) -> Result<Vec<Real>> {
+        Orientation::of_track(self, 0).coordinates_of(r, near, index)
     }
 }
 
-/// Which three dims of a demonstration are an orientation track: the rotation vectors in dims
-/// `first_dim .. first_dim + 3`, relative to `reference` (R(ω) = reference · exp(ω)).
+/// Which dims of a demonstration are an orientation track: the chart's coordinates in dims
+/// `first_dim .. first_dim + chart.dim_count()`, relative to `reference`
+/// (R(c) = reference · R_chart(c)).
 ///
 /// A demonstration, an encoding's points and every curve they decode to share it: any
 /// coordinates in those dims are a rotation, so editing, cloning or decoding them between the
 /// samples keeps every orientation a rotation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Orientation {
-    /// Index of the first of the three rotation-vector dims.
+    /// Index of the first of the orientation's dims.
     pub first_dim: usize,
-    /// The rotation the vectors are relative to (the track's first orientation).
+    /// The rotation the coordinates are relative to (the track's first orientation).
     pub reference: Matrix3<Real>,
+    /// How the coordinates are written.
+    pub chart: Chart,
 }
 
 impl Orientation {
-    /// The orientation of a track whose rotation vectors are dims `first_dim ..= first_dim + 2`.
+    /// The orientation of a track whose coordinates are the dims from `first_dim` on.
     pub fn of_track(track: &RotationTrack, first_dim: usize) -> Self {
         Self {
             first_dim,
             reference: track.reference,
+            chart: track.chart,
         }
     }
 
-    /// The three dims, as a range of row indices.
+    /// The orientation's dims, as a range of row indices.
     pub fn dims(&self) -> std::ops::Range<usize> {
-        self.first_dim..self.first_dim + 3
+        self.first_dim..self.first_dim + self.chart.dim_count()
     }
 
-    /// Checks that the three dims fit in `dim_count` dims and that the reference is a rotation
-    /// to rounding (orthonormal and of determinant 1 within 1e-9).
+    /// Checks that the dims fit in `dim_count` dims and that the reference is a rotation to
+    /// rounding (orthonormal and of determinant 1 within 1e-9).
     pub fn check(&self, dim_count: usize) -> Result<()> {
-        if self.first_dim + 3 > dim_count {
+        if self.dims().end > dim_count {
             return Err(CoreError::SizeMismatch {
                 what: "orientation dims beyond the dimension count",
                 expected: dim_count,
-                got: self.first_dim + 3,
+                got: self.dims().end,
             });
         }
         let distance = (self.reference.transpose() * self.reference - Matrix3::identity()).norm();
@@ -285,46 +475,83 @@ impl Orientation {
         Ok(())
     }
 
-    /// The rotation of one position's column (all d coordinates; the orientation's three are
-    /// read).
+    /// The rotation of one position's column (all d coordinates; the orientation's are read).
     pub fn rotation_at(&self, column: &[Real]) -> Matrix3<Real> {
-        let omega = Vector3::from_iterator(column[self.dims()].iter().copied());
-        self.reference * exp(&omega)
+        self.reference * self.chart.rotation(&column[self.dims()])
     }
 
-    /// The rotation vector of orientation `r` (checked as an input sample is, `index` naming
-    /// it), of its equivalents the one nearest `near` (e.g. the old sink's three orientation
-    /// coordinates, so a clone turns the short way).
-    pub fn vector_of(
+    /// The angular velocity at one position's column, given its time derivative (all d
+    /// coordinates each).
+    pub fn angular_velocity_at(&self, column: &[Real], dot: &[Real]) -> Vector3<Real> {
+        let d = self.dims();
+        self.chart
+            .angular_velocity(&self.reference, &column[d.clone()], &dot[d])
+    }
+
+    /// The angular acceleration at one position's column, given its first and second time
+    /// derivatives.
+    pub fn angular_acceleration_at(
+        &self,
+        column: &[Real],
+        dot: &[Real],
+        ddot: &[Real],
+    ) -> Vector3<Real> {
+        let d = self.dims();
+        self.chart.angular_acceleration(
+            &self.reference,
+            &column[d.clone()],
+            &dot[d.clone()],
+            &ddot[d],
+        )
+    }
+
+    /// The coordinates of orientation `r` (checked as an input sample is, `index` naming it),
+    /// of its equivalents the one nearest `near` (e.g. the old sink's orientation coordinates,
+    /// so a clone turns the short way).
+    pub fn coordinates_of(
         &self,
         r: &Matrix3<Real>,
-        near: &Vector3<Real>,
+        near: &[Real],
         index: usize,
-    ) -> Result<Vector3<Real>> {
+    ) -> Result<Vec<Real>> {
+        if near.len() != self.chart.dim_count() {
+            return Err(CoreError::SizeMismatch {
+                what: "orientation coordinates",
+                expected: self.chart.dim_count(),
+                got: near.len(),
+            });
+        }
         let r = nearest_rotation(r, index)?;
-        Ok(unwrap(log(&(self.reference.transpose() * r)), near))
+        Ok(self
+            .chart
+            .coordinates(&(self.reference.transpose() * r), near))
     }
 }
 
+/// Below this angle a rotation vector's axis is mostly rounding (ω is computed to about 1e-16
+/// absolute), so [`unwrap`] takes the whole turns about the previous vector's axis instead.
+const AXIS_NOISE_ANGLE: Real = 1e-6;
+
 /// Of the rotation vectors equivalent to `omega` (the same rotation: ω + 2πk·ω̂ for whole k),
 /// the one nearest `previous`.
+///
+/// Within [`AXIS_NOISE_ANGLE`] of the identity, ω̂ is rounding, and 2πk·ω̂ would carry that
+/// noise times 2πk into the vector; the equivalent is then taken as 2πk·p̂ + ω (p̂ the previous
+/// vector's axis), continuous, and the same rotation to within the angle of ω.
 fn unwrap(omega: Vector3<Real>, previous: &Vector3<Real>) -> Vector3<Real> {
     let theta = omega.norm();
-    let axis = if theta > 0.0 {
-        omega / theta
-    } else {
-        // The identity: every multiple of 2π about any axis; the previous vector's axis is the
-        // one that can be near it.
-        let p = previous.norm();
+    let tau = std::f64::consts::TAU;
+    let p = previous.norm();
+    if theta < AXIS_NOISE_ANGLE {
         if p == 0.0 {
             return omega;
         }
-        previous / p
-    };
+        return previous * ((p / tau).round() * tau / p) + omega;
+    }
+    let axis = omega / theta;
     // Along the axis the equivalents are at θ + 2πk; the nearest to `previous` has k from the
     // previous vector's component along the axis.
     let along = previous.dot(&axis);
-    let tau = std::f64::consts::TAU;
     let k = ((along - theta) / tau).round();
     let candidates = [k - 1.0, k, k + 1.0].map(|k| axis * (theta + tau * k));
     candidates
@@ -381,8 +608,8 @@ mod tests {
     use crate::basis::Basis;
     use crate::encode::{Encoder, Endpoints};
 
-    fn column(m: &DMatrix<Real>, j: usize) -> Vector3<Real> {
-        Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)])
+    fn column(m: &DMatrix<Real>, j: usize) -> Vec<Real> {
+        m.column(j).iter().copied().collect()
     }
 
     fn orthonormal_error(r: &Matrix3<Real>) -> Real {
@@ -442,8 +669,8 @@ mod tests {
                 tilt * exp(&(axis * (3.0 * std::f64::consts::TAU * j as Real / (m - 1) as Real)))
             })
             .collect();
-        let track = RotationTrack::new(&truth).unwrap();
-        let norms: Vec<Real> = track.vectors.column_iter().map(|c| c.norm()).collect();
+        let track = RotationTrack::in_chart(&truth, Chart::Vector).unwrap();
+        let norms: Vec<Real> = track.coordinates.column_iter().map(|c| c.norm()).collect();
         assert!(
             norms.windows(2).all(|w| (w[1] - w[0]).abs() < 0.1),
             "a jump"
@@ -453,12 +680,34 @@ mod tests {
             "{}",
             norms[m - 1]
         );
+        // The last frame is the identity relative to the tilt (three whole turns), where the
+        // log's axis is rounding: still the linear continuation, not that noise times 6π.
+        let last = column(&track.coordinates, m - 1);
+        let want = axis * (3.0 * std::f64::consts::TAU);
+        assert!(
+            (Vector3::from_column_slice(&last) - want).norm() < 1e-9,
+            "{last:?}"
+        );
         for (j, r) in truth.iter().enumerate() {
-            let omega = column(&track.vectors, j);
+            let omega = column(&track.coordinates, j);
             assert!(
                 angle_between(&track.rotation(&omega), r) < 1e-12,
                 "sample {j}"
             );
+        }
+        // As quaternions: unit, each within a small step of the previous (no sign flips).
+        let track = RotationTrack::new(&truth).unwrap();
+        assert_eq!(track.coordinates.nrows(), 4);
+        for (j, r) in truth.iter().enumerate() {
+            let q = track.coordinates.column(j);
+            assert!((q.norm() - 1.0).abs() < 1e-14);
+            assert!(angle_between(&track.rotation(q.as_slice()), r) < 1e-12);
+            if j > 0 {
+                assert!(
+                    (q - track.coordinates.column(j - 1)).norm() < 0.05,
+                    "a flip at {j}"
+                );
+            }
         }
     }
 
@@ -477,28 +726,98 @@ mod tests {
                 ))
             })
             .collect();
-        let track = RotationTrack::new(&truth).unwrap();
-        let basis = Basis::nbernstein(20, 200.0).unwrap();
-        let enc = Encoder::new()
-            .encode(&basis, Endpoints::Pinned, &t, &track.vectors)
-            .unwrap();
-        let decoded = enc.decode(&t).unwrap();
-        let mut worst: Real = 0.0;
-        for (j, r) in truth.iter().enumerate() {
-            let back = track.rotation(&column(&decoded, j));
-            assert!(orthonormal_error(&back) < 1e-12, "sample {j}");
-            assert!((back.determinant() - 1.0).abs() < 1e-12, "sample {j}");
-            worst = worst.max(angle_between(&back, r));
+        for chart in Chart::ALL {
+            let track = RotationTrack::in_chart(&truth, chart).unwrap();
+            let basis = Basis::nbernstein(20, 200.0).unwrap();
+            let enc = Encoder::new()
+                .encode(&basis, Endpoints::Pinned, &t, &track.coordinates)
+                .unwrap();
+            let decoded = enc.decode(&t).unwrap();
+            let mut worst: Real = 0.0;
+            for (j, r) in truth.iter().enumerate() {
+                let back = track.rotation(&column(&decoded, j));
+                assert!(orthonormal_error(&back) < 1e-12, "{chart:?} sample {j}");
+                assert!(
+                    (back.determinant() - 1.0).abs() < 1e-12,
+                    "{chart:?} sample {j}"
+                );
+                worst = worst.max(angle_between(&back, r));
+            }
+            // The encoding's own error, as an angle: small at n = 20.
+            assert!(worst < 2e-2, "{chart:?}: worst angle error {worst}");
+            // Between the samples too, on a finer grid: still rotations.
+            let fine: Vec<Real> = (0..=1000).map(|j| j as Real / 1000.0).collect();
+            let fine_decoded = enc.decode(&fine).unwrap();
+            for j in 0..fine.len() {
+                let r = track.rotation(&column(&fine_decoded, j));
+                assert!(orthonormal_error(&r) < 1e-12);
+            }
         }
-        // The encoding's own error, as an angle: small at n = 20.
-        assert!(worst < 2e-2, "worst angle error {worst}");
-        // Between the samples too, on a finer grid: still rotations.
-        let fine: Vec<Real> = (0..=1000).map(|j| j as Real / 1000.0).collect();
-        let fine_decoded = enc.decode(&fine).unwrap();
-        for j in 0..fine.len() {
-            let r = track.rotation(&column(&fine_decoded, j));
-            assert!(orthonormal_error(&r) < 1e-12);
+    }
+
+    #[test]
+    fn quaternions_follow_near_full_turns_about_a_wandering_axis() {
+        // 1.5 turns about an axis that wanders (n = 20, a fixed δ): the rotation vectors pass
+        // near the 2π sphere (every point of it is the first frame) and swing; the quaternions
+        // do not.
+        let m = 300;
+        let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+        let truth: Vec<Matrix3<Real>> = t
+            .iter()
+            .map(|&s| {
+                let axis = Vector3::new(0.4 * (2.0 * s).sin(), 0.3, 1.0).normalize();
+                exp(&(axis * (0.3 + 3.0 * std::f64::consts::PI * s)))
+            })
+            .collect();
+        let worst = |chart: Chart| {
+            let track = RotationTrack::in_chart(&truth, chart).unwrap();
+            let enc = Encoder::new()
+                .encode(
+                    &Basis::nbernstein(20, 200.0).unwrap(),
+                    Endpoints::Pinned,
+                    &t,
+                    &track.coordinates,
+                )
+                .unwrap();
+            let decoded = enc.decode(&t).unwrap();
+            (0..m)
+                .map(|j| angle_between(&track.rotation(&column(&decoded, j)), &truth[j]))
+                .fold(0.0, Real::max)
+        };
+        let (quaternion, vector) = (worst(Chart::Quaternion), worst(Chart::Vector));
+        assert!(quaternion < 5e-3, "quaternions off by {quaternion} rad");
+        assert!(
+            vector > 0.1,
+            "the vectors' failure is gone ({vector} rad): revisit §15"
+        );
+    }
+
+    #[test]
+    fn any_quaternion_coordinates_decode_to_a_rotation() {
+        let cases = [
+            [1.0, 0.0, 0.0, 0.0],
+            [2.0, -1.0, 0.5, 3.0],
+            [1e-300, 1e-300, 0.0, 0.0],
+            [0.0; 4],
+            [Real::NAN, 0.0, 0.0, 1.0],
+            [Real::INFINITY, 1.0, 0.0, 0.0],
+        ];
+        for c in cases {
+            let r = Chart::Quaternion.rotation(&c);
+            assert!(orthonormal_error(&r) < 1e-14, "{c:?}");
+            assert!((r.determinant() - 1.0).abs() < 1e-14, "{c:?}");
         }
+        // q and −q, and q scaled, are the same rotation.
+        let q = [0.3, -0.5, 0.2, 0.7];
+        let minus = q.map(|v| -v);
+        let scaled = q.map(|v| 4.0 * v);
+        let r = Chart::Quaternion.rotation(&q);
+        assert!(angle_between(&r, &Chart::Quaternion.rotation(&minus)) < 1e-14);
+        assert!(angle_between(&r, &Chart::Quaternion.rotation(&scaled)) < 1e-14);
+        // The coordinates of a rotation come back with the sign nearest the hint.
+        let back = Chart::Quaternion.coordinates(&r, &minus);
+        assert!(back.iter().zip(&minus).map(|(a, b)| a * b).sum::<Real>() > 0.0);
+        assert!(angle_between(&Chart::Quaternion.rotation(&back), &r) < 1e-14);
     }
 
     #[test]
@@ -556,21 +875,25 @@ mod tests {
             .iter()
             .map(|&s| exp(&(Vector3::new(0.3 * (2.0 * s).sin(), 0.2, 1.0).normalize() * (8.8 * s))))
             .collect();
-        let track = RotationTrack::new(&truth).unwrap();
+        let track = RotationTrack::in_chart(&truth, Chart::Vector).unwrap();
         let basis = Basis::nbernstein(15, 100.0).unwrap();
         let enc = Encoder::new()
-            .encode(&basis, Endpoints::Pinned, &t, &track.vectors)
+            .encode(&basis, Endpoints::Pinned, &t, &track.coordinates)
             .unwrap();
         // The new end orientation: the old one turned a further 0.5 rad about x.
-        let old_sink = column(enc.points(), enc.points().ncols() - 1);
+        let old_sink = Vector3::from_column_slice(&column(enc.points(), enc.points().ncols() - 1));
         let target = truth[m - 1] * exp(&Vector3::new(0.5, 0.0, 0.0));
-        let sink = track.vector_of(&target, &old_sink, m).unwrap();
+        let sink = Vector3::from_column_slice(
+            &track
+                .coordinates_of(&target, old_sink.as_slice(), m)
+                .unwrap(),
+        );
         // Of the vectors of the target orientation (a whole turn more or less about its axis),
         // the one nearest the old sink.
         let axis = sink.normalize();
         for k in [-2.0, -1.0, 1.0, 2.0] {
             let other = sink + axis * (std::f64::consts::TAU * k);
-            assert!(angle_between(&track.rotation(&other), &target) < 1e-12);
+            assert!(angle_between(&track.rotation(other.as_slice()), &target) < 1e-12);
             assert!(
                 (sink - old_sink).norm() < (other - old_sink).norm(),
                 "k = {k}"
@@ -610,16 +933,18 @@ mod tests {
             .map(|&s| exp(&Vector3::new(0.4 * s, -0.9 * s * s, 1.7 * s)))
             .collect();
         let track = RotationTrack::new(&truth).unwrap();
-        // Dims: x, y, z in millimetres, then the three rotation-vector dims.
-        let mut f = DMatrix::zeros(6, m);
+        // Dims: x, y, z in millimetres, then the four quaternion dims.
+        let mut f = DMatrix::zeros(7, m);
         for (j, &s) in t.iter().enumerate() {
             f[(0, j)] = 40.0 * s;
             f[(1, j)] = 15.0 * (3.0 * s).sin();
             f[(2, j)] = -8.0 * s * s;
-            f.fixed_view_mut::<3, 1>(3, j)
-                .copy_from(&track.vectors.column(j));
+            f.fixed_view_mut::<4, 1>(3, j)
+                .copy_from(&track.coordinates.column(j));
         }
-        let names = ["x", "y", "z", "rx", "ry", "rz"].map(String::from).to_vec();
+        let names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+            .map(String::from)
+            .to_vec();
         let orientation = Orientation::of_track(&track, 3);
         let demo = crate::Demonstration::new("pose", names, t.clone(), f)
             .unwrap()
@@ -636,9 +961,9 @@ mod tests {
         let p = enc.points();
         let n = p.ncols() - 1;
         let target = truth[m - 1] * exp(&Vector3::new(0.0, 0.3, 0.0));
-        let old = Vector3::new(p[(3, n)], p[(4, n)], p[(5, n)]);
-        let omega = orientation.vector_of(&target, &old, 0).unwrap();
-        let sink = [45.0, 2.0, -6.0, omega[0], omega[1], omega[2]];
+        let old: Vec<Real> = (3..7).map(|i| p[(i, n)]).collect();
+        let q = orientation.coordinates_of(&target, &old, 0).unwrap();
+        let sink = [45.0, 2.0, -6.0, q[0], q[1], q[2], q[3]];
         let cloned =
             clone_pose(p, &sink, CloneMethod::Shape, Some(44.0), Some(&orientation)).unwrap();
         // The position rows: the shape clone of the position alone.
@@ -652,7 +977,7 @@ mod tests {
         assert_eq!(cloned.points.rows(0, 3), alone.points.rows(0, 3));
         // The orientation rows: the ramp, ending exactly at the new orientation.
         for k in 0..=n {
-            for i in 3..6 {
+            for i in 3..7 {
                 let ramp = p[(i, k)] + (k as Real / n as Real) * (sink[i] - p[(i, n)]);
                 assert!((cloned.points[(i, k)] - ramp).abs() < 1e-12);
             }
@@ -665,11 +990,11 @@ mod tests {
                 &truth[0]
             ) < 1e-12
         );
-        // Selecting dims keeps the orientation where its three dims stay together.
-        let kept = demo.select_dims(&[0, 3, 4, 5]).unwrap();
+        // Selecting dims keeps the orientation where its dims stay together.
+        let kept = demo.select_dims(&[0, 3, 4, 5, 6]).unwrap();
         assert_eq!(kept.orientation().map(|o| o.first_dim), Some(1));
         assert!(
-            demo.select_dims(&[0, 1, 3, 5])
+            demo.select_dims(&[0, 1, 3, 4, 6])
                 .unwrap()
                 .orientation()
                 .is_none()
@@ -680,6 +1005,7 @@ mod tests {
         let bad = Orientation {
             first_dim: 0,
             reference: Matrix3::identity() * 2.0,
+            chart: Chart::Vector,
         };
         assert!(matches!(
             plain.with_orientation(bad),
@@ -733,5 +1059,39 @@ mod tests {
         for (x, y) in below.iter().zip(&above) {
             assert!((x - y).abs() < 1e-12, "{below:?} vs {above:?}");
         }
+    }
+
+    #[test]
+    fn quaternion_angular_velocity_and_acceleration_match_their_rotations() {
+        // Quaternion coordinates of varying length (as an encoding decodes them between its
+        // samples), against central differences of R(t) = R₀ R(q(t)/|q(t)|).
+        let reference = exp(&Vector3::new(-0.5, 0.1, 0.7));
+        let q = |t: Real| [1.3 * t.cos(), 0.8 * t.sin(), 0.2 + 0.3 * t * t, -0.4 * t];
+        let q_dot = |t: Real| [-1.3 * t.sin(), 0.8 * t.cos(), 0.6 * t, -0.4];
+        let q_ddot = |t: Real| [-1.3 * t.cos(), -0.8 * t.sin(), 0.6, 0.0];
+        let chart = Chart::Quaternion;
+        let rot = |t: Real| reference * chart.rotation(&q(t));
+        for &t in &[0.0, 0.3, 1.1, 2.0, 2.9] {
+            let h = 1e-5;
+            let w = chart.angular_velocity(&reference, &q(t), &q_dot(t));
+            let fd = (rot(t + h) - rot(t - h)) / (2.0 * h) * rot(t).transpose();
+            let fd = Vector3::new(fd[(2, 1)], fd[(0, 2)], fd[(1, 0)]);
+            assert!(
+                (w - fd).norm() < 1e-8 * (1.0 + w.norm()),
+                "t = {t}: {w} vs {fd}"
+            );
+            let h = 1e-4;
+            let dw = (chart.angular_velocity(&reference, &q(t + h), &q_dot(t + h))
+                - chart.angular_velocity(&reference, &q(t - h), &q_dot(t - h)))
+                / (2.0 * h);
+            let alpha = chart.angular_acceleration(&reference, &q(t), &q_dot(t), &q_ddot(t));
+            assert!(
+                (alpha - dw).norm() < 1e-6 * (1.0 + alpha.norm()),
+                "t = {t}: {alpha} vs {dw}"
+            );
+        }
+        // A zero quaternion (no rotation to differentiate): zero, not NaN.
+        let zero = chart.angular_acceleration(&reference, &[0.0; 4], &[1.0; 4], &[1.0; 4]);
+        assert_eq!(zero, Vector3::zeros());
     }
 }

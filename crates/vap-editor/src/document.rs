@@ -23,8 +23,8 @@ pub struct DemoData {
     pub t: Vec<f64>,
     /// One position (d values) per sample.
     pub positions: Vec<Vec<f64>>,
-    /// Three dims that are an orientation track (rotation vectors), as a VAP document names
-    /// them.
+    /// The dims that are an orientation track (quaternions or rotation vectors), as a VAP
+    /// document names them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orientation: Option<vap_io::document::OrientationBlock>,
 }

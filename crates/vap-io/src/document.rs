@@ -9,7 +9,8 @@
 //!   "fit": { "kind": "near", "reach": 0.083, "reach_limit": 0.1 },
 //!   "clone": { "method": "shape", "original_sink": [x, y], "loss": 0.0 },
 //!   "demonstration": { "t": [...], "positions": [[x, y], ...] },
-//!   "orientation": { "dims": ["rx", "ry", "rz"], "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] },
+//!   "orientation": { "dims": ["qw", "qx", "qy", "qz"], "chart": "quaternion",
+//!                    "reference": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] },
 //!   "timing": { "kind": "warped", "skew": 0.8, "ends": -0.2 },
 //!   "periodic": { "period_secs": 2.0, "start_secs": 0.0, "estimated": false } }
 //! ```
@@ -20,8 +21,9 @@
 //! document round-trips through an older VAP Studio. `fit` says how the inner points were
 //! chosen; a document without it reads as the free fit. `clone` is present for clones only;
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
-//! with its data. `orientation` marks three dims as rotation vectors relative to a reference
-//! rotation (docs/method.md §15), so a decoder turns them back into rotations; `timing` is
+//! with its data. `orientation` marks dims as an orientation relative to a reference rotation
+//! (docs/method.md §15) — four quaternion dims, or three rotation vectors (`"chart":
+//! "vector"`, what a block without `chart` means) — so a decoder turns them back into rotations; `timing` is
 //! the attention timing (§16), uniform without it; `periodic` is the cycle of a periodic
 //! encoding (basis kind `"periodic"`, n points forming a closed polygon, §17).
 //!
@@ -33,7 +35,7 @@
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
-use vap_core::rotation::Orientation;
+use vap_core::rotation::{Chart, Orientation};
 use vap_core::timing::Timing;
 
 use crate::error::{IoError, Result, display_name, too_large};
@@ -149,12 +151,17 @@ impl FitBlock {
     }
 }
 
-/// `"orientation"`: three consecutive dims that are rotation vectors ω relative to `reference`,
-/// each position's orientation being reference · exp(ω).
+/// `"orientation"`: consecutive dims that are an orientation's chart coordinates c relative to
+/// `reference`, each position's orientation being reference · R(c): four dims for the chart
+/// `"quaternion"` (R(q/|q|)), three for `"vector"` (R = exp(ω); the chart of a block without
+/// `chart`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OrientationBlock {
-    /// The three dims' names, consecutive in `dims`.
+    /// The dims' names, consecutive in `dims`.
     pub dims: Vec<String>,
+    /// The chart's name ([`vap_core::rotation::Chart::name`]); absent: `"vector"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chart: Option<String>,
     /// The reference rotation, 3 rows of 3.
     pub reference: Vec<Vec<f64>>,
     /// Unknown fields, kept.
@@ -168,6 +175,7 @@ impl OrientationBlock {
         let o = demo.orientation()?;
         Some(Self {
             dims: demo.dims().get(o.dims())?.to_vec(),
+            chart: Some(o.chart.name().to_owned()),
             reference: o
                 .reference
                 .row_iter()
@@ -177,25 +185,36 @@ impl OrientationBlock {
         })
     }
 
-    /// The orientation this block names among `dims`, checked: its three names consecutive in
-    /// `dims` and its reference a rotation to rounding.
+    /// The orientation this block names among `dims`, checked: a known chart, as many names
+    /// as the chart has dims, consecutive in `dims`, and its reference a rotation to rounding.
     pub fn orientation(&self, dims: &[String]) -> std::result::Result<Orientation, String> {
-        let [first, ..] = self.dims.as_slice() else {
-            return Err("\"orientation.dims\" must name 3 dims, got none".to_owned());
+        let chart = match self.chart.as_deref() {
+            None => Chart::Vector,
+            Some(name) => Chart::from_name(name).ok_or_else(|| {
+                format!("\"orientation.chart\" must be \"quaternion\" or \"vector\", got {name:?}")
+            })?,
         };
-        if self.dims.len() != 3 {
+        let count = chart.dim_count();
+        let [first, ..] = self.dims.as_slice() else {
             return Err(format!(
-                "\"orientation.dims\" must name 3 dims, got {}",
+                "\"orientation.dims\" must name {count} dims (chart {:?}), got none",
+                chart.name()
+            ));
+        };
+        if self.dims.len() != count {
+            return Err(format!(
+                "\"orientation.dims\" must name {count} dims (chart {:?}), got {}",
+                chart.name(),
                 self.dims.len()
             ));
         }
         let first_dim = dims
             .iter()
             .position(|d| d == first)
-            .filter(|&at| dims.get(at..at + 3) == Some(self.dims.as_slice()))
+            .filter(|&at| dims.get(at..at + count) == Some(self.dims.as_slice()))
             .ok_or_else(|| {
                 format!(
-                    "\"orientation.dims\" {:?} must be three consecutive names of \"dims\"",
+                    "\"orientation.dims\" {:?} must be consecutive names of \"dims\"",
                     self.dims
                 )
             })?;
@@ -210,6 +229,7 @@ impl OrientationBlock {
         let o = Orientation {
             first_dim,
             reference: nalgebra::Matrix3::from_row_slice(&flat),
+            chart,
         };
         o.check(dims.len())
             .map_err(|e| format!("\"orientation.reference\" is not a rotation: {e}"))?;
@@ -1081,8 +1101,10 @@ mod tests {
     fn an_orientation_block_names_three_consecutive_dims_and_a_rotation() {
         let mut d = doc_of_samples(4);
         let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+        // Without `chart`: rotation vectors (what older documents wrote), three dims.
         d.orientation = Some(OrientationBlock {
             dims: vec!["y".to_owned(), "z".to_owned()],
+            chart: None,
             reference: vec![vec![c, -s, 0.0], vec![s, c, 0.0], vec![0.0, 0.0, 1.0]],
             extra: Map::new(),
         });
@@ -1090,21 +1112,37 @@ mod tests {
             Err(IoError::InvalidDocument { problem, .. }) => problem,
             other => panic!("expected InvalidDocument, got {other:?}"),
         };
-        assert_eq!(problem(&d), "\"orientation.dims\" must name 3 dims, got 2");
+        assert_eq!(
+            problem(&d),
+            "\"orientation.dims\" must name 3 dims (chart \"vector\"), got 2"
+        );
         let block = d.orientation.as_mut().unwrap();
         block.dims = vec!["y".to_owned(), "x".to_owned(), "z".to_owned()];
         assert!(
-            problem(&d).contains("three consecutive names"),
+            problem(&d).contains("must be consecutive names"),
             "{}",
             problem(&d)
         );
+        // A quaternion chart needs four dims; an unknown chart is named.
         let block = d.orientation.as_mut().unwrap();
         block.dims = vec!["x".to_owned(), "y".to_owned(), "z".to_owned()];
+        block.chart = Some("quaternion".to_owned());
+        assert_eq!(
+            problem(&d),
+            "\"orientation.dims\" must name 4 dims (chart \"quaternion\"), got 3"
+        );
+        d.orientation.as_mut().unwrap().chart = Some("euler".to_owned());
+        assert_eq!(
+            problem(&d),
+            "\"orientation.chart\" must be \"quaternion\" or \"vector\", got \"euler\""
+        );
+        d.orientation.as_mut().unwrap().chart = None;
         // Read back bit for bit, and its orientation is the rotation written.
         let back = read_str(&to_json(&d).unwrap()).unwrap();
         assert_eq!(back, d);
         let o = back.orientation().unwrap();
         assert_eq!((o.first_dim, o.reference[(1, 0)]), (0, s));
+        assert_eq!(o.chart, Chart::Vector);
         let demo = back.samples().unwrap();
         assert_eq!(demo.orientation(), Some(&o));
         // A reference that is not a rotation (scaled, or a reflection): refused.

@@ -10,18 +10,18 @@
 //! | 12–14                            | linear velocity           | `slave_right_vx` …             |
 //! | 15–17                            | angular velocity          | `slave_right_wx` …             |
 //! | 18                               | gripper angle             | `slave_right_gripper`          |
-//! | 0–11 (`Group::Pose`)             | position and orientation  | `slave_right_x` … `_rx` … `_rz` |
+//! | 0–11 (`Group::Pose`)             | position and orientation  | `slave_right_x` … `_qw` … `_qz` |
 //!
-//! The pose group reads the rotation matrix as a rotation track (docs/method.md §15): three dims
-//! of rotation vectors relative to the first frame, marked as the demonstration's orientation,
-//! so an encoding of them decodes to rotations.
+//! The pose group reads the rotation matrix as a rotation track (docs/method.md §15): four dims
+//! of unit quaternions relative to the first frame (hemisphere-continuous), marked as the
+//! demonstration's orientation, so an encoding of them decodes to rotations.
 //!
 //! Every field of every line must be a finite number, selected or not, so a damaged file is
 //! noticed. Blank lines (also trailing ones) are skipped; line ends may be CRLF.
 
 use nalgebra::{DMatrix, Matrix3};
 use vap_core::Demonstration;
-use vap_core::rotation::{Orientation, RotationTrack};
+use vap_core::rotation::{Chart, Orientation, RotationTrack};
 
 use crate::error::{IoError, Result, display_name, too_large};
 use crate::limits::Limits;
@@ -96,8 +96,8 @@ pub enum Group {
     /// All 19 columns of the arm.
     All,
     /// Position and orientation: x, y, z and the rotation matrix read as a rotation track
-    /// (docs/method.md §15), six dims `x, y, z, rx, ry, rz` — the rotation vectors relative to
-    /// the first frame's orientation, marked as the demonstration's orientation.
+    /// (docs/method.md §15), seven dims `x, y, z, qw, qx, qy, qz` — the unit quaternions of the
+    /// orientation relative to the first frame's, marked as the demonstration's orientation.
     Pose,
 }
 
@@ -184,16 +184,18 @@ impl JigsawsSelection {
     }
 
     /// Names of the selected dims, e.g. `["slave_right_x", "slave_right_y", "slave_right_z"]`;
-    /// a pose's are its position's and `*_rx`, `*_ry`, `*_rz`.
+    /// a pose's are its position's and `*_qw`, `*_qx`, `*_qy`, `*_qz`.
     pub fn dim_names(&self) -> Vec<String> {
         if let Self::Arm {
             arm,
             group: Group::Pose,
         } = *self
         {
-            return ["x", "y", "z", "rx", "ry", "rz"]
+            return ["x", "y", "z"]
+                .iter()
+                .chain(Chart::default().dim_suffixes())
                 .map(|c| format!("{}_{c}", arm.label()))
-                .to_vec();
+                .collect();
         }
         self.columns()
             .into_iter()
@@ -326,8 +328,9 @@ pub fn read_jigsaws_within(
     {
         let matrices = positions.rows(3, 9).into_owned();
         let track = rotation_track(source_name, text, arm, &matrices)?;
-        positions = positions.remove_rows(3, 9).insert_rows(3, 3, 0.0);
-        positions.rows_mut(3, 3).copy_from(&track.vectors);
+        let count = track.chart.dim_count();
+        positions = positions.remove_rows(3, 9).insert_rows(3, count, 0.0);
+        positions.rows_mut(3, count).copy_from(&track.coordinates);
         orientation = Some(Orientation::of_track(&track, 3));
     }
     let demo = Demonstration::uniform(

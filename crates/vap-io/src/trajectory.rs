@@ -4,16 +4,16 @@
 //!
 //! The columns are `t` (seconds on the movement's own clock: from its first sample's time to
 //! that plus `duration_secs`), each dim, then `<dim>_vel` (units per second), then `<dim>_acc`
-//! (units per second²). A document with an orientation can be written with its three
-//! rotation-vector dims as rotations ([`Trajectory::with_rotations`]): the nine matrix entries,
+//! (units per second²). A document with an orientation can be written with its orientation
+//! dims as rotations ([`Trajectory::with_rotations`]): the nine matrix entries,
 //! the angular velocity and the angular acceleration.
 
 use std::fmt::Write as _;
 
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::DMatrix;
 use vap_core::Real;
 use vap_core::encode::Encoding;
-use vap_core::rotation::{self, Orientation};
+use vap_core::rotation::Orientation;
 
 use crate::encoded::DocumentEncoding;
 use crate::error::{IoError, Result, display_name, message_num};
@@ -124,9 +124,9 @@ impl Trajectory {
 /// names of its columns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseTrajectory {
-    /// Positions of d + 6 rows: the other dims, with the three rotation-vector dims replaced by
-    /// the nine entries of the rotation matrix (row-major, `<base>r1` … `<base>r9`); velocities
-    /// and accelerations of d rows, the three replaced by the angular velocity (rad/s, in the
+    /// Positions: the other dims, with the orientation's dims replaced by the nine entries of
+    /// the rotation matrix (row-major, `<base>r1` … `<base>r9`); velocities and accelerations:
+    /// the other dims, with the orientation's replaced by the angular velocity (rad/s, in the
     /// reference's frame, `<base>wx` …) and its derivative (`<base>wx_acc` …).
     pub trajectory: Trajectory,
     /// The position columns' names (without `t`).
@@ -136,15 +136,23 @@ pub struct PoseTrajectory {
 }
 
 impl Trajectory {
-    /// This trajectory of `dims` with `orientation`'s three dims turned into rotations.
+    /// This trajectory of `dims` with `orientation`'s dims turned into rotations.
     ///
-    /// The prefix `<base>` of the new columns is the first orientation dim's name without a
-    /// trailing `rx` (`slave_right_rx` → `slave_right_`), else that name and `_`.
+    /// The prefix `<base>` of the new columns is the first orientation dim's name without its
+    /// chart's first suffix (`slave_right_qw` → `slave_right_`, `slave_right_rx` →
+    /// `slave_right_`), else that name and `_`.
     pub fn with_rotations(&self, dims: &[String], orientation: &Orientation) -> PoseTrajectory {
         let turn = orientation.dims();
         let first = dims.get(turn.start).map_or("", String::as_str);
+        let suffix = orientation
+            .chart
+            .dim_suffixes()
+            .first()
+            .copied()
+            .unwrap_or("");
         let base = first
-            .strip_suffix("rx")
+            .strip_suffix(suffix)
+            .filter(|_| !suffix.is_empty())
             .map_or_else(|| format!("{first}_"), str::to_owned);
         let names = |suffixes: &[&str]| -> Vec<String> {
             suffixes.iter().map(|s| format!("{base}{s}")).collect()
@@ -157,63 +165,64 @@ impl Trajectory {
                 .chain(dims[turn.end..].iter().map(outer))
                 .collect()
         };
+        // Each column j of `mat` with the orientation's rows replaced by `inner[j]`.
+        let splice = |mat: &DMatrix<Real>, inner: &[Vec<Real>]| {
+            let rows = inner.first().map_or(0, Vec::len);
+            let kept = mat.nrows() - turn.len();
+            DMatrix::from_fn(kept + rows, mat.ncols(), |i, j| {
+                if i < turn.start {
+                    mat[(i, j)]
+                } else if i < turn.start + rows {
+                    inner[j][i - turn.start]
+                } else {
+                    mat[(i - rows + turn.len(), j)]
+                }
+            })
+        };
+        let column = |mat: &DMatrix<Real>, j: usize| -> Vec<Real> {
+            mat.column(j).iter().copied().collect()
+        };
         let entries = ["r1", "r2", "r3", "r4", "r5", "r6", "r7", "r8", "r9"];
         let position_names = spliced(names(&entries), &|d| d.clone());
-        let m = self.t.len();
-        let d = self.positions.nrows();
-        let vector = |mat: &DMatrix<Real>, j: usize| {
-            Vector3::new(
-                mat[(turn.start, j)],
-                mat[(turn.start + 1, j)],
-                mat[(turn.start + 2, j)],
-            )
-        };
-        let mut positions = DMatrix::zeros(d + 6, m);
-        for j in 0..m {
-            // Row-major entries: nalgebra stores columns, so the transpose's.
-            let r =
-                (orientation.reference * rotation::exp(&vector(&self.positions, j))).transpose();
-            let column: Vec<Real> = self.positions.column(j).iter().copied().collect();
-            let values = column[..turn.start]
-                .iter()
-                .copied()
-                .chain(r.iter().copied())
-                .chain(column[turn.end..].iter().copied());
-            for (i, v) in values.enumerate() {
-                positions[(i, j)] = v;
-            }
-        }
+        // Row-major entries: nalgebra stores columns, so the transpose's.
+        let rotations: Vec<Vec<Real>> = (0..self.t.len())
+            .map(|j| {
+                let r = orientation
+                    .rotation_at(&column(&self.positions, j))
+                    .transpose();
+                r.iter().copied().collect()
+            })
+            .collect();
+        let positions = splice(&self.positions, &rotations);
         let mut columns = vec!["t".to_owned()];
         columns.extend(position_names.iter().cloned());
         let velocities = self.velocities.as_ref().map(|vel| {
-            let mut out = vel.clone();
-            for j in 0..m {
-                let w = rotation::angular_velocity(
-                    &orientation.reference,
-                    &vector(&self.positions, j),
-                    &vector(vel, j),
-                );
-                out.fixed_view_mut::<3, 1>(turn.start, j).copy_from(&w);
-            }
+            let w: Vec<Vec<Real>> = (0..self.t.len())
+                .map(|j| {
+                    let w = orientation
+                        .angular_velocity_at(&column(&self.positions, j), &column(vel, j));
+                    w.as_slice().to_vec()
+                })
+                .collect();
             columns.extend(spliced(names(&["wx", "wy", "wz"]), &|d| format!("{d}_vel")));
-            out
+            splice(vel, &w)
         });
         let accelerations = self.accelerations.as_ref().and_then(|acc| {
             let vel = self.velocities.as_ref()?;
-            let mut out = acc.clone();
-            for j in 0..m {
-                let alpha = rotation::angular_acceleration(
-                    &orientation.reference,
-                    &vector(&self.positions, j),
-                    &vector(vel, j),
-                    &vector(acc, j),
-                );
-                out.fixed_view_mut::<3, 1>(turn.start, j).copy_from(&alpha);
-            }
+            let alpha: Vec<Vec<Real>> = (0..self.t.len())
+                .map(|j| {
+                    let a = orientation.angular_acceleration_at(
+                        &column(&self.positions, j),
+                        &column(vel, j),
+                        &column(acc, j),
+                    );
+                    a.as_slice().to_vec()
+                })
+                .collect();
             columns.extend(spliced(names(&["wx_acc", "wy_acc", "wz_acc"]), &|d| {
                 format!("{d}_acc")
             }));
-            Some(out)
+            Some(splice(acc, &alpha))
         });
         PoseTrajectory {
             trajectory: Trajectory {
@@ -467,5 +476,73 @@ mod tests {
             "{}",
             rate(1e9)
         );
+    }
+
+    #[test]
+    fn both_charts_write_the_same_rotations_velocities_and_names() {
+        use nalgebra::{Matrix3, Vector3};
+        use vap_core::rotation::{Chart, RotationTrack, exp};
+        // A gripper dim after the orientation, so the splice keeps what follows it.
+        let truth = |s: Real| exp(&Vector3::new(0.3 * s, -0.5 * s * s, 2.0 * s));
+        let (m, h) = (201, 1e-3);
+        let t: Vec<Real> = (0..m).map(|j| j as Real / (m - 1) as Real).collect();
+        let rotations: Vec<Matrix3<Real>> = t.iter().map(|&s| truth(s)).collect();
+        let mut written = Vec::new();
+        for chart in Chart::ALL {
+            let track = RotationTrack::in_chart(&rotations, chart).unwrap();
+            let k = chart.dim_count();
+            let positions = DMatrix::from_fn(k + 2, m, |i, j| match i {
+                0 => 5.0 * t[j],
+                i if i <= k => track.coordinates[(i - 1, j)],
+                _ => 0.25,
+            });
+            // Derivatives of the coordinates by central differences, the ends one-sided.
+            let derivative = |f: &DMatrix<Real>| {
+                DMatrix::from_fn(f.nrows(), m, |i, j| {
+                    let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
+                    (f[(i, b)] - f[(i, a)]) / (t[b] - t[a])
+                })
+            };
+            let velocities = derivative(&positions);
+            let trajectory = Trajectory {
+                t: t.clone(),
+                positions: positions.clone(),
+                velocities: Some(velocities),
+                accelerations: None,
+            };
+            let dims: Vec<String> = std::iter::once("arm_x".to_owned())
+                .chain(chart.dim_suffixes().iter().map(|s| format!("arm_{s}")))
+                .chain(["grip".to_owned()])
+                .collect();
+            let o = vap_core::rotation::Orientation::of_track(&track, 1);
+            let pose = trajectory.with_rotations(&dims, &o);
+            assert_eq!(pose.position_names[1], "arm_r1");
+            assert_eq!(pose.position_names[10], "grip");
+            assert_eq!(pose.columns[13], "arm_wx");
+            assert_eq!(pose.columns.last().map(String::as_str), Some("grip_vel"));
+            let p = &pose.trajectory.positions;
+            assert_eq!(p.nrows(), 11);
+            for j in 0..m {
+                let r = Matrix3::from_fn(|a, b| p[(1 + 3 * a + b, j)]);
+                assert!(vap_core::rotation::angle_between(&r, &rotations[j]) < 1e-12);
+                assert_eq!((p[(0, j)], p[(10, j)]), (5.0 * t[j], 0.25));
+            }
+            // The angular velocity of the true motion (differences of the rotations), at
+            // interior samples: the coordinates' differences give it to O(h²).
+            let v = pose.trajectory.velocities.unwrap();
+            assert_eq!(v.nrows(), 5);
+            for j in [40, 100, 160] {
+                let s = t[j];
+                let d = (truth(s + h) - truth(s - h)) / (2.0 * h) * truth(s).transpose();
+                let w = Vector3::new(d[(2, 1)], d[(0, 2)], d[(1, 0)]);
+                let got = Vector3::new(v[(1, j)], v[(2, j)], v[(3, j)]);
+                assert!(
+                    (got - w).norm() < 1e-3 * w.norm(),
+                    "{chart:?} at {s}: {got} vs {w}"
+                );
+            }
+            written.push(pose.trajectory.positions);
+        }
+        assert!((&written[0] - &written[1]).amax() < 1e-12);
     }
 }

@@ -657,7 +657,7 @@ fn the_3d_view_draws_a_poses_orientation_frames() {
         .choose_jigsaws(JigsawsSelection::new(Arm::SlaveRight, Group::Pose));
     h.state_mut().analysis.open.orbit = true;
     h.run_ok();
-    assert_eq!(h.state().doc().demo.dims.len(), 6);
+    assert_eq!(h.state().doc().demo.dims.len(), 7);
     let drawn = h.state().analysis.orbit.frames.clone();
     assert_eq!(drawn.len(), vap_app::analysis::orbit::POSE_FRAMES);
     for frame in &drawn {
@@ -683,7 +683,7 @@ fn the_3d_view_draws_a_poses_orientation_frames() {
     assert_eq!(
         doc.orientation.as_ref().map(|o| o.dims.clone()),
         Some(
-            ["rx", "ry", "rz"]
+            ["qw", "qx", "qy", "qz"]
                 .map(|c| format!("slave_right_{c}"))
                 .to_vec()
         )

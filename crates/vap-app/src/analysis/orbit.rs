@@ -215,7 +215,7 @@ pub fn pose_frames(
         return Vec::new();
     }
     let m = curve.ncols();
-    if m < 2 || curve.nrows() < o.first_dim + 3 || grid.len() != m {
+    if m < 2 || curve.nrows() < o.dims().end || grid.len() != m {
         return Vec::new();
     }
     (0..POSE_FRAMES)

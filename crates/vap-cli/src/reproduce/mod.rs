@@ -28,8 +28,8 @@
 //! - **periodic movements**: the periodic fit against the open fit, a Fourier series and the
 //!   rhythmic DMP on synthetic loops, and its continuity across the wrap
 //!   ([`periodic::periodic`]);
-//! - **orientations**: synthetic tool motions encoded as rotation vectors against nine free
-//!   dims ([`orientation::orientation`]).
+//! - **orientations**: synthetic tool motions encoded as unit quaternions and as rotation
+//!   vectors against nine free dims ([`orientation::orientation`]).
 //!
 //! Improvements are 100·(1 − e_NB/e_other) per demonstration; the report gives their median
 //! over the demonstrations, the ratio of the median errors, and on how many shapes the median
@@ -291,7 +291,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String> {
     let timing = timing::timing(&all, &ORDERS)?;
     progress("periodic loops: periodic vs open, Fourier and rhythmic DMP");
     let periodic = periodic::periodic()?;
-    progress("orientations: rotation vectors vs nine free dims");
+    progress("orientations: quaternions and rotation vectors vs nine free dims");
     let orientation = orientation::orientation()?;
 
     let results = Results {

@@ -1,7 +1,7 @@
 //! Orientations in `vap reproduce` (docs/reproduction.md, "Orientations"; docs/method.md §15):
-//! synthetic tool motions with known rotations, encoded as rotation vectors (the log map, what
-//! `--group pose` does) and, for comparison, as the nine matrix entries as free dims; the
-//! angle of each decoding against the truth, and how far the decoded matrices are from
+//! synthetic tool motions with known rotations, encoded as unit quaternions (what `--group
+//! pose` does), as rotation vectors (the log map) and as the nine matrix entries as free dims;
+//! the angle of each decoding against the truth, and how far the decoded matrices are from
 //! rotations, at the samples and on a grid four times finer.
 
 use std::fmt::Write as _;
@@ -10,7 +10,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 use serde::Serialize;
 use vap_core::delta::encode_auto;
 use vap_core::encode::Endpoints;
-use vap_core::rotation::{RotationTrack, angle_between, exp};
+use vap_core::rotation::{Chart, RotationTrack, angle_between, exp};
 use vap_core::{Demonstration, Real};
 
 use crate::error::{CliError, Result};
@@ -20,21 +20,26 @@ pub const ORIENTATION_ORDERS: [usize; 3] = [10, 20, 30];
 /// Frames of each motion (10 s at JIGSAWS's 30 Hz).
 const FRAMES: usize = 300;
 
+/// How one encoding of a motion decodes: the worst angle against the truth at the samples
+/// (rad; for the nine free dims after replacing each matrix by its nearest rotation), and the
+/// worst of ‖RᵀR − I‖_F and |det R − 1| over the samples and the finer grid.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Decoded {
+    pub angle: Real,
+    pub rotation_error: Real,
+}
+
 /// One motion at one order.
 #[derive(Debug, Clone, Serialize)]
 pub struct OrientationRow {
     pub motion: String,
     pub order: usize,
-    /// Rotation vectors: the worst angle against the truth at the samples (rad), and the worst
-    /// ‖RᵀR − I‖_F and |det R − 1| over the samples and the finer grid.
-    pub log_angle: Real,
-    pub log_orthonormal: Real,
-    pub log_det: Real,
-    /// Nine free dims: the same measures, the angle after replacing each decoded matrix by its
-    /// nearest rotation.
-    pub nine_angle: Real,
-    pub nine_orthonormal: Real,
-    pub nine_det: Real,
+    /// Unit quaternions (four dims, `--group pose`).
+    pub quaternion: Decoded,
+    /// Rotation vectors (three dims, the log map unwrapped).
+    pub vector: Decoded,
+    /// The nine matrix entries as free dims.
+    pub nine: Decoded,
 }
 
 /// The orientation evidence.
@@ -43,11 +48,11 @@ pub struct OrientationEvidence {
     pub rows: Vec<OrientationRow>,
 }
 
-/// The motions: a wrist sweep, one and a half turns about a wandering axis, a slow drift with
-/// a 1 Hz wobble. Each as rotations at s ∈ [0, 1].
 /// A named motion: its rotation at s ∈ [0, 1].
 type Motion = (&'static str, Box<dyn Fn(Real) -> Matrix3<Real>>);
 
+/// The motions: a wrist sweep, one and a half turns about a wandering axis, three turns about
+/// a fixed axis, a slow drift with a 1 Hz wobble.
 fn motions() -> Vec<Motion> {
     vec![
         (
@@ -68,6 +73,13 @@ fn motions() -> Vec<Motion> {
             }),
         ),
         (
+            "3 turns, fixed axis",
+            Box::new(|s: Real| {
+                let axis = Vector3::new(0.2, 0.1, 1.0).normalize();
+                exp(&(axis * (3.0 * std::f64::consts::TAU * s)))
+            }),
+        ),
+        (
             "drift with a 1 Hz wobble",
             Box::new(|s: Real| {
                 let w = (std::f64::consts::TAU * 10.0 * s).sin();
@@ -77,8 +89,11 @@ fn motions() -> Vec<Motion> {
     ]
 }
 
-fn orthonormal_error(r: &Matrix3<Real>) -> Real {
-    (r.transpose() * r - Matrix3::identity()).norm()
+/// How far `r` is from a rotation: the worse of ‖RᵀR − I‖_F and |det R − 1|.
+fn rotation_error(r: &Matrix3<Real>) -> Real {
+    (r.transpose() * r - Matrix3::identity())
+        .norm()
+        .max((r.determinant() - 1.0).abs())
 }
 
 /// The rotation nearest `m` (its polar factor), whatever its distance.
@@ -98,62 +113,79 @@ fn demo(name: &str, t: &[Real], f: DMatrix<Real>) -> vap_core::Result<Demonstrat
     Demonstration::new(name, dims, t.to_vec(), f)
 }
 
-fn row(
-    motion: &str,
-    truth: &dyn Fn(Real) -> Matrix3<Real>,
+/// Encodes `coordinates` (k × m, one column per sample) at order `n` and measures what
+/// `rotation` makes of each decoded column against `truth`.
+fn decoded(
+    name: &str,
+    t: &[Real],
+    coordinates: DMatrix<Real>,
     n: usize,
-) -> vap_core::Result<OrientationRow> {
-    let t: Vec<Real> = (0..FRAMES).map(|j| j as Real / 30.0).collect();
+    truth: &[Matrix3<Real>],
+    rotation: &dyn Fn(&[Real]) -> Matrix3<Real>,
+    nearest: &dyn Fn(&Matrix3<Real>) -> Matrix3<Real>,
+) -> vap_core::Result<Decoded> {
+    let (encoding, _) = encode_auto(&demo(name, t, coordinates)?, n, Endpoints::Pinned)?;
     let s: Vec<Real> = (0..FRAMES)
         .map(|j| j as Real / (FRAMES - 1) as Real)
         .collect();
     let fine: Vec<Real> = (0..=4 * (FRAMES - 1))
         .map(|j| j as Real / (4 * (FRAMES - 1)) as Real)
         .collect();
-    let rotations: Vec<Matrix3<Real>> = s.iter().map(|&s| truth(s)).collect();
-    // Rotation vectors.
-    let track = RotationTrack::new(&rotations)?;
-    let (log_enc, _) = encode_auto(
-        &demo(motion, &t, track.vectors.clone())?,
-        n,
-        Endpoints::Pinned,
-    )?;
-    let (mut log_angle, mut log_orthonormal, mut log_det) = (0.0f64, 0.0f64, 0.0f64);
+    let mut out = Decoded {
+        angle: 0.0,
+        rotation_error: 0.0,
+    };
     for (on_samples, grid) in [(true, &s), (false, &fine)] {
-        let decoded = log_enc.decode(grid)?;
+        let decoded = encoding.decode(grid)?;
         for (j, col) in decoded.column_iter().enumerate() {
-            let r = track.rotation(&Vector3::new(col[0], col[1], col[2]));
-            log_orthonormal = log_orthonormal.max(orthonormal_error(&r));
-            log_det = log_det.max((r.determinant() - 1.0).abs());
+            let r = rotation(col.as_slice());
+            out.rotation_error = out.rotation_error.max(rotation_error(&r));
             if on_samples {
-                log_angle = log_angle.max(angle_between(&r, &rotations[j]));
+                out.angle = out.angle.max(angle_between(&nearest(&r), &truth[j]));
             }
         }
     }
+    Ok(out)
+}
+
+fn row(
+    motion: &str,
+    truth: &dyn Fn(Real) -> Matrix3<Real>,
+    n: usize,
+) -> vap_core::Result<OrientationRow> {
+    let t: Vec<Real> = (0..FRAMES).map(|j| j as Real / 30.0).collect();
+    let rotations: Vec<Matrix3<Real>> = (0..FRAMES)
+        .map(|j| truth(j as Real / (FRAMES - 1) as Real))
+        .collect();
+    let chart = |chart: Chart| -> vap_core::Result<Decoded> {
+        let track = RotationTrack::in_chart(&rotations, chart)?;
+        let coordinates = track.coordinates.clone();
+        decoded(
+            motion,
+            &t,
+            coordinates,
+            n,
+            &rotations,
+            &|c| track.rotation(c),
+            &|r| *r,
+        )
+    };
     // Nine free dims, row-major.
     let nine = DMatrix::from_fn(9, FRAMES, |k, j| rotations[j][(k / 3, k % 3)]);
-    let (nine_enc, _) = encode_auto(&demo(motion, &t, nine)?, n, Endpoints::Pinned)?;
-    let (mut nine_angle, mut nine_orthonormal, mut nine_det) = (0.0f64, 0.0f64, 0.0f64);
-    for (on_samples, grid) in [(true, &s), (false, &fine)] {
-        let decoded = nine_enc.decode(grid)?;
-        for (j, col) in decoded.column_iter().enumerate() {
-            let m = Matrix3::from_fn(|a, b| col[3 * a + b]);
-            nine_orthonormal = nine_orthonormal.max(orthonormal_error(&m));
-            nine_det = nine_det.max((m.determinant() - 1.0).abs());
-            if on_samples {
-                nine_angle = nine_angle.max(angle_between(&polar(&m), &rotations[j]));
-            }
-        }
-    }
     Ok(OrientationRow {
         motion: motion.to_owned(),
         order: n,
-        log_angle,
-        log_orthonormal,
-        log_det,
-        nine_angle,
-        nine_orthonormal,
-        nine_det,
+        quaternion: chart(Chart::Quaternion)?,
+        vector: chart(Chart::Vector)?,
+        nine: decoded(
+            motion,
+            &t,
+            nine,
+            n,
+            &rotations,
+            &|c| Matrix3::from_fn(|a, b| c[3 * a + b]),
+            &polar,
+        )?,
     })
 }
 
@@ -181,16 +213,17 @@ pub fn report_orientation(s: &mut String, o: &OrientationEvidence) {
     let _ = writeln!(
         s,
         "Synthetic tool motions with known rotations (300 frames, as 10 s of JIGSAWS at 30 Hz), \
-         N-Bernstein with automatic δ at order n: *rotation vectors* (the log map relative to \
-         the first frame, unwrapped — `--group pose`, docs/method.md §15) against the *nine* \
-         matrix entries encoded as free dims. Worst angle against the truth at the samples (rad; \
-         for the nine dims after replacing each matrix by its nearest rotation), and the worst \
-         ‖RᵀR − I‖_F and |det R − 1| of the decoded matrices at the samples and on a grid 4× \
-         finer.\n"
+         N-Bernstein with automatic δ at order n, the orientation relative to the first frame as \
+         *unit quaternions* (four dims, hemisphere-continuous, decoded through q/\\|q\\| — \
+         `--group pose`, docs/method.md §15), as *rotation vectors* (three dims, the log map \
+         unwrapped, decoded through exp) and as the *nine* matrix entries encoded as free dims. \
+         Angle: the worst angle against the truth at the samples (rad; for the nine dims after \
+         replacing each matrix by its nearest rotation). Off SO(3): the worst of ‖RᵀR − I‖_F and \
+         \\|det R − 1\\| of the decoded matrices at the samples and on a grid 4× finer.\n"
     );
     let _ = writeln!(
         s,
-        "| motion | n | vectors: angle | ‖RᵀR − I‖ | \\|det − 1\\| | nine dims: angle | ‖RᵀR − I‖ | \\|det − 1\\| |\n|---|---|---|---|---|---|---|---|"
+        "| motion | n | quaternions: angle | off SO(3) | vectors: angle | off SO(3) | nine dims: angle | off SO(3) |\n|---|---|---|---|---|---|---|---|"
     );
     for r in &o.rows {
         let _ = writeln!(
@@ -198,12 +231,12 @@ pub fn report_orientation(s: &mut String, o: &OrientationEvidence) {
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.motion,
             r.order,
-            sci(r.log_angle),
-            sci(r.log_orthonormal),
-            sci(r.log_det),
-            sci(r.nine_angle),
-            sci(r.nine_orthonormal),
-            sci(r.nine_det),
+            sci(r.quaternion.angle),
+            sci(r.quaternion.rotation_error),
+            sci(r.vector.angle),
+            sci(r.vector.rotation_error),
+            sci(r.nine.angle),
+            sci(r.nine.rotation_error),
         );
     }
 }
