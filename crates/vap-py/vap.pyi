@@ -112,6 +112,30 @@ class Encoding:
     def decode(
         self, t: Optional[ArrayLike], derivatives: int, rate: Optional[float] = None
     ) -> Union[Array, Tuple[Array, Array], Tuple[Array, Array, Array]]: ...
+    @property
+    def orientation(self) -> Optional[Dict[str, Any]]:
+        """For a pose: {"dims", "chart" ("quaternion" or "vector"), "reference" (3, 3)}."""
+    # For a pose: rotation matrices (m, 3, 3) at the times `decode` takes; with derivatives
+    # the angular velocity (m, 3) in rad/s and its derivative, in the reference's frame.
+    @overload
+    def rotations(
+        self, t: Optional[ArrayLike] = None, derivatives: Literal[0] = 0,
+        rate: Optional[float] = None,
+    ) -> Array: ...
+    @overload
+    def rotations(
+        self, t: Optional[ArrayLike] = None, *, derivatives: Literal[1],
+        rate: Optional[float] = None,
+    ) -> Tuple[Array, Array]: ...
+    @overload
+    def rotations(
+        self, t: Optional[ArrayLike] = None, *, derivatives: Literal[2],
+        rate: Optional[float] = None,
+    ) -> Tuple[Array, Array, Array]: ...
+    @overload
+    def rotations(
+        self, t: Optional[ArrayLike], derivatives: int, rate: Optional[float] = None
+    ) -> Union[Array, Tuple[Array, Array], Tuple[Array, Array, Array]]: ...
     def to_document(self) -> str:
         """The VAP document (JSON) the editor reads and exports."""
     @staticmethod
@@ -215,9 +239,12 @@ def clone(
     sink: ArrayLike,
     source: Optional[ArrayLike] = None,
     method: str = "shape",
+    sink_rotation: Optional[ArrayLike] = None,
 ) -> Encoding:
     """Moves the sink to `sink` (after translating the source to `source`) keeping the shape,
-    as `vap clone` does: method "shape", "cosine" (the paper's) or "ramp"."""
+    as `vap clone` does: method "shape", "cosine" (the paper's) or "ramp". For a pose the
+    orientation follows by the ramp; `sink_rotation` (3, 3) is the new end orientation, and
+    `sink` then gives the other dims only."""
 
 def manipulability(
     basis: str, order: int, delta: Optional[float] = None, samples: int = 1000

@@ -3,11 +3,12 @@
 //! command line's bit for bit.
 
 use serde_json::{Map, json};
-use vap_core::clone::{CloneMethod, clone_to_sink_in, shift_source};
+use vap_core::clone::{CloneMethod, clone_pose, shift_source};
 use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode as encode_with;
 use vap_core::manipulability::{DEFAULT_SAMPLES, manipulability};
 use vap_core::near::{Fit, NearOptions, encode_near, encode_near_auto, reach};
+use vap_core::rotation::Orientation;
 use vap_core::{Basis, Demonstration, Encoding, Real};
 use vap_io::VapDocument;
 use vap_io::document::CloneBlock;
@@ -212,7 +213,9 @@ pub fn clone_method(name: &str) -> Result<CloneMethod> {
 
 /// Moves the sink of `encoding` to `sink` (after translating the source to `source`, if
 /// given), as `vap clone` does; `extent` is the demonstration's, where known, for the shape
-/// method's choice between similarity and ramp.
+/// method's choice between similarity and ramp (for a pose, of the dims other than the
+/// orientation's). A pose's orientation dims (`orientation`) follow by the ramp, the others by
+/// `method` in their own space.
 pub fn clone(
     encoding: &Encoding,
     dims: &[String],
@@ -220,6 +223,7 @@ pub fn clone(
     source: Option<&[Real]>,
     method: CloneMethod,
     extent: Option<Real>,
+    orientation: Option<&Orientation>,
 ) -> Result<CloneOutcome> {
     for (option, point) in std::iter::once(("sink", Some(sink))).chain([("source", source)]) {
         let Some(point) = point else { continue };
@@ -248,7 +252,7 @@ pub fn clone(
         Some(s) => shift_source(encoding.points(), s).map_err(core)?,
         None => encoding.points().clone(),
     };
-    let cloned = clone_to_sink_in(&shifted, sink, method, extent).map_err(core)?;
+    let cloned = clone_pose(&shifted, sink, method, extent, orientation).map_err(core)?;
     let n = shifted.ncols() - 1;
     Ok(CloneOutcome {
         encoding: Encoding::from_points(
@@ -415,6 +419,7 @@ mod tests {
             None,
             CloneMethod::Shape,
             None,
+            None,
         )
         .unwrap();
         assert_eq!(c.encoding.sink(), vec![1.0, 2.0]);
@@ -427,6 +432,7 @@ mod tests {
             &[1.0],
             None,
             CloneMethod::Shape,
+            None,
             None,
         )
         .unwrap_err()

@@ -9,12 +9,13 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use nalgebra::DMatrix;
-use numpy::ndarray::{Array1, Array2, Ix1, Ix2};
+use numpy::ndarray::{Array1, Array2, Array3, Ix1, Ix2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
+use vap_core::rotation::Orientation;
 use vap_core::{Demonstration, Encoding, ErrorMeasures, Real};
 use vap_io::VapDocument;
 use vap_io::encoded::encoding_of;
@@ -479,6 +480,48 @@ impl PyEncoding {
     }
 
     /// The document of this encoding.
+    /// The orientation among the dims: the demonstration's (a JIGSAWS pose), else the
+    /// document's.
+    fn orientation_track(&self) -> Option<Orientation> {
+        self.demo
+            .as_ref()
+            .and_then(|d| d.orientation().copied())
+            .or_else(|| self.document.as_ref().and_then(VapDocument::orientation))
+    }
+
+    /// The curve at `t`, or at `rate` Hz, or at the demonstration's times, with `derivatives`
+    /// (0, 1 or 2) time derivatives.
+    fn decoded(
+        &self,
+        py: Python<'_>,
+        t: Option<&Bound<'_, PyAny>>,
+        derivatives: i64,
+        rate: Option<f64>,
+    ) -> PyRes<fit::Trajectory> {
+        let k = derivatives;
+        let derivatives = u8::try_from(k)
+            .ok()
+            .filter(|k| *k <= 2)
+            .ok_or_else(|| argument(format!("derivatives must be 0, 1 or 2, got {k}")))?;
+        let order = self.encoding().basis().order();
+        let (times, what) = match (t, rate) {
+            (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
+            (Some(t), None) => (vector_arg(t, "t")?, "t"),
+            (None, Some(r)) => (
+                fit::times_at_rate(self.start_secs, self.duration_secs, r, order).or_raise()?,
+                "rate",
+            ),
+            (None, None) => match &self.demo {
+                Some(d) => (d.times_secs().to_vec(), "t"),
+                None => return Err(argument("give t or rate: the encoding has no samples")),
+            },
+        };
+        let (start, duration) = (self.start_secs, self.duration_secs);
+        let encoding = self.encoding();
+        py.detach(|| fit::decode(encoding, start, duration, &times, derivatives, what))
+            .or_raise()
+    }
+
     fn vap_document(&self) -> crate::Result<VapDocument> {
         if let Some(doc) = &self.document {
             return Ok(doc.clone());
@@ -631,30 +674,92 @@ impl PyEncoding {
         derivatives: i64,
         rate: Option<f64>,
     ) -> PyRes<Bound<'py, PyAny>> {
-        let k = derivatives;
-        let derivatives = u8::try_from(k)
-            .ok()
-            .filter(|k| *k <= 2)
-            .ok_or_else(|| argument(format!("derivatives must be 0, 1 or 2, got {k}")))?;
-        let order = self.encoding().basis().order();
-        let (times, what) = match (t, rate) {
-            (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
-            (Some(t), None) => (vector_arg(t, "t")?, "t"),
-            (None, Some(r)) => (
-                fit::times_at_rate(self.start_secs, self.duration_secs, r, order).or_raise()?,
-                "rate",
-            ),
-            (None, None) => match &self.demo {
-                Some(d) => (d.times_secs().to_vec(), "t"),
-                None => return Err(argument("give t or rate: the encoding has no samples")),
-            },
-        };
-        let (start, duration) = (self.start_secs, self.duration_secs);
-        let encoding = self.encoding();
-        let tr = py
-            .detach(|| fit::decode(encoding, start, duration, &times, derivatives, what))
-            .or_raise()?;
+        let tr = self.decoded(py, t, derivatives, rate)?;
         trajectory_out(py, &tr)
+    }
+
+    /// For a pose ({"dims", "chart", "reference"}: which dims are its orientation, how they
+    /// are written — "quaternion" or "vector" — and the rotation they are relative to, (3, 3));
+    /// None otherwise.
+    #[getter]
+    fn orientation<'py>(&self, py: Python<'py>) -> PyRes<Option<Bound<'py, PyDict>>> {
+        let Some(o) = self.orientation_track() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("dims", self.dims.get(o.dims()).unwrap_or_default().to_vec())?;
+        d.set_item("chart", o.chart.name())?;
+        let r = o.reference;
+        d.set_item(
+            "reference",
+            Array2::from_shape_fn((3, 3), |(a, b)| r[(a, b)]).into_pyarray(py),
+        )?;
+        Ok(Some(d))
+    }
+
+    /// rotations(t=None, derivatives=0, rate=None)
+    ///
+    /// For a pose (`vap.load(..., group="pose")`, or its document): the decoded orientation at
+    /// the times `decode` takes, as rotation matrices (m, 3, 3), each orthonormal with
+    /// determinant 1; with derivatives=1 or 2 a tuple (rotations, angular velocity (m, 3) in
+    /// rad/s[, angular acceleration (m, 3) in rad/s²]), in the reference's (the world's) frame.
+    #[pyo3(signature = (t=None, derivatives=0, rate=None))]
+    fn rotations<'py>(
+        &self,
+        py: Python<'py>,
+        t: Option<&Bound<'py, PyAny>>,
+        derivatives: i64,
+        rate: Option<f64>,
+    ) -> PyRes<Bound<'py, PyAny>> {
+        let Some(o) = self.orientation_track() else {
+            return Err(argument(format!(
+                "{}: has no orientation (load a JIGSAWS file with group=\"pose\")",
+                self.name
+            )));
+        };
+        let tr = self.decoded(py, t, derivatives, rate)?;
+        let m = tr.t.len();
+        let column = |mat: &DMatrix<Real>, j: usize| -> Vec<Real> {
+            mat.column(j).iter().copied().collect()
+        };
+        let rotations: Vec<_> = (0..m)
+            .map(|j| o.rotation_at(&column(&tr.positions, j)))
+            .collect();
+        let mut items = vec![
+            Array3::from_shape_fn((m, 3, 3), |(j, a, b)| rotations[j][(a, b)])
+                .into_pyarray(py)
+                .into_any(),
+        ];
+        if let Some(v) = &tr.velocities {
+            let w: Vec<_> = (0..m)
+                .map(|j| o.angular_velocity_at(&column(&tr.positions, j), &column(v, j)))
+                .collect();
+            items.push(
+                Array2::from_shape_fn((m, 3), |(j, c)| w[j][c])
+                    .into_pyarray(py)
+                    .into_any(),
+            );
+            if let Some(acc) = &tr.accelerations {
+                let alpha: Vec<_> = (0..m)
+                    .map(|j| {
+                        o.angular_acceleration_at(
+                            &column(&tr.positions, j),
+                            &column(v, j),
+                            &column(acc, j),
+                        )
+                    })
+                    .collect();
+                items.push(
+                    Array2::from_shape_fn((m, 3), |(j, c)| alpha[j][c])
+                        .into_pyarray(py)
+                        .into_any(),
+                );
+            }
+        }
+        if items.len() == 1 {
+            return Ok(items.remove(0));
+        }
+        Ok(PyTuple::new(py, items)?.into_any())
     }
 
     /// The VAP document (JSON text) the editor reads and exports.
@@ -962,28 +1067,38 @@ fn load(
         .collect())
 }
 
-/// clone(encoding, sink, source=None, method="shape")
+/// clone(encoding, sink, source=None, method="shape", sink_rotation=None)
 ///
 /// Moves the sink of an encoding to `sink` (first translating the source to `source`, if
 /// given) and keeps its shape, as `vap clone` does: method "shape", "cosine" (the paper's) or
-/// "ramp". Returns the clone, an Encoding with `clone_info`.
+/// "ramp". For a pose, its orientation dims follow by the ramp; `sink_rotation`, a (3, 3)
+/// rotation, gives the new end orientation, and `sink` then the other dims only. Returns the
+/// clone, an Encoding with `clone_info`.
 #[pyfunction]
-#[pyo3(signature = (encoding, sink, source=None, method="shape"))]
+#[pyo3(signature = (encoding, sink, source=None, method="shape", sink_rotation=None))]
 fn clone(
     py: Python<'_>,
     encoding: &Bound<'_, PyEncoding>,
     sink: &Bound<'_, PyAny>,
     source: Option<&Bound<'_, PyAny>>,
     method: &str,
+    sink_rotation: Option<&Bound<'_, PyAny>>,
 ) -> PyRes<PyEncoding> {
     let method = fit::clone_method(method).or_raise()?;
-    let sink = vector_arg(sink, "sink")?;
+    let mut sink = vector_arg(sink, "sink")?;
     let source = source.map(|s| vector_arg(s, "source")).transpose()?;
     let original = encoding.get();
-    let extent = original
-        .demo
-        .as_ref()
-        .map(|d| vap_core::near::extent(d.positions()));
+    let orientation = original.orientation_track();
+    if let Some(r) = sink_rotation {
+        sink = pose_sink(original, orientation.as_ref(), &sink, r)?;
+    }
+    // A pose's extent is its position's: the orientation coordinates are not lengths.
+    let extent = original.demo.as_ref().map(|d| {
+        let rows: Vec<usize> = (0..d.dim_count())
+            .filter(|i| !orientation.as_ref().is_some_and(|o| o.dims().contains(i)))
+            .collect();
+        vap_core::near::extent(&d.positions().select_rows(&rows))
+    });
     let outcome = py
         .detach(|| {
             fit::clone(
@@ -993,6 +1108,7 @@ fn clone(
                 source.as_deref(),
                 method,
                 extent,
+                orientation.as_ref(),
             )
         })
         .or_raise()?;
@@ -1011,6 +1127,62 @@ fn clone(
         document: None,
         manipulability: OnceLock::new(),
     })
+}
+
+/// The full sink of a pose clone: `others` for the dims other than the orientation's, and the
+/// coordinates of `rotation` nearest the old sink's for the orientation's.
+fn pose_sink(
+    original: &PyEncoding,
+    orientation: Option<&Orientation>,
+    others: &[Real],
+    rotation: &Bound<'_, PyAny>,
+) -> PyRes<Vec<Real>> {
+    let Some(o) = orientation else {
+        return Err(argument(format!(
+            "sink_rotation: {} has no orientation (load a JIGSAWS file with group=\"pose\")",
+            original.name
+        )));
+    };
+    // samples_arg reads (m, d) as d × m: the matrix's transpose.
+    let m = samples_arg(rotation, "sink_rotation")?;
+    if m.shape() != (3, 3) {
+        return Err(argument(format!(
+            "sink_rotation: must be a (3, 3) rotation matrix, got shape {}",
+            shape_text(&[m.ncols(), m.nrows()])
+        )));
+    }
+    let r = nalgebra::Matrix3::from_fn(|a, b| m[(b, a)]);
+    let names: Vec<&str> = original
+        .dims
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !o.dims().contains(i))
+        .map(|(_, d)| d.as_str())
+        .collect();
+    if others.len() != names.len() {
+        return Err(argument(format!(
+            "sink: with sink_rotation, give the dims other than the orientation's: {} \
+             coordinate{} ({}), got {}",
+            names.len(),
+            if names.len() == 1 { "" } else { "s" },
+            names.join(", "),
+            others.len()
+        )));
+    }
+    let old = original.encoding().sink();
+    let coordinates = o.coordinates_of(&r, &old[o.dims()], 0).map_err(|e| {
+        argument(format!(
+            "sink_rotation: {}",
+            e.to_string().replacen("sample 0 is", "is", 1)
+        ))
+    })?;
+    let mut rest = others.iter().copied();
+    Ok((0..original.dims.len())
+        .map(|i| match i.checked_sub(o.first_dim) {
+            Some(k) if k < coordinates.len() => coordinates[k],
+            _ => rest.next().unwrap_or(Real::NAN),
+        })
+        .collect())
 }
 
 /// manipulability(basis, order, delta=None, samples=1000)

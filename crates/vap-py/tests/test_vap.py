@@ -381,6 +381,77 @@ def test_jigsaws_arm_and_group(tmp_path):
         vap.load(path, arm="left")
 
 
+def rotation_about(axis, angle):
+    """Rodrigues' formula."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+def pose_truth(s):
+    """1.5 turns about a wandering axis (where rotation vectors fail, docs/method.md §15)."""
+    axis = [0.4 * math.sin(2 * s), 0.3, 1.0]
+    return (np.array([0.04 * s, 0.015 * math.sin(3 * s), -0.008 * s * s]),
+            rotation_about(axis, 0.3 + 3 * math.pi * s))
+
+
+def test_a_pose_decodes_to_rotations_and_clones_to_a_new_end_orientation(tmp_path):
+    frames = 300
+    lines = []
+    for j in range(frames):
+        p, r = pose_truth(j / (frames - 1))
+        f = np.zeros(76)
+        for arm in range(4):
+            f[19 * arm + 3:19 * arm + 12] = np.eye(3).ravel()
+        f[57:60], f[60:69] = p, r.ravel()
+        lines.append(" ".join(f"{v:.6f}" for v in f))
+    path = tmp_path / "Suturing_B001.txt"
+    path.write_text("\n".join(lines) + "\n")
+    [demo] = vap.load(path, group="pose")
+    assert demo.dims[3:] == [f"slave_right_{c}" for c in ("qw", "qx", "qy", "qz")]
+    enc = vap.encode(demo, order=20)
+    o = enc.orientation
+    assert o["chart"] == "quaternion" and o["dims"] == demo.dims[3:]
+    np.testing.assert_allclose(o["reference"], pose_truth(0.0)[1], atol=2e-6)
+
+    r, w = enc.rotations(derivatives=1)
+    assert r.shape == (frames, 3, 3) and w.shape == (frames, 3)
+    eye = np.broadcast_to(np.eye(3), r.shape)
+    assert np.abs(np.transpose(r, (0, 2, 1)) @ r - eye).max() < 1e-12
+    assert np.abs(np.linalg.det(r) - 1).max() < 1e-12
+    truth = np.array([pose_truth(j / (frames - 1))[1] for j in range(frames)])
+    # The angle between each decoded rotation and the truth: ‖A − B‖_F = 2√2 sin(θ/2).
+    chord = np.linalg.norm(r - truth, axis=(1, 2)) / (2 * math.sqrt(2))
+    angles = 2 * np.arcsin(np.minimum(chord, 1))
+    assert angles.max() < 5e-3
+    # The angular velocity against central differences of the true rotations (30 Hz).
+    for j in (40, 150, 260):
+        d = (truth[j + 1] - truth[j - 1]) * 15.0 @ truth[j].T
+        want = np.array([d[2, 1], d[0, 2], d[1, 0]])
+        assert np.linalg.norm(w[j] - want) < 0.02 * np.linalg.norm(want), j
+    # The document round trip keeps the orientation, and decodes the same rotations.
+    back = vap.Encoding.from_document(enc.to_document())
+    np.testing.assert_allclose(back.rotations(rate=30.0), enc.rotations(rate=30.0),
+                               rtol=0, atol=1e-15)
+
+    # A clone to a new end pose: the end orientation turned 0.4 rad more about y.
+    end_p, end_r = pose_truth(1.0)
+    target = end_r @ rotation_about([0, 1, 0], 0.4)
+    c = vap.clone(enc, end_p + [0.01, 0, -0.005], sink_rotation=target)
+    rc = c.rotations()
+    assert np.abs(rc[-1] - target).max() < 1e-12
+    assert np.abs(rc[0] - truth[0]).max() < 2e-6
+    assert np.abs(c.decode()[-1, :3] - (end_p + [0.01, 0, -0.005])).max() < 1e-12
+    with pytest.raises(ValueError, match=r"^sink: with sink_rotation, give the dims other than"):
+        vap.clone(enc, np.zeros(7), sink_rotation=target)
+    with pytest.raises(ValueError, match=r"^sink_rotation: is not a rotation"):
+        vap.clone(enc, end_p, sink_rotation=1.5 * target)
+    plain = vap.encode(vap.load(EXAMPLES[0])[0])
+    assert plain.orientation is None
+    with pytest.raises(ValueError, match=r"has no orientation"):
+        plain.rotations()
+
+
 def test_the_package_ships_its_type_stubs():
     root = Path(vap.__file__).parent
     assert (root / "py.typed").is_file()
