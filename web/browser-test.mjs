@@ -428,19 +428,16 @@ try {
     const err = await page.evaluate((n) => window.vapStudio.openExample(n), e.name);
     const d = await page.evaluate(() => window.vapStudio.document());
     if (d.basis.kind === "periodic") {
-      // A closed polygon: n points for order n, a cycle; share links hold open encodings only.
-      const refused = await page.evaluate(() => {
-        try {
-          window.vapStudio.shareLink();
-          return null;
-        } catch (x) {
-          return String(x);
-        }
-      });
+      // A closed polygon: n points for order n, a cycle; its link (by name) reopens it with its
+      // cycle, on the periodic basis.
+      const link = await page.evaluate(() => window.vapStudio.shareLink());
+      report[`link_chars_${e.name}`] = link.length;
+      const opened = await page.evaluate((l) => window.vapStudio.openLink(l), link);
+      const back = await page.evaluate(() => window.vapStudio.document());
       check(
         err === null && d.name === e.name && d.points.length === d.basis.order && d.periodic.period_secs > 0
-          && finite(d.trajectory.positions) && refused !== null && refused.includes("Export JSON"),
-        `gallery: ${e.title} loads on the periodic basis (${d.points.length} points, period ${d.periodic.period_secs.toFixed(3)} s; no share link: ${refused})`,
+          && finite(d.trajectory.positions) && opened == null && JSON.stringify(back) === JSON.stringify(d),
+        `gallery: ${e.title} loads on the periodic basis (${d.points.length} points, period ${d.periodic.period_secs.toFixed(3)} s) and its link (${link.length} characters) reopens it exactly (${opened})`,
       );
       continue;
     }

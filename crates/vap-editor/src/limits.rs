@@ -352,6 +352,9 @@ mod tests {
             view_dims: [0, 1],
             points: None,
             clone: None,
+            warped: false,
+            period: None,
+            orientation: None,
         };
         let e = crate::share::document_of(&shared).unwrap_err();
         assert!(e.starts_with("share link: too large for the editor"), "{e}");

@@ -1,24 +1,19 @@
 //! The editor document ⇄ a share link (`vap_io::share`, format `#v1.`).
 //!
 //! A bundled example travels by name; any other demonstration by its samples (a drawn one, on
-//! its recording grid, in about one byte per number). The settings, the edited points and the
-//! clone travel exactly. Opening a link is one `LoadDocument` command: the document it shows
+//! its recording grid, in about one byte per number) and, for a pose, its orientation. The
+//! settings (the periodic family and its cycle, the attention timing included), the edited
+//! points and the clone travel exactly. Opening a link is one `LoadDocument` command: the document it shows
 //! becomes the current one (and is autosaved), and Undo brings back what was there before.
 
 use vap_io::IoError;
 use vap_io::share::{self, SharedBasis, SharedClone, SharedDocument, SharedSource};
 
-use crate::document::{CloneState, DemoData, Document, Family};
+use crate::document::{CloneState, DemoData, Document, Family, TimingMode};
 use crate::gallery;
 
 /// The link fragment (without `#`) for `doc`, or a message saying why there is none.
 pub fn fragment_of(doc: &Document) -> Result<String, String> {
-    if doc.family.is_closed() {
-        return Err(
-            "share links hold open encodings; use Export JSON to share a periodic one as a file"
-                .to_owned(),
-        );
-    }
     share::encode(&shared_of(doc)).map_err(|e| match e {
         IoError::TooLarge {
             limit,
@@ -46,12 +41,20 @@ pub fn shared_of(doc: &Document) -> SharedDocument {
             positions: doc.demo.positions.clone(),
         },
     };
+    let orientation = match &source {
+        SharedSource::Samples { dims, .. } => doc
+            .demo
+            .orientation
+            .as_ref()
+            .and_then(|b| b.orientation(dims).ok()),
+        SharedSource::Example { .. } => None,
+    };
     SharedDocument {
         source,
-        // `fragment_of` refuses the periodic family before it gets here.
         basis: match doc.family {
-            Family::NBernstein | Family::Periodic => SharedBasis::NBernstein,
+            Family::NBernstein => SharedBasis::NBernstein,
             Family::Bernstein => SharedBasis::Bernstein,
+            Family::Periodic => SharedBasis::Periodic,
         },
         order: doc.order,
         delta: doc.delta,
@@ -66,6 +69,9 @@ pub fn shared_of(doc: &Document) -> SharedDocument {
             original_sink: c.original_sink.clone(),
             loss: c.loss,
         }),
+        warped: doc.timing == TimingMode::Warped,
+        period: doc.period,
+        orientation,
     }
 }
 
@@ -106,7 +112,10 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
                 dims: dims.clone(),
                 t: t.clone(),
                 positions: positions.clone(),
-                orientation: None,
+                orientation: shared
+                    .orientation
+                    .as_ref()
+                    .and_then(|o| vap_io::document::OrientationBlock::of(o, dims)),
             }
         }
     };
@@ -129,7 +138,14 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
     doc.family = match shared.basis {
         SharedBasis::NBernstein => Family::NBernstein,
         SharedBasis::Bernstein => Family::Bernstein,
+        SharedBasis::Periodic => Family::Periodic,
     };
+    if doc.family.is_closed() && shared.order < 2 {
+        return Err(format!(
+            "share link: a periodic basis needs at least 3 points, the link has {}",
+            shared.order + 1
+        ));
+    }
     doc.order = shared.order;
     doc.delta = shared.delta;
     doc.delta_auto = shared.delta_auto;
@@ -143,6 +159,12 @@ pub fn document_of(shared: &SharedDocument) -> Result<Document, String> {
         original_sink: c.original_sink.clone(),
         loss: c.loss,
     });
+    doc.timing = if shared.warped {
+        TimingMode::Warped
+    } else {
+        TimingMode::Uniform
+    };
+    doc.period = shared.period;
     Ok(doc)
 }
 
@@ -156,6 +178,60 @@ mod tests {
         let link = fragment_of(&doc).unwrap();
         assert!(link.len() < 40, "{link}");
         assert_eq!(document_of_link(&link).unwrap(), doc);
+    }
+
+    #[test]
+    fn a_periodic_document_a_warped_timing_and_a_pose_travel() {
+        // The gallery's periodic example at its estimated cycle, with a dragged point.
+        let mut doc = Document::new(gallery::demo("suture-loops").unwrap());
+        doc.family = Family::Periodic;
+        doc.order = 14;
+        doc.period = Some(2.0);
+        let mut points: Vec<Vec<f64>> = (0..=14).map(|k| vec![k as f64, -0.5 * k as f64]).collect();
+        points[3][1] = 1.0 / 3.0;
+        doc.points = Some(points);
+        let link = fragment_of(&doc).unwrap();
+        assert_eq!(document_of_link(&link).unwrap(), doc);
+        // An open document under the warped timing.
+        let mut warped = Document::new(gallery::demo("passage").unwrap());
+        warped.timing = TimingMode::Warped;
+        assert_eq!(
+            document_of_link(&fragment_of(&warped).unwrap()).unwrap(),
+            warped
+        );
+        // A pose's samples keep their orientation (the 3-D view's frames).
+        let reference = vap_core::rotation::exp(&nalgebra::Vector3::new(0.2, 0.4, -1.0));
+        let pose = DemoData {
+            name: "Suturing_B001".into(),
+            dims: ["x", "y", "z", "qw", "qx", "qy", "qz"]
+                .map(String::from)
+                .to_vec(),
+            t: (0..40).map(|j| f64::from(j) / 30.0).collect(),
+            positions: (0..40)
+                .map(|j| {
+                    let a = 0.01 * f64::from(j);
+                    vec![a, a * a, -a, a.cos(), a.sin(), 0.0, 0.0]
+                })
+                .collect(),
+            orientation: vap_io::document::OrientationBlock::of(
+                &vap_core::rotation::Orientation {
+                    first_dim: 3,
+                    reference,
+                    chart: vap_core::rotation::Chart::Quaternion,
+                },
+                &["x", "y", "z", "qw", "qx", "qy", "qz"].map(String::from),
+            ),
+        };
+        let doc = Document::new(pose);
+        let back = document_of_link(&fragment_of(&doc).unwrap()).unwrap();
+        assert_eq!(back, doc);
+        assert!(back.demo.orientation.is_some());
+        // A periodic link of fewer than three points is refused.
+        let mut shared = shared_of(&Document::new(gallery::demo("suture-loops").unwrap()));
+        shared.basis = SharedBasis::Periodic;
+        shared.order = 1;
+        let e = document_of(&shared).unwrap_err();
+        assert!(e.contains("at least 3 points"), "{e}");
     }
 
     #[test]

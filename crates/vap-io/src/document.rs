@@ -172,9 +172,13 @@ pub struct OrientationBlock {
 impl OrientationBlock {
     /// The block of a demonstration's orientation, `None` without one.
     pub fn of_demonstration(demo: &vap_core::Demonstration) -> Option<Self> {
-        let o = demo.orientation()?;
+        Self::of(demo.orientation()?, demo.dims())
+    }
+
+    /// The block of orientation `o` among `dims`; `None` where its dims are not all there.
+    pub fn of(o: &Orientation, dims: &[String]) -> Option<Self> {
         Some(Self {
-            dims: demo.dims().get(o.dims())?.to_vec(),
+            dims: dims.get(o.dims())?.to_vec(),
             chart: Some(o.chart.name().to_owned()),
             reference: o
                 .reference

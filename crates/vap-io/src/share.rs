@@ -1,9 +1,11 @@
 //! Share links: an editor document in a URL fragment, `#v1.<base64url(deflate(payload))>`.
 //!
 //! A link carries what the editor needs to show exactly the same view: the demonstration (by
-//! the name of a bundled example, or its samples), the basis, n, δ (exact f64), the endpoint
-//! rule, the two shown dims, the edited points (exact f64) and the clone. Nothing else travels:
-//! the decoded curve is recomputed.
+//! the name of a bundled example, or its samples, with its orientation for a pose), the basis
+//! (open or periodic), n, δ (exact f64), the endpoint rule, the fit and its reach, the
+//! attention timing, the periodic cycle, the two shown dims, the edited points (exact f64) and
+//! the clone. Nothing else travels: the decoded curve (and a warp's two numbers, fitted again
+//! from the samples) is recomputed.
 //!
 //! **Layout, version 1.** The fragment is `v1.` followed by unpadded base64url (RFC 4648 §5) of
 //! the raw-deflate (RFC 1951) compression of this payload; integers are LEB128 varints
@@ -12,8 +14,10 @@
 //!
 //! ```text
 //! u8   flags        bit 0 δ automatic, bit 1 paper endpoints, bit 2 points follow, bit 3 clone follows,
-//!                   bit 4 the near fit (else the free fit), bit 5 the reach follows (else the default)
-//! u8   basis        0 N-Bernstein, 1 Bernstein
+//!                   bit 4 the near fit (else the free fit), bit 5 the reach follows (else the default),
+//!                   bit 6 warped attention timing (else uniform), bit 7 a second flags byte follows
+//! -- flags bit 7: u8 flags2   bit 0 a periodic cycle follows, bit 1 an orientation follows
+//! u8   basis        0 N-Bernstein, 1 Bernstein, 2 periodic (a closed polygon of n + 1 points)
 //! uv   order n
 //! f64  δ
 //! uv   view x dim, uv view y dim
@@ -27,7 +31,12 @@
 //! -- flags bit 2: (n + 1) · d × f64 points, source first, each point's d values together
 //! -- flags bit 3: u8 method (0 cosine, 1 ramp, 2 shape), d × f64 original sink, f64 loss
 //! -- flags bit 5: f64 the near fit's reach r
+//! -- flags2 bit 0: f64 the cycle in seconds (absent: the whole recording is one cycle)
+//! -- flags2 bit 1: uv first orientation dim, u8 chart (0 quaternion, 1 rotation vector),
+//!                  9 × f64 the reference rotation, row by row
 //! ```
+//!
+//! Links without bit 7 (every link written before it existed) read as they always did.
 //!
 //! A channel (`chan`) is m values, stored in one of two ways, whichever the encoder finds exact:
 //!
@@ -58,6 +67,7 @@ use base64::engine::general_purpose::URL_SAFE_NO_PAD;
 use vap_core::Endpoints;
 use vap_core::clone::CloneMethod;
 use vap_core::near::{DEFAULT_REACH, Fit};
+use vap_core::rotation::{Chart, Orientation};
 
 use crate::error::{IoError, Result, too_large};
 
@@ -114,6 +124,8 @@ pub enum SharedBasis {
     NBernstein,
     /// Plain Bernstein.
     Bernstein,
+    /// The periodic basis: a closed polygon (δ applies).
+    Periodic,
 }
 
 /// Where the demonstration of a shared document comes from.
@@ -175,6 +187,12 @@ pub struct SharedDocument {
     pub points: Option<Vec<Vec<f64>>>,
     /// Set for clones.
     pub clone: Option<SharedClone>,
+    /// Warped attention timing (else uniform); the warp is fitted again on opening.
+    pub warped: bool,
+    /// The periodic basis's cycle in seconds; `None`: the whole recording.
+    pub period: Option<f64>,
+    /// Which dims are an orientation (a pose's), of samples sent by value.
+    pub orientation: Option<Orientation>,
 }
 
 impl SharedDocument {
@@ -193,8 +211,11 @@ const FLAG_POINTS: u8 = 4;
 const FLAG_CLONE: u8 = 8;
 const FLAG_NEAR: u8 = 16;
 const FLAG_REACH: u8 = 32;
-const FLAGS_KNOWN: u8 =
-    FLAG_DELTA_AUTO | FLAG_PAPER | FLAG_POINTS | FLAG_CLONE | FLAG_NEAR | FLAG_REACH;
+const FLAG_WARPED: u8 = 64;
+const FLAG_MORE: u8 = 128;
+const FLAG2_PERIOD: u8 = 1;
+const FLAG2_ORIENTATION: u8 = 2;
+const FLAGS2_KNOWN: u8 = FLAG2_PERIOD | FLAG2_ORIENTATION;
 
 /// The fragment (without `#`) for `doc`: `v1.` and the payload.
 ///
@@ -317,10 +338,27 @@ fn payload(doc: &SharedDocument) -> Result<Vec<u8>> {
     if reach_follows {
         flags |= FLAG_REACH;
     }
+    if doc.warped {
+        flags |= FLAG_WARPED;
+    }
+    let mut flags2 = 0;
+    if doc.period.is_some() {
+        flags2 |= FLAG2_PERIOD;
+    }
+    if doc.orientation.is_some() {
+        flags2 |= FLAG2_ORIENTATION;
+    }
+    if flags2 != 0 {
+        flags |= FLAG_MORE;
+    }
     out.push(flags);
+    if flags2 != 0 {
+        out.push(flags2);
+    }
     out.push(match doc.basis {
         SharedBasis::NBernstein => 0,
         SharedBasis::Bernstein => 1,
+        SharedBasis::Periodic => 2,
     });
     put_uv(&mut out, doc.order as u64);
     put_f64(&mut out, doc.delta);
@@ -372,6 +410,19 @@ fn payload(doc: &SharedDocument) -> Result<Vec<u8>> {
     }
     if reach_follows {
         put_f64(&mut out, doc.reach);
+    }
+    if let Some(period) = doc.period {
+        put_f64(&mut out, period);
+    }
+    if let Some(o) = &doc.orientation {
+        put_uv(&mut out, o.first_dim as u64);
+        out.push(match o.chart {
+            Chart::Quaternion => 0,
+            Chart::Vector => 1,
+        });
+        for v in o.reference.transpose().iter() {
+            put_f64(&mut out, *v);
+        }
     }
     Ok(out)
 }
@@ -442,6 +493,22 @@ fn check(doc: &SharedDocument) -> Result<()> {
             "δ must be positive and finite, got {}",
             doc.delta
         )));
+    }
+    if let Some(p) = doc.period
+        && !(p.is_finite() && p > 0.0)
+    {
+        return Err(invalid(format!(
+            "the period must be positive and finite, got {p}"
+        )));
+    }
+    if let Some(o) = &doc.orientation {
+        if matches!(doc.source, SharedSource::Example { .. }) {
+            return Err(invalid(
+                "an orientation travels with samples, not with an example".into(),
+            ));
+        }
+        o.check(d)
+            .map_err(|e| invalid(format!("the orientation: {e}")))?;
     }
     let finite = |v: &f64| v.is_finite();
     let all_finite = match &doc.source {
@@ -720,12 +787,20 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
         at: 0,
     };
     let flags = r.u8("flags")?;
-    if flags & !FLAGS_KNOWN != 0 {
-        return Err(bad(format!("unknown flags {flags:#04x}")));
+    let flags2 = if flags & FLAG_MORE != 0 {
+        r.u8("flags")?
+    } else {
+        0
+    };
+    if flags2 & !FLAGS2_KNOWN != 0 {
+        return Err(bad(format!(
+            "unknown flags {flags2:#04x} (a link from a newer VAP Studio?)"
+        )));
     }
     let basis = match r.u8("basis")? {
         0 => SharedBasis::NBernstein,
         1 => SharedBasis::Bernstein,
+        2 => SharedBasis::Periodic,
         other => return Err(bad(format!("unknown basis {other}"))),
     };
     let order = r.count(MAX_ORDER, "order")?;
@@ -798,6 +873,9 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
         view_dims,
         points: None,
         clone: None,
+        warped: flags & FLAG_WARPED != 0,
+        period: None,
+        orientation: None,
     };
     let d = doc.dim_count();
     if flags & FLAG_POINTS != 0 {
@@ -832,6 +910,35 @@ fn parse(payload: &[u8]) -> Result<SharedDocument> {
         if doc.reach < 0.0 {
             return Err(bad(format!("a negative reach {}", doc.reach)));
         }
+    }
+    if flags2 & FLAG2_PERIOD != 0 {
+        let p = r.finite("period")?;
+        if p <= 0.0 {
+            return Err(bad(format!("the period must be positive, got {p}")));
+        }
+        doc.period = Some(p);
+    }
+    if flags2 & FLAG2_ORIENTATION != 0 {
+        let first_dim = r.count(MAX_DIMS, "orientation dim")?;
+        let chart = match r.u8("orientation chart")? {
+            0 => Chart::Quaternion,
+            1 => Chart::Vector,
+            other => return Err(bad(format!("unknown orientation chart {other}"))),
+        };
+        let rows = (0..9)
+            .map(|_| r.finite("orientation reference"))
+            .collect::<Result<Vec<_>>>()?;
+        let o = Orientation {
+            first_dim,
+            reference: nalgebra::Matrix3::from_row_slice(&rows),
+            chart,
+        };
+        if matches!(doc.source, SharedSource::Example { .. }) {
+            return Err(bad("an orientation with an example".into()));
+        }
+        o.check(d)
+            .map_err(|e| bad(format!("the orientation: {e}")))?;
+        doc.orientation = Some(o);
     }
     if r.left() != 0 {
         return Err(bad(format!("{} bytes left over", r.left())));
@@ -906,6 +1013,9 @@ mod tests {
             view_dims: [0, 1],
             points: None,
             clone: None,
+            warped: false,
+            period: None,
+            orientation: None,
         }
     }
 
@@ -956,6 +1066,9 @@ mod tests {
                 original_sink: vec![1.5, -2.25],
                 loss: 0.0,
             }),
+            warped: false,
+            period: None,
+            orientation: None,
         };
         let back = decode(&encode(&doc).unwrap()).unwrap();
         assert_eq!(back, doc);
@@ -970,6 +1083,79 @@ mod tests {
         let link = encode(&plain).unwrap();
         assert!(link.len() < 64, "{link}");
         assert_eq!(decode(&link).unwrap(), plain);
+    }
+
+    #[test]
+    fn a_pose_a_periodic_cycle_and_a_warped_timing_travel() {
+        use vap_core::rotation::exp;
+        let mut doc = drawn(60);
+        let reference = exp(&nalgebra::Vector3::new(0.3, -1.2, 2.9));
+        if let SharedSource::Samples {
+            dims, positions, ..
+        } = &mut doc.source
+        {
+            dims.extend(["qw", "qx", "qy", "qz"].map(String::from));
+            for p in positions.iter_mut() {
+                p.extend([1.0, 0.0, 0.0, 0.0]);
+            }
+        }
+        doc.orientation = Some(Orientation {
+            first_dim: 2,
+            reference,
+            chart: Chart::Quaternion,
+        });
+        doc.warped = true;
+        let back = decode(&encode(&doc).unwrap()).unwrap();
+        assert_eq!(back, doc);
+        // The reference bit for bit.
+        let o = back.orientation.unwrap();
+        assert!(
+            o.reference
+                .iter()
+                .zip(reference.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        // A periodic document with its cycle.
+        let periodic = SharedDocument {
+            basis: SharedBasis::Periodic,
+            period: Some(0.7),
+            orientation: None,
+            ..drawn(60)
+        };
+        assert_eq!(decode(&encode(&periodic).unwrap()).unwrap(), periodic);
+        // What a link cannot hold: an orientation beyond the dims, or on an example; a
+        // non-positive period.
+        let mut beyond = doc.clone();
+        beyond.orientation = Some(Orientation { first_dim: 3, ..o });
+        assert!(
+            encode(&beyond)
+                .unwrap_err()
+                .to_string()
+                .contains("the orientation")
+        );
+        let example = SharedDocument {
+            source: SharedSource::Example {
+                name: "reach".into(),
+                dim_count: 6,
+            },
+            ..doc.clone()
+        };
+        assert!(encode(&example).is_err());
+        let zero = SharedDocument {
+            period: Some(0.0),
+            ..periodic
+        };
+        assert!(encode(&zero).unwrap_err().to_string().contains("period"));
+        // A link whose reference is not a rotation (its bytes changed) is refused, not opened.
+        let mut payload = payload(&doc).unwrap();
+        let at = payload.len() - 8;
+        payload[at..].copy_from_slice(&2.0f64.to_le_bytes());
+        assert!(
+            parse(&payload)
+                .unwrap_err()
+                .to_string()
+                .contains("not a rotation")
+        );
     }
 
     #[test]
@@ -1097,10 +1283,22 @@ mod tests {
                 any::<u64>(),
                 any::<bool>(),
                 prop_oneof![Just(DEFAULT_REACH), 0.0..1.0f64],
+                any::<bool>(),
+                prop_oneof![Just(None), (1e-3f64..1e3).prop_map(Some)],
             ),
         )
             .prop_map(
-                |(source, order, bern, auto, paper, delta, edited, cloned, (seed, near, reach))| {
+                |(
+                    source,
+                    order,
+                    bern,
+                    auto,
+                    paper,
+                    delta,
+                    edited,
+                    cloned,
+                    (seed, near, reach, warped, period),
+                )| {
                     let d = match &source {
                         SharedSource::Samples { dims, .. } => dims.len(),
                         SharedSource::Example { dim_count, .. } => *dim_count,
@@ -1115,10 +1313,10 @@ mod tests {
                     });
                     SharedDocument {
                         source,
-                        basis: if bern {
-                            SharedBasis::Bernstein
-                        } else {
-                            SharedBasis::NBernstein
+                        basis: match (bern, period.is_some()) {
+                            (_, true) => SharedBasis::Periodic,
+                            (true, false) => SharedBasis::Bernstein,
+                            (false, false) => SharedBasis::NBernstein,
                         },
                         order,
                         delta,
@@ -1137,6 +1335,9 @@ mod tests {
                             original_sink: (0..d).map(|c| val(1000 + c as u64)).collect(),
                             loss: val(7).abs(),
                         }),
+                        warped,
+                        period,
+                        orientation: None,
                     }
                 },
             )

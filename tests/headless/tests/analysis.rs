@@ -776,7 +776,9 @@ fn the_periodic_example_is_a_closed_polygon_that_stays_closed_when_dragged() {
         (first - last).abs() <= 1e-9 * first.max(1e-12),
         "{first} vs {last}"
     );
-    // Share links hold open encodings only: refused with what to do instead.
-    let err = h.state().share_link().unwrap_err();
-    assert!(err.contains("Export JSON"), "{err}");
+    // Its share link reopens the same periodic document, cycle and points included.
+    let link = h.state().share_link().unwrap();
+    let before = h.state().doc().clone();
+    h.state_mut().open_link(&link).unwrap();
+    assert_eq!(h.state().doc(), &before);
 }
