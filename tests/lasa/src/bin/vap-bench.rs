@@ -273,7 +273,8 @@ fn thread_cpu_secs() -> f64 {
 
 /// The near fit against the free fit on every demonstration at n = 10, 20, 30: demonstrations
 /// whose every VAP lies within 0.1 × extent of the path, the worst reach, the error ratio
-/// near / free (median and worst) and the time of each (one thread; wall clock and CPU).
+/// near / free (median and worst over the demonstrations, and the ratio of the two median
+/// errors) and the time of each (one thread; wall clock and CPU).
 fn near_table(
     demos: &[Demonstration],
     paper: bool,
@@ -290,6 +291,7 @@ fn near_table(
         let (mut free_ok, mut near_ok) = (0, 0);
         let (mut free_worst, mut near_worst): (Real, Real) = (0.0, 0.0);
         let mut ratios = Vec::new();
+        let (mut free_l2, mut near_l2) = (Vec::new(), Vec::new());
         let (mut free_s, mut near_s, mut evals) = (0.0, 0.0, 0);
         let (mut free_cpu, mut near_cpu) = (0.0, 0.0);
         for demo in demos {
@@ -309,14 +311,20 @@ fn near_table(
             free_worst = free_worst.max(rf);
             near_worst = near_worst.max(rn);
             ratios.push(near.error().l2 / free.error().l2);
+            free_l2.push(free.error().l2);
+            near_l2.push(near.error().l2);
         }
-        ratios.sort_by(Real::total_cmp);
-        let median = ratios[ratios.len() / 2];
+        let median_of = |v: &mut Vec<Real>| {
+            v.sort_by(Real::total_cmp);
+            v[v.len() / 2]
+        };
+        let median = median_of(&mut ratios);
+        let of_medians = median_of(&mut near_l2) / median_of(&mut free_l2);
         let worst = ratios.last().copied().unwrap_or(Real::NAN);
         println!(
             "{{\"task\": \"near n={order}\", \"endpoints\": \"{}\", \"demos\": {}, \
              \"free_near\": {free_ok}, \"near_near\": {near_ok}, \"free_worst_reach\": {free_worst}, \
-             \"near_worst_reach\": {near_worst}, \"median_ratio\": {median}, \"worst_ratio\": {worst}, \
+             \"near_worst_reach\": {near_worst}, \"median_ratio\": {median}, \"ratio_of_medians\": {of_medians}, \"worst_ratio\": {worst}, \
              \"free_ms_per_demo\": {}, \"near_ms_per_demo\": {}, \"free_cpu_ms_per_demo\": {}, \
              \"near_cpu_ms_per_demo\": {}, \"near_evals_per_demo\": {}}}",
             endpoints.name(),
