@@ -782,3 +782,62 @@ fn the_periodic_example_is_a_closed_polygon_that_stays_closed_when_dragged() {
     h.state_mut().open_link(&link).unwrap();
     assert_eq!(h.state().doc(), &before);
 }
+
+/// The Compare window on a periodic document compares the periodic basis with a Fourier series
+/// and the rhythmic DMP at equal numbers per dim, its δ curve is the periodic basis's, and the
+/// open bases' manipulability plot is left out.
+#[test]
+fn compare_on_the_periodic_basis_reports_its_own_baselines() {
+    use vap_core::periodic::{PeriodicBasis, fit_points, phases_of};
+    let mut h = harness(VapApp::with_document(None));
+    h.state_mut().open_example("suture-loops").unwrap();
+    h.run_ok();
+    h.state_mut().analysis.open.compare = true;
+    h.run_ok();
+    let frames = run_until(&mut h, 400, |a| a.analysis.compare.is_complete());
+    let app = h.state();
+    let doc = app.doc();
+    let demo = doc.demo.to_demo().unwrap();
+    let (phases, period) = phases_of(&demo, doc.period).unwrap();
+    let f = demo.positions();
+    let k = doc.order + 1;
+    let fits = app.analysis.compare.fits.as_ref().unwrap();
+    let names: Vec<&str> = fits.fits.iter().map(|b| b.name).collect();
+    assert_eq!(names, ["Periodic", "Fourier", "Rhythmic DMP"]);
+    assert_eq!(fits.periodic, Some((period, (k - 1) / 2)));
+    // The periodic fit is the editor's own, to rounding.
+    let own = fits.fits[0].error.as_ref().unwrap();
+    let shown = app.derived().as_ref().unwrap().fitted_error;
+    assert!(
+        (own.l2 - shown.l2).abs() <= 1e-9 * shown.l2,
+        "{own:?} vs {shown:?}"
+    );
+    let fourier = vap_core::rhythm::fourier_l2(&phases, f, (k - 1) / 2).unwrap();
+    assert_eq!(fits.fits[1].error.as_ref().unwrap().l2, fourier);
+    let dmp = vap_core::rhythm::rhythmic_dmp_l2(&phases, f, k - 1)
+        .unwrap()
+        .0;
+    assert_eq!(fits.fits[2].error.as_ref().unwrap().l2, dmp);
+    assert!(fits.fits[1].error.as_ref().unwrap().max.is_nan());
+    // The δ curve: the periodic basis's error, no lower anywhere than at the automatic δ.
+    let curve = app.analysis.compare.delta_curve.as_ref().unwrap();
+    assert_eq!(curve.auto, Some(doc.delta));
+    let (x, l2) = curve.points[30];
+    let want = fit_points(&PeriodicBasis::new(k, 10f64.powf(x)).unwrap(), &phases, f)
+        .unwrap()
+        .1;
+    assert_eq!(l2, want);
+    let min = curve
+        .points
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        min >= own.l2 * (1.0 - 1e-9),
+        "grid min {min} < δ* error {}",
+        own.l2
+    );
+    assert!(app.analysis.compare.manip.as_ref().unwrap().skipped);
+    println!("periodic compare complete after {frames} frames");
+    assert!(h.get_all_by_label("Rhythmic DMP").next().is_some());
+}

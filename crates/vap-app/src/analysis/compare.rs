@@ -4,6 +4,11 @@
 //! with its error, when the near fit is on), and manipulability
 //! μ_A against n for the three bases (docs/method.md §5).
 //!
+//! For the periodic basis the three are its own fit, a Fourier series and the rhythmic DMP at
+//! equal numbers per dim (k points against 2⌊(k − 1)/2⌋ + 1 Fourier coefficients and k − 1
+//! weights with the anchor), as `vap reproduce` compares them (docs/method.md §17); the δ curve
+//! is the periodic basis's; the manipulability plot is of the open bases and is left out.
+//!
 //! The three fits are computed at once when their inputs change (a few QRs and one RK4 rollout);
 //! the δ curve and the manipulability table are filled a few points per frame.
 
@@ -15,6 +20,8 @@ use vap_core::demo::uniform_grid;
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
 use vap_core::manipulability::{DEFAULT_SAMPLES, dmp_manipulability, manipulability};
 use vap_core::near::Fit;
+use vap_core::periodic::{PeriodicBasis, fit_points, phases_of, search_delta};
+use vap_core::rhythm::{fourier_l2, rhythmic_dmp_l2};
 use vap_core::{Encoder, Endpoints, ErrorMeasures, Real};
 
 use super::common::{AnalysisWindow, FRAME_BUDGET_MS, Shared, decimated, run_budgeted};
@@ -37,14 +44,19 @@ struct FitKey {
     order: usize,
     delta: u64,
     endpoints: Endpoints,
+    /// The periodic family's cycle (bits; `None` for the whole recording), or `None` for the
+    /// open bases.
+    periodic: Option<Option<u64>>,
 }
 
 /// One basis's result.
 #[derive(Debug, Clone)]
 pub struct BasisFit {
-    /// "N-Bernstein", "Bernstein" or "DMP".
+    /// "N-Bernstein", "Bernstein" or "DMP"; for the periodic family "Periodic", "Fourier" or
+    /// "Rhythmic DMP".
     pub name: &'static str,
     /// Error measures against the samples (docs/method.md §3), or why it could not be fitted.
+    /// The periodic baselines report l2 and rmse only (max is NaN, shown as "—").
     pub error: Result<ErrorMeasures, String>,
     /// The reconstruction on a uniform grid, d × CURVE_SAMPLES (empty on error).
     pub curve: nalgebra::DMatrix<Real>,
@@ -58,8 +70,10 @@ pub struct Fits {
     pub fits: [BasisFit; 3],
     /// δ of the N-Bernstein fit.
     pub delta: Real,
-    /// K of the DMP.
+    /// K of the DMP (the rhythmic DMP's for the periodic family).
     pub weights: usize,
+    /// For the periodic family: its cycle in seconds and the Fourier series' harmonics.
+    pub periodic: Option<(Real, usize)>,
     /// Wall time of the three fits, ms.
     pub compute_ms: f64,
 }
@@ -67,7 +81,7 @@ pub struct Fits {
 /// The δ-error curve, filled incrementally.
 #[derive(Debug, Clone)]
 pub struct DeltaCurve {
-    key: (u64, usize, Endpoints),
+    key: (u64, usize, Endpoints, Option<Option<u64>>),
     /// (log₁₀ δ, l2) for the grid points done so far.
     pub points: Vec<(Real, Real)>,
     /// The automatic δ (eq. 7) for this demo and order, once known.
@@ -75,9 +89,12 @@ pub struct DeltaCurve {
 }
 
 /// μ against n, filled incrementally: (n, μ N-Bernstein, μ Bernstein, μ DMP with K = n + 1).
+/// Left empty for the periodic family (the plot is of the open bases).
 #[derive(Debug, Clone)]
 pub struct ManipCurve {
     delta: u64,
+    /// Whether the document is periodic: nothing to fill.
+    pub skipped: bool,
     /// One row per order done so far.
     pub rows: Vec<(usize, Real, Real, Real)>,
 }
@@ -104,12 +121,15 @@ impl CompareState {
             && self
                 .manip
                 .as_ref()
-                .is_some_and(|m| m.rows.len() == MANIP_MAX_ORDER)
+                .is_some_and(|m| m.skipped || m.rows.len() == MANIP_MAX_ORDER)
     }
 }
 
 /// The three fits of `doc` (what the Compare window shows), computed directly by vap-core.
 pub fn compute_fits(doc: &Document) -> Result<Fits, String> {
+    if doc.family.is_closed() {
+        return compute_periodic_fits(doc);
+    }
     let start = crate::derived::now_secs();
     let demo = doc.demo.to_demo()?;
     let t_norm = demo.t_norm();
@@ -159,6 +179,73 @@ pub fn compute_fits(doc: &Document) -> Result<Fits, String> {
         fits: [nb, b, dmp],
         delta: doc.delta,
         weights,
+        periodic: None,
+        compute_ms: (crate::derived::now_secs() - start) * 1000.0,
+    })
+}
+
+/// The periodic family's three fits: its own at the document's δ (the curve over one cycle),
+/// the Fourier series and the rhythmic DMP (errors only), k numbers per dim or fewer each.
+fn compute_periodic_fits(doc: &Document) -> Result<Fits, String> {
+    let start = crate::derived::now_secs();
+    let demo = doc.demo.to_demo()?;
+    let (phases, period) = phases_of(&demo, doc.period).map_err(|e| e.to_string())?;
+    let f = demo.positions();
+    let k = doc.order + 1;
+    // l2 and rmse as the periodic encoding reports them (rmse over every coordinate).
+    let scale = ((f.nrows() * f.ncols()) as Real).sqrt();
+    let measures = |l2: Real, max: Real| ErrorMeasures {
+        l2,
+        rmse: l2 / scale,
+        max,
+    };
+    let failed = |name, e: vap_core::CoreError| BasisFit {
+        name,
+        error: Err(e.to_string()),
+        curve: nalgebra::DMatrix::zeros(0, 0),
+    };
+    let own = PeriodicBasis::new(k, doc.delta).and_then(|basis| {
+        let (points, l2) = fit_points(&basis, &phases, f)?;
+        let residual = f - &points * basis.columns(&phases).transpose();
+        let max = residual
+            .column_iter()
+            .map(|c| c.norm())
+            .fold(0.0, Real::max);
+        let grid = uniform_grid(CURVE_SAMPLES);
+        Ok((
+            measures(l2, max),
+            &points * basis.columns(&grid).transpose(),
+        ))
+    });
+    let own = match own {
+        Ok((error, curve)) => BasisFit {
+            name: "Periodic",
+            error: Ok(error),
+            curve,
+        },
+        Err(e) => failed("Periodic", e),
+    };
+    let harmonics = (k - 1) / 2;
+    let baseline = |name, l2: vap_core::Result<Real>| match l2 {
+        Ok(l2) => BasisFit {
+            name,
+            error: Ok(measures(l2, Real::NAN)),
+            curve: nalgebra::DMatrix::zeros(0, 0),
+        },
+        Err(e) => failed(name, e),
+    };
+    let fourier = baseline("Fourier", fourier_l2(&phases, f, harmonics));
+    let weights = k - 1;
+    let dmp = baseline(
+        "Rhythmic DMP",
+        rhythmic_dmp_l2(&phases, f, weights).map(|(l2, _)| l2),
+    );
+    Ok(Fits {
+        key: key_of(doc),
+        fits: [own, fourier, dmp],
+        delta: doc.delta,
+        weights,
+        periodic: Some((period, harmonics)),
         compute_ms: (crate::derived::now_secs() - start) * 1000.0,
     })
 }
@@ -169,6 +256,7 @@ fn key_of(doc: &Document) -> FitKey {
         order: doc.order,
         delta: doc.delta.to_bits(),
         endpoints: doc.endpoints,
+        periodic: doc.family.is_closed().then(|| doc.period.map(f64::to_bits)),
     }
 }
 
@@ -192,7 +280,7 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
             }
         }
     }
-    let ckey = (key.demo, doc.order, doc.endpoints);
+    let ckey = (key.demo, doc.order, doc.endpoints, key.periodic);
     if st.delta_curve.as_ref().is_none_or(|c| c.key != ckey) {
         st.delta_curve = Some(DeltaCurve {
             key: ckey,
@@ -201,9 +289,15 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
         });
     }
     let manip_delta = doc.delta.to_bits();
-    if st.manip.as_ref().is_none_or(|m| m.delta != manip_delta) {
+    let skipped = doc.family.is_closed();
+    if st
+        .manip
+        .as_ref()
+        .is_none_or(|m| m.delta != manip_delta || m.skipped != skipped)
+    {
         st.manip = Some(ManipCurve {
             delta: manip_delta,
+            skipped,
             rows: Vec::new(),
         });
     }
@@ -215,7 +309,28 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
     };
     let (t_norm, f) = (&derived.t_norm, derived.demo.positions());
     let (order, endpoints, delta) = (doc.order, doc.endpoints, doc.delta);
+    // The periodic family's phases (its δ curve is of its own basis, k = n + 1 points).
+    let phases = match doc.family.is_closed() {
+        true => Some(
+            phases_of(&derived.demo, doc.period)
+                .map_err(|e| e.to_string())
+                .map(|(p, _)| p),
+        ),
+        false => None,
+    };
+    let phases = match phases.transpose() {
+        Ok(p) => p,
+        Err(e) => {
+            out.error(e);
+            return false;
+        }
+    };
     let auto_known = (doc.delta_auto).then(|| derived.auto.as_ref().map(|a| a.delta));
+    let auto_known = match &phases {
+        // The periodic fit records its δ as the document's when automatic.
+        Some(_) => doc.delta_auto.then_some(Some(delta)),
+        None => auto_known,
+    };
     let mut encoder = Encoder::new();
     let curve = st.delta_curve.as_mut();
     let manip = st.manip.as_mut();
@@ -225,16 +340,24 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
     run_budgeted(FRAME_BUDGET_MS, || {
         if curve.points.len() < DELTA_CURVE_POINTS {
             let x = delta_curve_log10(curve.points.len());
-            let l2 = Basis::nbernstein(order, 10f64.powf(x))
-                .and_then(|b| encoder.l2_error(&b, endpoints, t_norm, f))
-                .unwrap_or(Real::NAN);
+            let l2 = match &phases {
+                Some(phases) => PeriodicBasis::new(order + 1, 10f64.powf(x))
+                    .and_then(|b| fit_points(&b, phases, f).map(|(_, l2)| l2)),
+                None => Basis::nbernstein(order, 10f64.powf(x))
+                    .and_then(|b| encoder.l2_error(&b, endpoints, t_norm, f)),
+            }
+            .unwrap_or(Real::NAN);
             curve.points.push((x, l2));
             return true;
         }
         if curve.auto.is_none() {
-            curve.auto = match auto_known {
-                Some(Some(a)) => Some(a),
-                _ => AutoDelta::new(order)
+            curve.auto = match (auto_known, &phases) {
+                (Some(Some(a)), _) => Some(a),
+                (_, Some(phases)) => search_delta(order + 1, phases, f)
+                    .map(|(d, _)| d)
+                    .ok()
+                    .or(Some(Real::NAN)),
+                (_, None) => AutoDelta::new(order)
                     .endpoints(endpoints)
                     .search(&mut encoder, t_norm, f)
                     .map(|r| r.delta)
@@ -243,7 +366,7 @@ pub fn update(st: &mut CompareState, model: &Model<'_>, out: &mut Intents) -> bo
             };
             return true;
         }
-        if manip.rows.len() < MANIP_MAX_ORDER {
+        if !manip.skipped && manip.rows.len() < MANIP_MAX_ORDER {
             let n = manip.rows.len() + 1;
             let mu = |b: Result<Basis, vap_core::CoreError>| {
                 b.and_then(|b| manipulability(&b, DEFAULT_SAMPLES))
@@ -275,7 +398,8 @@ impl AnalysisWindow for CompareState {
     }
 
     fn hover(&self) -> &'static str {
-        "N-Bernstein, Bernstein and DMP at the same n; δ-error curve; manipulability"
+        "N-Bernstein, Bernstein and DMP at the same n (a periodic document: its basis, a \
+         Fourier series and the rhythmic DMP); δ-error curve; manipulability"
     }
 
     fn size(&self) -> [f32; 2] {
@@ -306,13 +430,24 @@ fn contents_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: 
         ui.label("computing…");
         return;
     };
-    ui.label(format!(
-        "n = {} (DMP: K = {} weights per dim), δ = {}, {} endpoints",
-        model.editor.doc().order,
-        fits.weights,
-        short_num(fits.delta),
-        model.editor.doc().endpoints.name()
-    ));
+    match fits.periodic {
+        Some((period, harmonics)) => ui.label(format!(
+            "periodic: {} points, δ = {}, a cycle of {} s; Fourier: {harmonics} harmonics ({} \
+             numbers per dim), rhythmic DMP: {} weights and its anchor",
+            fits.weights + 1,
+            short_num(fits.delta),
+            short_num(period),
+            2 * harmonics + 1,
+            fits.weights
+        )),
+        None => ui.label(format!(
+            "n = {} (DMP: K = {} weights per dim), δ = {}, {} endpoints",
+            model.editor.doc().order,
+            fits.weights,
+            short_num(fits.delta),
+            model.editor.doc().endpoints.name()
+        )),
+    };
     egui::Grid::new("compare_errors")
         .num_columns(4)
         .striped(true)
@@ -328,7 +463,12 @@ fn contents_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: 
                     Ok(e) => {
                         ui.monospace(short_num(e.l2));
                         ui.monospace(short_num(e.rmse));
-                        ui.monospace(short_num(e.max));
+                        if e.max.is_nan() {
+                            ui.monospace("—")
+                                .on_hover_text("this baseline reports l2 and rmse only");
+                        } else {
+                            ui.monospace(short_num(e.max));
+                        }
                     }
                     Err(e) => {
                         ui.label(RichText::new(e).color(Color32::from_rgb(220, 60, 60)));
@@ -374,7 +514,11 @@ fn contents_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: 
 
 fn delta_curve_ui(st: &mut CompareState, model: &Model<'_>, out: &mut Intents, ui: &mut egui::Ui) {
     ui.separator();
-    ui.label("N-Bernstein error against δ (click or drag to set δ)");
+    ui.label(if model.editor.doc().family.is_closed() {
+        "Periodic error against δ (click or drag to set δ)"
+    } else {
+        "N-Bernstein error against δ (click or drag to set δ)"
+    });
     let Some(curve) = st.delta_curve.clone() else {
         return;
     };
@@ -474,6 +618,10 @@ fn manip_ui(st: &CompareState, model: &Model<'_>, ui: &mut egui::Ui) {
     let Some(m) = &st.manip else {
         return;
     };
+    if m.skipped {
+        ui.weak("(of the open bases: switch the family to N-Bernstein or Bernstein to see it)");
+        return;
+    }
     if m.rows.len() < MANIP_MAX_ORDER {
         ui.weak(format!(
             "computing… n = {} of {MANIP_MAX_ORDER}",
