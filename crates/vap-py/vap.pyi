@@ -73,6 +73,10 @@ class Encoding:
     @property
     def reach_limit(self) -> Optional[float]: ...
     @property
+    def timing(self) -> Dict[str, Any]:
+        """When the VAPs are attended: {"kind" ("uniform" or "warped"), "skew", "ends" (the
+        warp's s and k; None when uniform), "attention_times" (n+1 τ_i in normalised time)}."""
+    @property
     def error(self) -> Optional[Dict[str, float]]:
         """{"l2", "rmse", "max"} of F − P·A on the samples; None when there are none."""
     @property
@@ -142,6 +146,73 @@ class Encoding:
     def from_document(text: Union[str, bytes], name: str = "document") -> "Encoding":
         """The encoding a VAP document holds; `name` names it in messages."""
 
+class PeriodicEncoding:
+    """A repeated movement on the periodic basis (docs/method.md §17): a closed polygon of n
+    points, one cycle of `period` seconds from phase 0 at `start`; the curve repeats."""
+
+    @property
+    def points(self) -> Array:
+        """P, (n, d): point i attended at phase i/n."""
+    @property
+    def order(self) -> int:
+        """n, the number of points."""
+    @property
+    def delta(self) -> float: ...
+    @property
+    def delta_auto(self) -> bool: ...
+    @property
+    def period(self) -> float:
+        """One cycle's length in seconds."""
+    @property
+    def period_source(self) -> str:
+        """"whole" (the recording is one cycle), "given" or "estimated"."""
+    @property
+    def start(self) -> float:
+        """The time of phase 0, in seconds (the first sample's)."""
+    @property
+    def duration(self) -> float:
+        """How long the recording lasts, in seconds."""
+    @property
+    def cycles(self) -> float:
+        """The recording's duration over the period."""
+    @property
+    def error(self) -> Optional[Dict[str, float]]:
+        """{"l2", "rmse", "max"}: ‖F − P·Z‖_F, its rmse over all samples and dims, the largest
+        distance of a sample from the curve; None when there are no samples."""
+    @property
+    def dims(self) -> List[str]: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def demonstration(self) -> Optional[Demonstration]: ...
+    # Any times: the movement repeats. With `rate`, from the start until `until` (default: the
+    # end of the recording).
+    @overload
+    def decode(
+        self, t: Optional[ArrayLike] = None, derivatives: Literal[0] = 0,
+        rate: Optional[float] = None, until: Optional[float] = None,
+    ) -> Array: ...
+    @overload
+    def decode(
+        self, t: Optional[ArrayLike] = None, *, derivatives: Literal[1],
+        rate: Optional[float] = None, until: Optional[float] = None,
+    ) -> Tuple[Array, Array]: ...
+    @overload
+    def decode(
+        self, t: Optional[ArrayLike] = None, *, derivatives: Literal[2],
+        rate: Optional[float] = None, until: Optional[float] = None,
+    ) -> Tuple[Array, Array, Array]: ...
+    @overload
+    def decode(
+        self, t: Optional[ArrayLike], derivatives: int, rate: Optional[float] = None,
+        until: Optional[float] = None,
+    ) -> Union[Array, Tuple[Array, Array], Tuple[Array, Array, Array]]: ...
+    def to_document(self) -> str:
+        """The VAP document (JSON) of `vap encode --periodic --document`."""
+    @staticmethod
+    def from_document(text: Union[str, bytes], name: str = "document") -> "PeriodicEncoding":
+        """The periodic encoding a VAP document holds (basis kind "periodic")."""
+
 class Dmp:
     """A DMP fitted to one demonstration (the baseline of `vap dmp`)."""
 
@@ -202,6 +273,7 @@ def encode(
     endpoints: str = "pinned",
     fit: str = "free",
     reach: float = 0.1,
+    timing: str = "uniform",
     dims: Optional[Sequence[str]] = None,
     name: Optional[str] = None,
 ) -> Encoding:
@@ -209,7 +281,8 @@ def encode(
     Demonstration); t: the m times in seconds, or `rate` in Hz; neither: uniform on [0, 1] s.
     basis: "nbernstein", "bernstein" or "power"; delta: "auto" or a positive number
     (N-Bernstein only); endpoints: "pinned" or "paper"; fit: "free" or "near" (every VAP
-    within `reach` × the path's extent of the path)."""
+    within `reach` × the path's extent of the path); timing: "uniform" (VAP i at i/n) or
+    "warped" (a two-parameter time warp fitted with δ, `vap encode --timing warped`)."""
 
 def encode_all(
     demos: Sequence[Union[ArrayLike, Demonstration]],
@@ -219,9 +292,24 @@ def encode_all(
     endpoints: str = "pinned",
     fit: str = "free",
     reach: float = 0.1,
+    timing: str = "uniform",
 ) -> List[Encoding]:
     """Encodes a list of demonstrations in order, as `vap encode` encodes a batch (the δ search
     shares its grid fits from six demonstrations on one time grid). One thread, GIL released."""
+
+def encode_periodic(
+    X: Union[ArrayLike, Demonstration],
+    t: Optional[ArrayLike] = None,
+    rate: Optional[float] = None,
+    order: int = 15,
+    delta: Union[str, float] = "auto",
+    period: Union[None, str, float] = None,
+    dims: Optional[Sequence[str]] = None,
+    name: Optional[str] = None,
+) -> PeriodicEncoding:
+    """Encodes a repeated movement on the periodic basis, as `vap encode --periodic` does:
+    `order` points (at least 3) form a closed polygon. period: None (the whole recording is one
+    cycle), a cycle's length in seconds, or "auto" (estimated from several cycles)."""
 
 def load(
     path: Union[str, "PathLike[str]"],

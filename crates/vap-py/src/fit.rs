@@ -3,6 +3,7 @@
 //! command line's bit for bit.
 
 use serde_json::{Map, json};
+use vap_core::attention::{encode_warped, warped_demonstration};
 use vap_core::clone::{CloneMethod, clone_pose, shift_source};
 use vap_core::delta::{AutoDelta, DeltaSearch, SharedGrid};
 use vap_core::encode::encode as encode_with;
@@ -15,7 +16,7 @@ use vap_io::document::CloneBlock;
 use vap_io::encoded::{FitRecord, document_of};
 
 use crate::error::{ApiError, Result};
-use crate::options::{BasisName, DeltaChoice, Settings, check_basis_size};
+use crate::options::{BasisName, DeltaChoice, Settings, TimingName, check_basis_size};
 
 /// One encoding, with what the command line reports besides the points.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,12 +64,13 @@ pub fn encode_all(demos: &[(String, Demonstration)], s: &Settings) -> Vec<Result
         .collect()
 }
 
-/// The shared δ grid on the first demonstration's times, for automatic-δ, pinned, free
-/// N-Bernstein batches with at least [`SHARE_FROM`] demonstrations on that grid.
+/// The shared δ grid on the first demonstration's times, for automatic-δ, pinned, free,
+/// uniform-timing N-Bernstein batches with at least [`SHARE_FROM`] demonstrations on that grid.
 fn shared_grid(demos: &[(String, Demonstration)], s: &Settings) -> Option<SharedGrid> {
     let auto = s.basis == BasisName::NBernstein && s.delta == DeltaChoice::Auto;
     if !auto
         || s.fit != Fit::Free
+        || s.timing != TimingName::Uniform
         || s.endpoints != vap_core::Endpoints::Pinned
         || demos.len() < SHARE_FROM
     {
@@ -87,6 +89,44 @@ fn shared_grid(demos: &[(String, Demonstration)], s: &Settings) -> Option<Shared
 
 /// The encoding, and whether δ was searched.
 fn fit(
+    demo: &Demonstration,
+    s: &Settings,
+    shared: Option<&SharedGrid>,
+) -> vap_core::Result<(Encoding, bool)> {
+    match s.timing {
+        TimingName::Uniform => fit_uniform(demo, s, shared),
+        TimingName::Warped => fit_warped(demo, s),
+    }
+}
+
+/// The warped timing (docs/method.md §16), as `vap encode --timing warped` makes it: searched
+/// with δ for the free fit (δ searched jointly unless given; a basis without δ fixed). A near
+/// fit is then made at the timing the free fit found — the same samples at the warped times,
+/// its δ searched again under the reach where δ is automatic — or at the uniform timing where
+/// the search found no warp.
+fn fit_warped(demo: &Demonstration, s: &Settings) -> vap_core::Result<(Encoding, bool)> {
+    let auto = s.basis == BasisName::NBernstein && s.delta == DeltaChoice::Auto;
+    let fixed = match (s.basis, s.delta) {
+        (BasisName::NBernstein, DeltaChoice::Fixed(delta)) => {
+            Some(Basis::nbernstein(s.order, delta)?)
+        }
+        (BasisName::NBernstein, DeltaChoice::Auto) => None,
+        (basis, _) => Some(Basis::new(basis.kind(0.0), s.order)?),
+    };
+    let (free, found) = encode_warped(demo, s.order, fixed.as_ref(), s.endpoints)?;
+    if s.fit == Fit::Free {
+        return Ok((free, auto));
+    }
+    if found.timing.is_uniform() {
+        return fit_uniform(demo, s, None);
+    }
+    let warped = warped_demonstration(demo, found.timing)?;
+    let (near, delta_auto) = fit_uniform(&warped, s, None)?;
+    Ok((near.with_timing(found.timing), delta_auto))
+}
+
+/// The encoding at the uniform timing, and whether δ was searched.
+fn fit_uniform(
     demo: &Demonstration,
     s: &Settings,
     shared: Option<&SharedGrid>,
@@ -261,7 +301,9 @@ pub fn clone(
             cloned.points,
             encoding.error(),
         )
-        .map_err(core)?,
+        .map_err(core)?
+        // The clone is attended when the original is (as `vap clone --timing warped` writes).
+        .with_timing(encoding.timing()),
         method,
         original_sink: shifted.column(n).iter().copied().collect(),
         original_source: encoding.source(),
@@ -406,6 +448,32 @@ mod tests {
         );
         let tiny = decode(&f.encoding, 0.0, 1e-300, &[0.5e-300], 2, "t");
         assert!(tiny.unwrap_err().one_line().contains("overflow"));
+    }
+
+    #[test]
+    fn the_warped_timing_is_never_worse_and_clones_and_documents_keep_it() {
+        let d = demo(200);
+        let uniform = encode("X", &d, &settings(8)).unwrap();
+        let warped_settings = settings(8).with_timing("warped").unwrap();
+        let warped = encode("X", &d, &warped_settings).unwrap();
+        let (want, _) = vap_core::attention::encode_warped(&d, 8, None, Endpoints::Pinned).unwrap();
+        assert_eq!(warped.encoding, want);
+        assert!(warped.encoding.error().l2 <= uniform.encoding.error().l2);
+        let c = clone(
+            &warped.encoding,
+            d.dims(),
+            &[1.0, 2.0],
+            None,
+            CloneMethod::Shape,
+            None,
+            None,
+        )
+        .unwrap();
+        assert_eq!(c.encoding.timing(), warped.encoding.timing());
+        let doc = document(&d, &warped.encoding, &warped.record, None).unwrap();
+        let back = vap_io::encoded::encoding_of("doc", &doc).unwrap();
+        assert_eq!(back.encoding.timing(), warped.encoding.timing());
+        assert_eq!(back.encoding.points(), warped.encoding.points());
     }
 
     #[test]

@@ -1,14 +1,14 @@
 //! # vap-py
 //!
 //! The Python package `vap` over vap-core and vap-io: `vap.encode`, `Encoding.decode`,
-//! `vap.load`, `vap.clone`, `vap.manipulability`, `vap.dmp`, `vap.features`, `vap.optimize`,
+//! `vap.encode_periodic`, `vap.load`, `vap.clone`, `vap.manipulability`, `vap.dmp`, `vap.features`, `vap.optimize`,
 //! VAP documents.
 //!
 //! Two layers:
 //!
 //! - the Rust layer (this crate without features): options checked with the command line's
 //!   messages ([`options`]), encoding, decoding and cloning dispatched to vap-core as `vap`
-//!   does it ([`fit`]), features and embeddings as `vap features` ([`features`]), a set's
+//!   does it ([`fit`]), periodic encodings as `vap encode --periodic` ([`periodic`]), features and embeddings as `vap features` ([`features`]), a set's
 //!   optimum as `vap optimize` ([`set`]), reading files ([`load`]), one error type
 //!   ([`error`]). `cargo test`
 //!   runs it with no Python around.
@@ -24,6 +24,7 @@ pub mod features;
 pub mod fit;
 pub mod load;
 pub mod options;
+pub mod periodic;
 pub mod set;
 
 #[cfg(feature = "python")]

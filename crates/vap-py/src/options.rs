@@ -88,6 +88,69 @@ pub fn check_order(n: i64) -> Result<usize> {
 
 pub use vap_io::limits::{MAX_BASIS_VALUES, check_basis_size};
 
+/// `timing=`: when the VAPs are attended (docs/method.md §16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimingName {
+    /// At t = i/n (the paper's).
+    #[default]
+    Uniform,
+    /// At τ_i = u⁻¹(i/n), the two-parameter warp u fitted with δ.
+    Warped,
+}
+
+impl TimingName {
+    /// `"uniform"` or `"warped"` (any case).
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "uniform" => Ok(Self::Uniform),
+            "warped" => Ok(Self::Warped),
+            _ => Err(ApiError::other(
+                "timing",
+                format!("must be \"uniform\" or \"warped\", got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// `period=` of `vap.encode_periodic` (`--period` of `vap encode --periodic`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PeriodChoice {
+    /// The whole recording is one cycle (`--period` left out).
+    Whole,
+    /// One cycle lasts this many seconds: positive and finite.
+    Given(Real),
+    /// Estimated from the samples (several cycles).
+    Auto,
+}
+
+impl PeriodChoice {
+    /// `"auto"` (any case) or a number of seconds written as text; the messages are
+    /// `--period`'s value parser's.
+    pub fn parse(s: &str) -> Result<Self> {
+        if s.trim().eq_ignore_ascii_case("auto") {
+            return Ok(Self::Auto);
+        }
+        let p: Real = s.trim().parse().map_err(|_| {
+            ApiError::Argument(format!(
+                "period must be `auto` or a number of seconds: {s:?}"
+            ))
+        })?;
+        Self::given(p)
+    }
+
+    /// A period given as a number of seconds: positive and finite.
+    pub fn given(p: Real) -> Result<Self> {
+        if p.is_finite() && p > 0.0 {
+            Ok(Self::Given(p))
+        } else {
+            Err(ApiError::Argument(format!(
+                "period must be positive and finite, got {}",
+                crate::error::num(p)
+            )))
+        }
+    }
+}
+
 /// What to encode with (the options of `vap encode`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
@@ -98,6 +161,8 @@ pub struct Settings {
     pub fit: Fit,
     /// The near fit's reach r (a fraction of the path's extent).
     pub reach: Real,
+    /// Uniform unless [`Settings::with_timing`] says otherwise.
+    pub timing: TimingName,
 }
 
 impl Settings {
@@ -157,6 +222,16 @@ impl Settings {
             endpoints,
             fit,
             reach,
+            timing: TimingName::Uniform,
+        })
+    }
+
+    /// The same settings with the attention timing `timing` (`"uniform"` or `"warped"`); any
+    /// basis, endpoints and fit take either, as on the command line.
+    pub fn with_timing(self, timing: &str) -> Result<Self> {
+        Ok(Self {
+            timing: TimingName::parse(timing)?,
+            ..self
         })
     }
 }
@@ -222,6 +297,28 @@ mod tests {
                 "{bad:?} should be refused"
             );
         }
+        assert_eq!(
+            msg(ok.with_timing("bent")),
+            "timing: must be \"uniform\" or \"warped\", got \"bent\""
+        );
+        assert_eq!(
+            ok.with_timing(" Warped ").unwrap().timing,
+            TimingName::Warped
+        );
+        assert_eq!(PeriodChoice::parse("AUTO").unwrap(), PeriodChoice::Auto);
+        assert_eq!(
+            PeriodChoice::parse(" 2.5").unwrap(),
+            PeriodChoice::Given(2.5)
+        );
+        assert_eq!(
+            msg(PeriodChoice::parse("sometimes")),
+            "period must be `auto` or a number of seconds: \"sometimes\""
+        );
+        assert_eq!(
+            msg(PeriodChoice::given(-1.0)),
+            "period must be positive and finite, got -1"
+        );
+        assert!(PeriodChoice::parse("inf").is_err() && PeriodChoice::parse("0").is_err());
         assert!(check_basis_size(1_000_000, 1000).is_err());
         assert!(check_basis_size(1000, 1000).is_ok());
     }

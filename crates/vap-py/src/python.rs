@@ -15,15 +15,17 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
 use vap_core::dmp::{Dmp, DmpParams, RolloutOptions};
+use vap_core::periodic::PeriodicEncoding;
 use vap_core::rotation::Orientation;
 use vap_core::{Demonstration, Encoding, ErrorMeasures, Real};
 use vap_io::VapDocument;
-use vap_io::encoded::encoding_of;
+use vap_io::encoded::{encoding_of, periodic_of};
 
 use crate::error::ApiError;
 use crate::fit::{self, CloneOutcome, Fitted};
 use crate::load as loader;
-use crate::options::{DeltaChoice, Settings};
+use crate::options::{DeltaChoice, PeriodChoice, Settings};
+use crate::periodic::{self as periodic_fit, PeriodSource};
 
 /// `ValueError` with the one-line message.
 fn value_error(e: &ApiError) -> PyErr {
@@ -173,6 +175,51 @@ fn delta_arg(obj: &Bound<'_, PyAny>) -> PyRes<DeltaChoice> {
             "delta must be `auto` or a positive number: {}",
             obj.repr().map(|r| r.to_string()).unwrap_or_default()
         ))),
+    }
+}
+
+/// `period=`: None (the whole recording is one cycle), `"auto"`, a number of seconds, or a
+/// number written as text.
+fn period_arg(obj: Option<&Bound<'_, PyAny>>) -> PyRes<PeriodChoice> {
+    let Some(obj) = obj else {
+        return Ok(PeriodChoice::Whole);
+    };
+    if let Ok(s) = obj.cast::<PyString>() {
+        return PeriodChoice::parse(&s.to_string()).or_raise();
+    }
+    let not_a_period = || {
+        argument(format!(
+            "period must be `auto` or a number of seconds: {}",
+            obj.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(not_a_period());
+    }
+    match obj.extract::<f64>() {
+        Ok(p) => PeriodChoice::given(p).or_raise(),
+        Err(_) => Err(not_a_period()),
+    }
+}
+
+/// `derivatives=`: 0, 1 or 2.
+fn derivatives_arg(k: i64) -> PyRes<u8> {
+    u8::try_from(k)
+        .ok()
+        .filter(|k| *k <= 2)
+        .ok_or_else(|| argument(format!("derivatives must be 0, 1 or 2, got {k}")))
+}
+
+/// The bytes of a document given as str or bytes.
+fn document_bytes(text: &Bound<'_, PyAny>, name: &str) -> PyRes<Vec<u8>> {
+    if let Ok(s) = text.extract::<String>() {
+        Ok(s.into_bytes())
+    } else if let Ok(b) = text.extract::<Vec<u8>>() {
+        Ok(b)
+    } else {
+        Err(argument(format!(
+            "{name}: a document is JSON text (str or bytes)"
+        )))
     }
 }
 
@@ -498,11 +545,7 @@ impl PyEncoding {
         derivatives: i64,
         rate: Option<f64>,
     ) -> PyRes<fit::Trajectory> {
-        let k = derivatives;
-        let derivatives = u8::try_from(k)
-            .ok()
-            .filter(|k| *k <= 2)
-            .ok_or_else(|| argument(format!("derivatives must be 0, 1 or 2, got {k}")))?;
+        let derivatives = derivatives_arg(derivatives)?;
         let order = self.encoding().basis().order();
         let (times, what) = match (t, rate) {
             (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
@@ -592,6 +635,27 @@ impl PyEncoding {
     #[getter]
     fn reach_limit(&self) -> Option<f64> {
         self.fitted.record.reach_limit
+    }
+
+    /// When the VAPs are attended: {"kind" ("uniform" or "warped"), "skew" and "ends" (the
+    /// warp's s and k; None for the uniform timing), "attention_times" (the n+1 τ_i in
+    /// normalised time)}, the fields of `vap encode --json`'s "timing".
+    #[getter]
+    fn timing<'py>(&self, py: Python<'py>) -> PyRes<Bound<'py, PyDict>> {
+        let timing = self.encoding().timing();
+        let (skew, ends) = match timing {
+            vap_core::timing::Timing::Warped { skew, ends } => (Some(skew), Some(ends)),
+            vap_core::timing::Timing::Uniform => (None, None),
+        };
+        let d = PyDict::new(py);
+        d.set_item("kind", timing.name())?;
+        d.set_item("skew", skew)?;
+        d.set_item("ends", ends)?;
+        d.set_item(
+            "attention_times",
+            timing.attention_times(self.encoding().basis().order()),
+        )?;
+        Ok(d)
     }
 
     /// {"l2", "rmse", "max"} of F − P·A on the samples; None when there are none.
@@ -778,17 +842,17 @@ impl PyEncoding {
     #[staticmethod]
     #[pyo3(signature = (text, name="document"))]
     fn from_document(py: Python<'_>, text: &Bound<'_, PyAny>, name: &str) -> PyRes<Self> {
-        let bytes: Vec<u8> = if let Ok(s) = text.extract::<String>() {
-            s.into_bytes()
-        } else if let Ok(b) = text.extract::<Vec<u8>>() {
-            b
-        } else {
-            return Err(argument(format!(
-                "{name}: a document is JSON text (str or bytes)"
-            )));
-        };
+        let bytes = document_bytes(text, name)?;
         py.detach(|| -> crate::Result<Self> {
             let doc = vap_io::read_document(name, &bytes)?;
+            // A periodic document's basis is not one of the open bases: say where it is read.
+            if periodic_of(name, &doc)?.is_some() {
+                return Err(ApiError::other(
+                    name,
+                    "is a periodic document (basis kind \"periodic\"): read it with \
+                     vap.PeriodicEncoding.from_document",
+                ));
+            }
             let read = encoding_of(name, &doc)?;
             Ok(Self {
                 dims: doc.dims.clone(),
@@ -818,10 +882,240 @@ impl PyEncoding {
         } else {
             String::new()
         };
+        let timing = if self.encoding().timing().is_uniform() {
+            ""
+        } else {
+            ", timing='warped'"
+        };
         format!(
-            "Encoding(basis={}, order={}{delta}, dims={}{error})",
+            "Encoding(basis={}, order={}{delta}, dims={}{timing}{error})",
             py_str(self.basis()),
             self.order(),
+            py_list(&self.dims)
+        )
+    }
+}
+
+// ----- PeriodicEncoding -----
+
+/// A periodic encoding (docs/method.md §17): the closed polygon of n points of the periodic
+/// basis, one cycle of `period` seconds from phase 0 at `start`.
+#[pyclass(name = "PeriodicEncoding", module = "vap", frozen)]
+#[derive(Debug)]
+struct PyPeriodicEncoding {
+    encoding: PeriodicEncoding,
+    /// What it was fitted to; `None` for a document without samples.
+    demo: Option<Demonstration>,
+    dims: Vec<String>,
+    name: String,
+    delta_auto: bool,
+    source: PeriodSource,
+    /// The fit's measures (l2 and rmse the core's, max the largest sample distance); `None`
+    /// without samples.
+    error: Option<ErrorMeasures>,
+    /// Where decoding at a rate starts: the first sample's time (a document's trajectory's, as
+    /// `vap decode` takes it).
+    start_secs: Real,
+    /// The recording's duration: decoding at a rate ends there unless told otherwise.
+    duration_secs: Real,
+    /// The document it was read from: written back as it was.
+    document: Option<VapDocument>,
+}
+
+#[pymethods]
+impl PyPeriodicEncoding {
+    /// The closed polygon P, (n, d): point i attended at phase i/n.
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.encoding.points())
+    }
+
+    /// n, the number of points.
+    #[getter]
+    fn order(&self) -> usize {
+        self.encoding.basis().order()
+    }
+
+    /// δ of the periodic basis (its von Mises concentration is δ/(4π²)).
+    #[getter]
+    fn delta(&self) -> f64 {
+        self.encoding.basis().delta()
+    }
+
+    /// Whether δ was searched.
+    #[getter]
+    fn delta_auto(&self) -> bool {
+        self.delta_auto
+    }
+
+    /// One cycle's length in seconds.
+    #[getter]
+    fn period(&self) -> f64 {
+        self.encoding.period_secs()
+    }
+
+    /// "whole" (the recording is one cycle), "given" or "estimated".
+    #[getter]
+    fn period_source(&self) -> &'static str {
+        self.source.name()
+    }
+
+    /// The time of phase 0 in seconds (the first sample's).
+    #[getter]
+    fn start(&self) -> f64 {
+        self.encoding.start_secs()
+    }
+
+    /// How long the recording lasts, in seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.duration_secs
+    }
+
+    /// The recording's duration over the period.
+    #[getter]
+    fn cycles(&self) -> f64 {
+        self.duration_secs / self.encoding.period_secs()
+    }
+
+    /// {"l2", "rmse", "max"}: ‖F − P·Z‖_F, its rmse over all samples and dims, the largest
+    /// distance of a sample from the curve; None when there are no samples.
+    #[getter]
+    fn error<'py>(&self, py: Python<'py>) -> PyRes<Option<Bound<'py, PyDict>>> {
+        self.error.map(|e| error_dict(py, e)).transpose()
+    }
+
+    #[getter]
+    fn dims(&self) -> Vec<String> {
+        self.dims.clone()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    /// The demonstration it was fitted to (None for a document without samples).
+    #[getter]
+    fn demonstration(&self) -> Option<PyDemonstration> {
+        self.demo.as_ref().map(|d| PyDemonstration {
+            demo: d.clone(),
+            file: None,
+            index: 1,
+        })
+    }
+
+    /// decode(t=None, derivatives=0, rate=None, until=None)
+    ///
+    /// The curve at times t in seconds — any times: the movement repeats every period (default:
+    /// the demonstration's own times; or at `rate` Hz from the start until `until`, by default
+    /// the end of the recording): positions (m, d), or with derivatives=1 or 2 a tuple
+    /// (positions, velocities[, accelerations]) in units per second (per second²), as
+    /// `vap decode` of a periodic document.
+    #[pyo3(signature = (t=None, derivatives=0, rate=None, until=None))]
+    fn decode<'py>(
+        &self,
+        py: Python<'py>,
+        t: Option<&Bound<'py, PyAny>>,
+        derivatives: i64,
+        rate: Option<f64>,
+        until: Option<f64>,
+    ) -> PyRes<Bound<'py, PyAny>> {
+        let derivatives = derivatives_arg(derivatives)?;
+        let (times, what) = match (t, rate) {
+            (Some(_), Some(_)) => return Err(argument("give t or rate, not both")),
+            (_, None) if until.is_some() => {
+                return Err(argument(
+                    "until applies only with rate (decode from the start at `rate` Hz until then)",
+                ));
+            }
+            (Some(t), None) => (vector_arg(t, "t")?, "t"),
+            (None, Some(r)) => {
+                let end = until.unwrap_or(self.start_secs + self.duration_secs);
+                (
+                    periodic_fit::times_until(self.start_secs, end, r).or_raise()?,
+                    "rate",
+                )
+            }
+            (None, None) => match &self.demo {
+                Some(d) => (d.times_secs().to_vec(), "t"),
+                None => return Err(argument("give t or rate: the encoding has no samples")),
+            },
+        };
+        let encoding = &self.encoding;
+        let tr = py
+            .detach(|| periodic_fit::decode(encoding, &times, derivatives, what))
+            .or_raise()?;
+        trajectory_out(py, &tr)
+    }
+
+    /// The VAP document (JSON text) of `vap encode --periodic --document`, which `vap decode`
+    /// decodes over any time span.
+    fn to_document(&self, py: Python<'_>) -> PyRes<String> {
+        py.detach(|| -> crate::Result<String> {
+            let doc = match (&self.document, &self.demo) {
+                (Some(doc), _) => doc.clone(),
+                (None, Some(demo)) => periodic_fit::document(demo, &self.encoding, self.source)?,
+                (None, None) => {
+                    return Err(ApiError::other(
+                        &self.name,
+                        "has no samples to write a document with",
+                    ));
+                }
+            };
+            vap_io::to_json(&doc).map_err(ApiError::from)
+        })
+        .or_raise()
+    }
+
+    /// PeriodicEncoding.from_document(text, name="document")
+    ///
+    /// The periodic encoding a VAP document holds (basis kind "periodic": points, δ, period and
+    /// start as written; the error measured on the samples it carries). `name` names it in
+    /// messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, name="document"))]
+    fn from_document(py: Python<'_>, text: &Bound<'_, PyAny>, name: &str) -> PyRes<Self> {
+        let bytes = document_bytes(text, name)?;
+        py.detach(|| -> crate::Result<Self> {
+            let doc = vap_io::read_document(name, &bytes)?;
+            let Some(read) = periodic_fit::of_document(name, &doc)? else {
+                return Err(ApiError::other(
+                    name,
+                    format!(
+                        "is not a periodic document (basis kind {:?}): read it with \
+                         vap.Encoding.from_document",
+                        doc.basis.kind
+                    ),
+                ));
+            };
+            Ok(Self {
+                encoding: read.encoding,
+                demo: read.samples,
+                dims: doc.dims.clone(),
+                name: doc.name.clone(),
+                // A δ written down stays that δ (the document does not say it was searched).
+                delta_auto: false,
+                source: read.source,
+                error: read.error,
+                start_secs: read.start_secs,
+                duration_secs: read.duration_secs,
+                document: Some(doc),
+            })
+        })
+        .or_raise()
+    }
+
+    fn __repr__(&self) -> String {
+        let error = self
+            .error
+            .map_or_else(String::new, |e| format!(", rmse={}", e.rmse));
+        format!(
+            "PeriodicEncoding(order={}, delta={}, period={} ({}), dims={}{error})",
+            self.order(),
+            self.delta(),
+            self.period(),
+            self.source.name(),
             py_list(&self.dims)
         )
     }
@@ -942,16 +1236,17 @@ impl PyDmp {
 // ----- functions -----
 
 /// encode(X, t=None, rate=None, order=20, basis="nbernstein", delta="auto",
-///        endpoints="pinned", fit="free", reach=0.1, dims=None, name=None)
+///        endpoints="pinned", fit="free", reach=0.1, timing="uniform", dims=None, name=None)
 ///
 /// Encodes a demonstration as n+1 points, as `vap encode` does. X: an (m, d) array (or a
 /// Demonstration from vap.load); t: the m times in seconds, or `rate` in Hz; neither: uniform
-/// on [0, 1] s.
+/// on [0, 1] s. timing: "uniform" (VAP i attended at i/n) or "warped" (a two-parameter time
+/// warp fitted with δ, as `vap encode --timing warped`).
 #[pyfunction]
 #[pyo3(signature = (X, t=None, rate=None, order=None, basis="nbernstein", delta=None,
                     endpoints="pinned", fit="free", reach=vap_core::near::DEFAULT_REACH,
-                    dims=None, name=None),
-       text_signature = "(X, t=None, rate=None, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1, dims=None, name=None)")]
+                    timing="uniform", dims=None, name=None),
+       text_signature = "(X, t=None, rate=None, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1, timing='uniform', dims=None, name=None)")]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 fn encode(
     py: Python<'_>,
@@ -964,10 +1259,13 @@ fn encode(
     endpoints: &str,
     fit: &str,
     reach: f64,
+    timing: &str,
     dims: Option<Vec<String>>,
     name: Option<String>,
 ) -> PyRes<PyEncoding> {
-    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?;
+    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?
+        .with_timing(timing)
+        .or_raise()?;
     let (what, demo) = demo_arg(X, t, rate, dims, name)?;
     let fitted = py
         .detach(|| fit::encode(&what, &demo, &settings))
@@ -995,15 +1293,16 @@ fn settings_arg(
 }
 
 /// encode_all(demos, order=20, basis="nbernstein", delta="auto", endpoints="pinned",
-///            fit="free", reach=0.1)
+///            fit="free", reach=0.1, timing="uniform")
 ///
 /// Encodes a list of demonstrations (Demonstration objects or (m, d) arrays on [0, 1] s), in
-/// order, as `vap encode` encodes a batch: from six on one time grid, the δ search shares its
-/// grid fits (results equal one-by-one encoding to rounding). One thread, GIL released.
+/// order, as `vap encode` encodes a batch: from six on one time grid, the uniform timing's δ
+/// search shares its grid fits (results equal one-by-one encoding to rounding). One thread,
+/// GIL released.
 #[pyfunction]
 #[pyo3(signature = (demos, order=None, basis="nbernstein", delta=None, endpoints="pinned",
-                    fit="free", reach=vap_core::near::DEFAULT_REACH),
-       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1)")]
+                    fit="free", reach=vap_core::near::DEFAULT_REACH, timing="uniform"),
+       text_signature = "(demos, order=20, basis='nbernstein', delta='auto', endpoints='pinned', fit='free', reach=0.1, timing='uniform')")]
 #[allow(clippy::too_many_arguments)]
 fn encode_all(
     py: Python<'_>,
@@ -1014,8 +1313,11 @@ fn encode_all(
     endpoints: &str,
     fit: &str,
     reach: f64,
+    timing: &str,
 ) -> PyRes<Vec<PyEncoding>> {
-    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?;
+    let settings = settings_arg(order, basis, delta, endpoints, fit, reach)?
+        .with_timing(timing)
+        .or_raise()?;
     let mut items = Vec::new();
     for (k, item) in demos.try_iter()?.enumerate() {
         let item = item?;
@@ -1029,6 +1331,58 @@ fn encode_all(
         .zip(results)
         .map(|((_, demo), r)| r.map(|f| PyEncoding::new(f, demo)).or_raise())
         .collect()
+}
+
+/// encode_periodic(X, t=None, rate=None, order=15, delta="auto", period=None, dims=None,
+///                 name=None)
+///
+/// Encodes a repeated movement on the periodic basis (docs/method.md §17), as
+/// `vap encode --periodic` does: `order` points form a closed polygon, the curve repeats every
+/// period. period: None (the whole recording is one cycle, its first sample its last), a cycle's
+/// length in seconds (every sample fitted at its phase), or "auto" (estimated from a recording
+/// of several cycles). X, t, rate, dims and name as for `encode`.
+#[pyfunction]
+#[pyo3(signature = (X, t=None, rate=None, order=None, delta=None, period=None, dims=None,
+                    name=None),
+       text_signature = "(X, t=None, rate=None, order=15, delta='auto', period=None, dims=None, name=None)")]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn encode_periodic(
+    py: Python<'_>,
+    X: &Bound<'_, PyAny>,
+    t: Option<&Bound<'_, PyAny>>,
+    rate: Option<f64>,
+    order: Option<&Bound<'_, PyAny>>,
+    delta: Option<&Bound<'_, PyAny>>,
+    period: Option<&Bound<'_, PyAny>>,
+    dims: Option<Vec<String>>,
+    name: Option<String>,
+) -> PyRes<PyPeriodicEncoding> {
+    let order = match order {
+        Some(o) => whole_arg(o, "order", vap_core::basis::MAX_ORDER)?,
+        None => 15,
+    };
+    let order = crate::options::check_order(order).or_raise()?;
+    let delta = match delta {
+        Some(d) => delta_arg(d)?,
+        None => DeltaChoice::Auto,
+    };
+    let period = period_arg(period)?;
+    let (what, demo) = demo_arg(X, t, rate, dims, name)?;
+    let fitted = py
+        .detach(|| periodic_fit::encode(&what, &demo, order, delta, period))
+        .or_raise()?;
+    Ok(PyPeriodicEncoding {
+        encoding: fitted.encoding,
+        dims: demo.dims().to_vec(),
+        name: demo.name().to_owned(),
+        delta_auto: fitted.delta_auto,
+        source: fitted.source,
+        error: Some(fitted.error),
+        start_secs: demo.times_secs().first().copied().unwrap_or(0.0),
+        duration_secs: demo.duration_secs(),
+        demo: Some(demo),
+        document: None,
+    })
 }
 
 /// load(path, rate=None, arm="slave_right", group="position")
@@ -1616,10 +1970,12 @@ fn vap_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PyDemonstration>()?;
     m.add_class::<PyEncoding>()?;
+    m.add_class::<PyPeriodicEncoding>()?;
     m.add_class::<PyDmp>()?;
     m.add_class::<PyFeatures>()?;
     m.add_function(wrap_pyfunction!(encode, m)?)?;
     m.add_function(wrap_pyfunction!(encode_all, m)?)?;
+    m.add_function(wrap_pyfunction!(encode_periodic, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(clone, m)?)?;
     m.add_function(wrap_pyfunction!(manipulability, m)?)?;

@@ -327,6 +327,30 @@ def test_bad_input_raises_value_error_with_the_message():
         (lambda: vap.manipulability("bernstein", 20, samples=10),
          r"^order 20: order 20 needs at least 21 samples"),
         (lambda: vap.load("no/such/file.csv"), r"^no/such/file.csv: cannot read: "),
+        (lambda: vap.encode(X, timing="bent"),
+         r"^timing: must be \"uniform\" or \"warped\", got \"bent\"$"),
+        (lambda: vap.encode_all([X], timing="bent"), r"^timing: must be"),
+        (lambda: vap.encode_periodic(X, period=-1), r"^period must be positive and finite, got -1$"),
+        (lambda: vap.encode_periodic(X, period="sometimes"),
+         r"^period must be `auto` or a number of seconds: \"sometimes\"$"),
+        (lambda: vap.encode_periodic(X, period=True),
+         r"^period must be `auto` or a number of seconds: True$"),
+        (lambda: vap.encode_periodic(X, period="auto"),
+         r"^X: period=\"auto\" found no repetition in the samples \(one cycle\? then leave "
+         r"period out: the whole recording is taken as one cycle\)$"),
+        (lambda: vap.encode_periodic(X, order=50),
+         r"^X: order 50 needs at least 50 samples, the data has 40$"),
+        (lambda: vap.encode_periodic(X, order=0), r"^order must be from 1 to 1000, got 0$"),
+        (lambda: vap.encode_periodic(X, order=2), r"^X: .*at least 3 points for a closed polygon"),
+        (lambda: vap.encode_periodic(X, delta=0.0), r"^delta must be positive and finite, got 0$"),
+        (lambda: vap.encode_periodic(X).decode(until=5.0), r"^until applies only with rate"),
+        (lambda: vap.encode_periodic(X).decode(rate=10.0, until=-1.0),
+         r"^until: must be after the start, 0, got -1$"),
+        (lambda: vap.encode_periodic(X).decode(rate=1e300, until=1e300),
+         r"^rate: .* times from 0 to 1e300: at most 2000000$"),
+        (lambda: vap.encode_periodic(X).decode([0.5, np.nan]), r"^t: time must be finite"),
+        (lambda: vap.encode_periodic(X).decode(derivatives=3),
+         r"^derivatives must be 0, 1 or 2, got 3$"),
     ]
     for call, pattern in cases:
         with pytest.raises(ValueError, match=pattern):
@@ -491,3 +515,158 @@ def test_vap_decode_npy_is_what_encoding_decode_gives(tmp_path):
     p, v, a = enc.decode(rate=40.0, derivatives=2)
     np.testing.assert_array_equal(table[:, 0], enc.start + np.arange(len(p)) / 40.0)
     np.testing.assert_allclose(table[:, 1:], np.hstack([p, v, a]), rtol=1e-12, atol=1e-12)
+
+
+# ----- periodic encodings (docs/method.md §17) -----
+
+SUTURE = ROOT / "assets" / "examples" / "suture-loops.csv"
+
+
+@pytest.mark.parametrize("opts,flags", [
+    (dict(), []),
+    (dict(period=2.0), ["--period", 2.0]),
+    (dict(period="auto"), ["--period", "auto"]),
+    (dict(order=9, delta=300.0, period=" 2 "), ["--delta", 300.0, "--period", 2]),
+], ids=["whole", "given", "auto", "fixed-delta"])
+def test_encode_periodic_matches_the_cli(opts, flags):
+    flags = ["--periodic", "--order", opts.get("order", 15), *flags]
+    want = cli("encode", SUTURE, *flags)
+    [demo] = vap.load(SUTURE)
+    enc = vap.encode_periodic(demo, **opts)
+    assert want["basis"] == "periodic" and enc.order == want["order"]
+    assert enc.points.shape == (want["order"], 2)
+    close(enc.points, want["points"], what=f"{opts} points")
+    close(enc.delta, want["delta"], what=f"{opts} delta")
+    close(enc.period, want["period_secs"], what=f"{opts} period")
+    close(enc.cycles, want["cycles"], what=f"{opts} cycles")
+    for k in ("l2", "rmse", "max"):
+        close(enc.error[k], want["error"][k], what=f"{opts} error {k}")
+    assert enc.period_source == want["period"] and enc.delta_auto == want["delta_auto"]
+    assert enc.dims == want["dims"] and enc.start == 0.0 and enc.duration == 6.0
+    doc = json.loads(enc.to_document())
+    assert doc == cli_document("encode", SUTURE, *flags)
+    assert doc["basis"]["kind"] == "periodic" and doc["endpoints"] == "closed"
+    # The same from arrays.
+    again = vap.encode_periodic(demo.X, t=demo.t, **opts)
+    np.testing.assert_array_equal(again.points, enc.points)
+
+
+def noisy_circle(cycles=4, period=1.25, rate=80.0, noise=0.01, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(cycles * period * rate) + 1) / rate
+    phase = 2 * np.pi * t / period
+    X = np.stack([np.cos(phase) + 0.3 * np.cos(2 * phase), np.sin(phase)], axis=1)
+    return t, X + noise * rng.standard_normal(X.shape)
+
+
+def test_period_auto_finds_the_period_of_a_noisy_circle():
+    t, X = noisy_circle()
+    enc = vap.encode_periodic(X, t=t + 10.0, period="auto", order=12)
+    assert enc.period_source == "estimated" and abs(enc.period - 1.25) < 5e-3
+    assert enc.start == 10.0 and enc.error["rmse"] < 0.02
+    whole = vap.encode_periodic(X, t=t, order=12)
+    assert whole.period_source == "whole" and whole.period == t[-1]
+    assert "PeriodicEncoding(order=12" in repr(enc) and "(estimated)" in repr(enc)
+
+
+def test_a_periodic_encoding_decodes_at_any_time_and_round_trips(tmp_path):
+    [demo] = vap.load(SUTURE)
+    enc = vap.encode_periodic(demo, period="auto")
+    T = enc.period
+    # Past the end of the recording (6 s) the movement repeats.
+    t = np.linspace(-3.0, 25.0, 701)
+    p, v, a = enc.decode(t, derivatives=2)
+    for k in (1, 7):
+        q, w, b = enc.decode(t + k * T, derivatives=2)
+        np.testing.assert_allclose(q, p, rtol=0, atol=1e-9 * np.abs(p).max())
+        np.testing.assert_allclose(w, v, rtol=0, atol=1e-9 * np.abs(v).max())
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-8 * np.abs(a).max())
+    h = 1e-5
+    for at in (0.3, 5.9, 17.2):
+        p, v, a = enc.decode([at - h, at, at + h], derivatives=2)
+        np.testing.assert_allclose((p[2] - p[0]) / (2 * h), v[1], rtol=1e-6, atol=1e-5)
+        np.testing.assert_allclose((v[2] - v[0]) / (2 * h), a[1], rtol=1e-5, atol=1e-3)
+    assert enc.decode().shape == (len(demo), 2)
+    at = enc.decode(rate=20.0)
+    assert at.shape == (121, 2), "0 to 6 s at 20 Hz, both ends"
+    long, vel = enc.decode(rate=20.0, until=15.0, derivatives=1)
+    assert long.shape == vel.shape == (301, 2)
+    np.testing.assert_array_equal(long[:121], at)
+    # The document reads back to the same encoding, and `vap decode` decodes it the same.
+    text = enc.to_document()
+    back = vap.PeriodicEncoding.from_document(text)
+    np.testing.assert_array_equal(back.points, enc.points)
+    assert (back.delta, back.period, back.start, back.period_source) == (
+        enc.delta, enc.period, enc.start, "estimated")
+    for k in ("l2", "rmse", "max"):
+        close(back.error[k], enc.error[k], rel=1e-12, what=f"error {k} read back")
+    assert back.to_document() == text
+    np.testing.assert_array_equal(back.decode(rate=20.0, until=15.0), long)
+    path = tmp_path / "loops.json"
+    path.write_text(text)
+    base = shlex.split(os.environ["VAP_CLI"]) if "VAP_CLI" in os.environ else [
+        "cargo", "run", "-q", "-p", "vap-cli", "--"]
+    out = subprocess.run(base + ["decode", str(path), "--rate", "20", "--until", "15",
+                                 "--derivatives", "1", "--format", "json"],
+                         cwd=ROOT, check=True, capture_output=True, text=True)
+    want = json.loads(out.stdout)
+    np.testing.assert_array_equal(want["t"], 0.0 + np.arange(301) / 20.0)
+    close(long, want["positions"], what="vap decode positions")
+    close(vel, want["velocities"], what="vap decode velocities")
+    # Each class reads its own kind of document, and says which one to use for the other.
+    with pytest.raises(ValueError, match=r"^document: is a periodic document .*"
+                                         r"vap\.PeriodicEncoding\.from_document$"):
+        vap.Encoding.from_document(text)
+    with pytest.raises(ValueError, match=r"^open\.json: is not a periodic document .*"
+                                         r"vap\.Encoding\.from_document$"):
+        vap.PeriodicEncoding.from_document(vap.encode(demo).to_document(), name="open.json")
+
+
+# ----- warped attention timing (docs/method.md §16) -----
+
+
+@pytest.mark.parametrize("opts,flags", [
+    (dict(), []),
+    (dict(fit="near", reach=0.02), ["--fit", "near", "--reach", 0.02]),
+    (dict(basis="bernstein"), ["--basis", "bernstein"]),
+], ids=["free", "near", "bernstein"])
+def test_warped_timing_matches_the_cli(opts, flags):
+    path = ROOT / "assets" / "examples" / "sharp-turn.csv"
+    flags = ["--order", 12, "--timing", "warped", *flags]
+    want = cli("encode", path, *flags)
+    [demo] = vap.load(path)
+    enc = vap.encode(demo, order=12, timing="warped", **opts)
+    close(enc.points, want["points"], what=f"{opts} points")
+    for k in ("l2", "rmse", "max"):
+        close(enc.error[k], want["error"][k], what=f"{opts} error {k}")
+    close(enc.reach, want["reach"], what=f"{opts} reach")
+    timing = enc.timing
+    assert timing["kind"] == want["timing"]["kind"] == "warped"
+    for k in ("skew", "ends", "attention_times"):
+        close(timing[k], want["timing"][k], what=f"{opts} timing {k}")
+    assert len(timing["attention_times"]) == 13 and "timing='warped'" in repr(enc)
+    uniform = vap.encode(demo, order=12, **opts)
+    assert uniform.timing == {"kind": "uniform", "skew": None, "ends": None,
+                              "attention_times": [i / 12 for i in range(13)]}
+    assert enc.error["l2"] <= uniform.error["l2"]
+    text = enc.to_document()
+    assert json.loads(text) == cli_document("encode", path, *flags)
+    back = vap.Encoding.from_document(text)
+    assert back.timing == timing and back.to_document() == text
+    np.testing.assert_array_equal(back.decode(rate=50.0, derivatives=2)[2],
+                                  enc.decode(rate=50.0, derivatives=2)[2])
+    close(back.error["l2"], enc.error["l2"], rel=1e-12, what="l2 read back")
+
+
+def test_warped_timing_in_batches_and_clones():
+    t, X = wave(200, 2)
+    demos = [X * (1 + 0.05 * k) for k in range(7)]
+    for b, x in zip(vap.encode_all(demos, order=10, timing="warped"), demos):
+        alone = vap.encode(x, order=10, timing="warped")
+        np.testing.assert_array_equal(b.points, alone.points)
+        assert b.timing == alone.timing
+    path = ROOT / "assets" / "examples" / "passage.csv"
+    want = cli("clone", path, "--order", 12, "--timing", "warped", "--sink", "1.5,-0.25")
+    c = vap.clone(vap.encode(vap.load(path)[0], order=12, timing="warped"), [1.5, -0.25])
+    close(c.points, want["points"], what="clone points")
+    assert json.loads(c.to_document())["timing"] == want["timing"]
