@@ -646,23 +646,42 @@ fn period_ui(app: &mut PanelsCtx<'_>, out: &mut Intents, ui: &mut egui::Ui) {
             }
         }
     });
-    if let Some(d) = app
-        .editor
-        .derived()
-        .as_ref()
-        .and_then(|d| d.periodic.as_ref())
-    {
-        let duration = app
-            .editor
-            .derived()
-            .as_ref()
-            .map_or(0.0, |d| d.demo.duration_secs());
-        ui.weak(format!(
-            "period {} s, {} cycles",
-            short_num(d.period_secs()),
-            short_num(duration / d.period_secs())
-        ));
-    }
+    let Some(d) = app.editor.derived().as_ref() else {
+        return;
+    };
+    let duration = d.demo.duration_secs();
+    let shown = d.periodic.as_ref().map(|p| p.period_secs());
+    ui.horizontal(|ui| match (period, shown) {
+        (Some(p), _) => {
+            // The estimate is where a hand-set cycle starts: typed or dragged from there,
+            // within what the recording can show (one cycle to a thousand).
+            let mut v = p;
+            let r = ui
+                .add(
+                    egui::DragValue::new(&mut v)
+                        .range(duration * 1e-3..=duration)
+                        .speed(p * 2e-3)
+                        .max_decimals(4)
+                        .prefix("period ")
+                        .suffix(" s"),
+                )
+                .on_hover_text(
+                    "The cycle's length: drag or type to set it by hand. All cycles of the \
+                     recording are fitted to one, so the right period makes the loops line up.",
+                );
+            if v.to_bits() != p.to_bits() && v.is_finite() && v > 0.0 {
+                out.run(Command::SetPeriod(Some(v)), r.dragged());
+            }
+            if r.drag_stopped() {
+                out.push(Intent::EndGesture);
+            }
+            ui.weak(format!("{} cycles", short_num(duration / p)));
+        }
+        (None, Some(p)) => {
+            ui.weak(format!("period {} s, 1 cycle", short_num(p)));
+        }
+        (None, None) => {}
+    });
 }
 
 /// What the reach readout means, for its tooltip.

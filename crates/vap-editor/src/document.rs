@@ -250,7 +250,8 @@ impl Command {
         match (self, previous) {
             (Self::SetDelta(_), Self::SetDelta(_))
             | (Self::SetOrder(_), Self::SetOrder(_))
-            | (Self::SetReach(_), Self::SetReach(_)) => true,
+            | (Self::SetReach(_), Self::SetReach(_))
+            | (Self::SetPeriod(Some(_)), Self::SetPeriod(Some(_))) => true,
             (Self::DragPoint { index: a, .. }, Self::DragPoint { index: b, .. }) => a == b,
             _ => false,
         }

@@ -841,3 +841,31 @@ fn compare_on_the_periodic_basis_reports_its_own_baselines() {
     println!("periodic compare complete after {frames} frames");
     assert!(h.get_all_by_label("Rhythmic DMP").next().is_some());
 }
+
+/// The periodic family's cycle can be set by hand from its estimate: a keyboard step on the
+/// period field changes the cycle the fit uses, and Undo brings the estimate back.
+#[test]
+fn the_periodic_cycle_is_set_by_hand_from_its_estimate() {
+    let mut h = harness(VapApp::with_document(None));
+    h.state_mut().open_example("suture-loops").unwrap();
+    h.run_ok();
+    let estimate = h.state().doc().period.unwrap();
+    let field = h.get_by(|n| {
+        n.role() == egui::accesskit::Role::SpinButton
+            && n.value().is_some_and(|v| v.starts_with("period "))
+    });
+    field.focus();
+    h.run_ok();
+    h.key_press(egui::Key::ArrowUp);
+    h.run_ok();
+    let set = h.state().doc().period.unwrap();
+    assert!(
+        set > estimate && set < 1.01 * estimate,
+        "{estimate} → {set}"
+    );
+    let shown = h.state().derived().as_ref().unwrap();
+    assert_eq!(shown.periodic.as_ref().unwrap().period_secs(), set);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_ok();
+    assert_eq!(h.state().doc().period, Some(estimate));
+}
