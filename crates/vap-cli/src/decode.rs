@@ -183,18 +183,20 @@ fn decode_periodic(
                     format!("must be after the start, {}, got {end}", fmt_num(start)),
                 ));
             }
-            let count = ((end - start) * rate * (1.0 + END_SLACK)).floor() as usize + 1;
-            if count > MAX_PERIODIC_TIMES {
+            // Counted in f64 first: a huge rate or span must not overflow the conversion.
+            let count = ((end - start) * rate * (1.0 + END_SLACK)).floor() + 1.0;
+            if !(count <= MAX_PERIODIC_TIMES as Real) {
                 return Err(CliError::other(
                     "--rate",
                     format!(
-                        "{count} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
+                        "{} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
+                        fmt_num(count),
                         fmt_num(start),
                         fmt_num(end)
                     ),
                 ));
             }
-            (0..count).map(|k| start + k as Real / rate).collect()
+            (0..count as usize).map(|k| start + k as Real / rate).collect()
         }
         (None, None) => doc.trajectory.t.clone(),
     };
@@ -204,6 +206,8 @@ fn decode_periodic(
             format!("{} times: at most {MAX_PERIODIC_TIMES}", times.len()),
         ));
     }
+    check_basis_size(times.len(), enc.basis().order())
+        .map_err(|e| CliError::other("the times", e))?;
     let core = |e| CliError::core(&doc.name, e);
     let d = enc.decode_with_derivatives(&times).map_err(core)?;
     Ok(Trajectory {

@@ -63,6 +63,8 @@ pub fn encode(
             }
         },
     };
+    crate::args::check_basis_size(demo.sample_count(), order)
+        .map_err(|e| CliError::other(file, e))?;
     if demo.sample_count() < order {
         return Err(CliError::other(
             file,

@@ -130,4 +130,10 @@ fn periodic_refusals_say_what_to_do() {
     let bad = write(&dir, "bad.json", v.to_string());
     let err = stderr(&vap(&["decode", &bad]));
     assert!(err.contains("needs a \"periodic\" block"), "{err}");
+    // A rate and a span too large to count: refused with the count, no overflow.
+    let good = write(&dir, "loop.json", &doc);
+    let out = vap(&["decode", &good, "--rate", "1e300", "--until", "1e300"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("--rate") && err.contains("at most 2000000"), "{err}");
 }
