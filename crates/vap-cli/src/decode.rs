@@ -185,7 +185,7 @@ fn decode_periodic(
             }
             // Counted in f64 first: a huge rate or span must not overflow the conversion.
             let count = ((end - start) * rate * (1.0 + END_SLACK)).floor() + 1.0;
-            if !(count <= MAX_PERIODIC_TIMES as Real) {
+            if count.is_nan() || count > MAX_PERIODIC_TIMES as Real {
                 return Err(CliError::other(
                     "--rate",
                     format!(
