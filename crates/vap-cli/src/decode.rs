@@ -196,7 +196,9 @@ fn decode_periodic(
                     ),
                 ));
             }
-            (0..count as usize).map(|k| start + k as Real / rate).collect()
+            (0..count as usize)
+                .map(|k| start + k as Real / rate)
+                .collect()
         }
         (None, None) => doc.trajectory.t.clone(),
     };

@@ -135,5 +135,8 @@ fn periodic_refusals_say_what_to_do() {
     let out = vap(&["decode", &good, "--rate", "1e300", "--until", "1e300"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
-    assert!(err.contains("--rate") && err.contains("at most 2000000"), "{err}");
+    assert!(
+        err.contains("--rate") && err.contains("at most 2000000"),
+        "{err}"
+    );
 }
