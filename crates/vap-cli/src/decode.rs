@@ -19,12 +19,14 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use vap_core::Real;
 use vap_io::encoded::{encoding_of, periodic_of};
-use vap_io::trajectory::{END_SLACK, Trajectory, decode_trajectory, times_at_rate};
+use vap_io::trajectory::{
+    Trajectory, decode_periodic_trajectory, decode_trajectory, times_at_rate, times_until,
+};
 
 use crate::args::{self, check_basis_size};
 use crate::error::{CliError, Result};
 use crate::input::MAX_INPUT_BYTES;
-use crate::output::{fmt_num, to_json};
+use crate::output::to_json;
 
 /// How `vap decode` writes a document's orientation dims.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -173,56 +175,27 @@ fn decode_periodic(
         .first()
         .copied()
         .unwrap_or(enc.start_secs());
-    let times = match (&args.times, args.rate) {
-        (Some(path), _) => read_times(path, &path.display().to_string())?,
+    let (times, what) = match (&args.times, args.rate) {
+        (Some(path), _) => {
+            let name = path.display().to_string();
+            (read_times(path, &name)?, name)
+        }
         (None, Some(rate)) => {
             let end = args.until.unwrap_or(start + doc.duration_secs);
-            if !(end.is_finite() && end > start) {
-                return Err(CliError::other(
-                    "--until",
-                    format!("must be after the start, {}, got {end}", fmt_num(start)),
-                ));
-            }
-            // Counted in f64 first: a huge rate or span must not overflow the conversion.
-            let count = ((end - start) * rate * (1.0 + END_SLACK)).floor() + 1.0;
-            if count.is_nan() || count > MAX_PERIODIC_TIMES as Real {
-                return Err(CliError::other(
-                    "--rate",
-                    format!(
-                        "{} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
-                        fmt_num(count),
-                        fmt_num(start),
-                        fmt_num(end)
-                    ),
-                ));
-            }
-            (0..count as usize)
-                .map(|k| start + k as Real / rate)
-                .collect()
+            (
+                times_until(("--rate", "--until"), start, end, rate)?,
+                "--rate".to_owned(),
+            )
         }
-        (None, None) => doc.trajectory.t.clone(),
+        (None, None) => (doc.trajectory.t.clone(), doc.name.clone()),
     };
-    if times.len() > MAX_PERIODIC_TIMES {
-        return Err(CliError::other(
-            "--times",
-            format!("{} times: at most {MAX_PERIODIC_TIMES}", times.len()),
-        ));
-    }
-    check_basis_size(times.len(), enc.basis().order())
-        .map_err(|e| CliError::other("the times", e))?;
-    let core = |e| CliError::core(&doc.name, e);
-    let d = enc.decode_with_derivatives(&times).map_err(core)?;
-    Ok(Trajectory {
-        t: times,
-        positions: d.positions,
-        velocities: (args.derivatives >= 1).then_some(d.velocity),
-        accelerations: (args.derivatives >= 2).then_some(d.acceleration),
-    })
+    Ok(decode_periodic_trajectory(
+        &what,
+        enc,
+        &times,
+        args.derivatives,
+    )?)
 }
-
-/// The most times a periodic document is decoded at (the open basis is bounded by its basis
-/// matrix, [`check_basis_size`]).
-const MAX_PERIODIC_TIMES: usize = 2_000_000;
 
 /// Writes the trajectory in the format asked for, to `--output` or as the text to print.
 fn write_out(

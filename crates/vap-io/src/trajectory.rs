@@ -13,6 +13,7 @@ use std::fmt::Write as _;
 use nalgebra::DMatrix;
 use vap_core::Real;
 use vap_core::encode::Encoding;
+use vap_core::periodic::PeriodicEncoding;
 use vap_core::rotation::Orientation;
 
 use crate::encoded::DocumentEncoding;
@@ -285,6 +286,101 @@ pub fn times_at_rate(
     Ok((0..count)
         .map(|k| clock.start_secs + k as Real / rate)
         .collect())
+}
+
+/// The most times a periodic encoding is decoded at in one call (an open basis is bounded by
+/// its basis matrix instead, [`check_basis_size`]).
+pub const MAX_PERIODIC_TIMES: usize = 2_000_000;
+
+/// The times `start_secs + k/rate` from a periodic movement's start to `until_secs` (up to
+/// [`END_SLACK`] of the span): a periodic encoding decodes past its recording, it repeats.
+/// `names` are the rate's and the end's names in messages (`("--rate", "--until")`,
+/// `("rate", "until")`).
+///
+/// Refuses, with [`IoError::Trajectory`]: a rate that is not a positive number, an end not
+/// after the start, more than [`MAX_PERIODIC_TIMES`] times (counted in f64 first: a span times
+/// a rate can overflow any integer).
+pub fn times_until(
+    names: (&str, &str),
+    start_secs: Real,
+    until_secs: Real,
+    rate: Real,
+) -> Result<Vec<Real>> {
+    let refuse = |name: &str, problem: String| IoError::Trajectory {
+        source_name: display_name(name),
+        problem,
+    };
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(refuse(
+            names.0,
+            format!(
+                "sample rate must be a positive number of Hz: {}",
+                message_num(rate)
+            ),
+        ));
+    }
+    if !(until_secs.is_finite() && until_secs > start_secs) {
+        return Err(refuse(
+            names.1,
+            format!(
+                "must be after the start, {}, got {}",
+                message_num(start_secs),
+                message_num(until_secs)
+            ),
+        ));
+    }
+    let steps = ((until_secs - start_secs) * rate * (1.0 + END_SLACK)).floor();
+    if steps.is_nan() || steps >= MAX_PERIODIC_TIMES as Real {
+        return Err(refuse(
+            names.0,
+            format!(
+                "{:.0} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
+                steps + 1.0,
+                message_num(start_secs),
+                message_num(until_secs)
+            ),
+        ));
+    }
+    // 0 ≤ steps < MAX_PERIODIC_TIMES: the conversion is exact.
+    let count = steps as usize + 1;
+    Ok((0..count).map(|k| start_secs + k as Real / rate).collect())
+}
+
+/// A periodic encoding's positions at `times` (any seconds: it repeats) and, for `derivatives`
+/// 1 or 2, velocities and accelerations; `source_name` names the times in messages.
+///
+/// Refuses, with [`IoError::Trajectory`]: more than [`MAX_PERIODIC_TIMES`] times, or more than
+/// the basis size limit allows ([`check_basis_size`]); with [`IoError::Core`] what the core
+/// refuses.
+pub fn decode_periodic_trajectory(
+    source_name: &str,
+    encoding: &PeriodicEncoding,
+    times: &[Real],
+    derivatives: u8,
+) -> Result<Trajectory> {
+    let refuse = |problem: String| IoError::Trajectory {
+        source_name: display_name(source_name),
+        problem,
+    };
+    if times.len() > MAX_PERIODIC_TIMES {
+        return Err(refuse(format!(
+            "{} times: at most {MAX_PERIODIC_TIMES}",
+            times.len()
+        )));
+    }
+    check_basis_size(times.len(), encoding.basis().order()).map_err(refuse)?;
+    let d = encoding
+        .decode_with_derivatives(times)
+        .map_err(|source| IoError::Core {
+            source_name: display_name(source_name),
+            source,
+        })?;
+    Ok(Trajectory {
+        t: times.to_vec(),
+        positions: d.positions,
+        velocities: (derivatives >= 1).then_some(d.velocity),
+        accelerations: (derivatives >= 2).then_some(d.acceleration),
+    })
 }
 
 /// The times a movement starts and lasts, on its own clock.

@@ -191,49 +191,16 @@ pub fn of_document(name: &str, doc: &VapDocument) -> Result<Option<DocumentPerio
     }))
 }
 
-/// The most times a periodic encoding is decoded at, `vap decode`'s limit.
-pub const MAX_PERIODIC_TIMES: usize = 2_000_000;
-
-/// The times `start_secs + k/rate_hz` from the start to `until_secs` (up to [`END_SLACK`] of
-/// the span), as `vap decode --rate --until` takes them for a periodic document.
+/// The times `start_secs + k/rate_hz` from the start to `until_secs`, as `vap decode --rate
+/// --until` takes them for a periodic document ([`vap_io::trajectory::times_until`]; messages
+/// name `rate` and `until`).
 pub fn times_until(start_secs: Real, until_secs: Real, rate_hz: Real) -> Result<Vec<Real>> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err(ApiError::other(
-            "rate",
-            format!(
-                "sample rate must be a positive number of Hz: {}",
-                crate::error::num(rate_hz)
-            ),
-        ));
-    }
-    if !(until_secs.is_finite() && until_secs > start_secs) {
-        return Err(ApiError::other(
-            "until",
-            format!(
-                "must be after the start, {}, got {}",
-                crate::error::num(start_secs),
-                crate::error::num(until_secs)
-            ),
-        ));
-    }
-    // Counted in f64 first: a span times a rate can overflow any integer (even f64: +∞).
-    let steps = ((until_secs - start_secs) * rate_hz * (1.0 + END_SLACK)).floor();
-    if steps.is_nan() || steps >= MAX_PERIODIC_TIMES as Real {
-        return Err(ApiError::other(
-            "rate",
-            format!(
-                "{:.0} times from {} to {}: at most {MAX_PERIODIC_TIMES}",
-                steps + 1.0,
-                crate::error::num(start_secs),
-                crate::error::num(until_secs)
-            ),
-        ));
-    }
-    // 0 ≤ steps < MAX_PERIODIC_TIMES: the conversion is exact.
-    let count = steps as usize + 1;
-    Ok((0..count)
-        .map(|k| start_secs + k as Real / rate_hz)
-        .collect())
+    Ok(vap_io::trajectory::times_until(
+        ("rate", "until"),
+        start_secs,
+        until_secs,
+        rate_hz,
+    )?)
 }
 
 /// The curve at `times_secs` (any times: it repeats), with `derivatives` (0, 1 or 2) time
@@ -249,21 +216,12 @@ pub fn decode(
             "derivatives must be 0, 1 or 2, got {derivatives}"
         )));
     }
-    if times_secs.len() > MAX_PERIODIC_TIMES {
-        return Err(ApiError::other(
-            what,
-            format!("{} times: at most {MAX_PERIODIC_TIMES}", times_secs.len()),
-        ));
-    }
-    let d = encoding
-        .decode_with_derivatives(times_secs)
-        .map_err(|e| ApiError::core(what, e))?;
-    Ok(Trajectory {
-        t: times_secs.to_vec(),
-        positions: d.positions,
-        velocities: (derivatives >= 1).then_some(d.velocity),
-        accelerations: (derivatives >= 2).then_some(d.acceleration),
-    })
+    Ok(vap_io::trajectory::decode_periodic_trajectory(
+        what,
+        encoding,
+        times_secs,
+        derivatives,
+    )?)
 }
 
 #[cfg(test)]
