@@ -10,7 +10,7 @@ use vap_io::encoded::{periodic_document_of, periodic_of};
 use crate::error::{ApiError, Result};
 use crate::options::{DeltaChoice, PeriodChoice};
 
-pub use vap_io::trajectory::{END_SLACK, Trajectory};
+pub use vap_io::trajectory::Trajectory;
 
 /// How the period of an encoding was found (the `period` field of `vap encode --periodic
 /// --json`).
@@ -73,6 +73,7 @@ pub fn encode(
         },
     };
     let m = demo.sample_count();
+    vap_io::limits::check_basis_size(m, order).map_err(|e| ApiError::other(what, e))?;
     if m < order {
         return Err(ApiError::other(
             what,
