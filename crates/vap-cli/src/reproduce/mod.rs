@@ -106,6 +106,8 @@ struct Errors {
     reach_near: Real,
     /// l2 of the near fit over the free fit's.
     near_l2_ratio: Real,
+    /// rmse of the near fit.
+    near: Real,
 }
 
 /// Everything measured on one demonstration.
@@ -136,6 +138,7 @@ struct Medians {
     reach_free_max: Real,
     reach_near_max: Real,
     near_l2_ratio: Real,
+    near: Real,
 }
 
 /// The headline comparison at one order.
@@ -164,6 +167,10 @@ struct Headline {
     /// Median over demonstrations of 100·(1 − e_traj/e_acc) at K = n − 1: what the trajectory
     /// fit gains over the acceleration fit.
     dmp_traj_gain_pct: Real,
+    /// The near fit against the trajectory-fitted DMP with K = n − 1: median over demonstrations
+    /// of 100·(1 − e_near/e_traj), and the shapes whose median near error is the lower.
+    near_vs_dmp_traj_pct: Real,
+    near_wins_vs_dmp_traj: usize,
     /// Demonstrations whose every VAP is within [`REACH`] × extent: free fit, near fit.
     within_reach_free: usize,
     within_reach_near: usize,
@@ -450,6 +457,7 @@ fn measure_demo(d: &Demo) -> vap_core::Result<DemoResult> {
                 } else {
                     1.0
                 },
+                near: near_enc.error().rmse,
             })
         })
         .collect::<vap_core::Result<Vec<_>>>()?;
@@ -481,6 +489,7 @@ fn medians(rows: &[&DemoResult], o: usize) -> Medians {
         reach_free_max: max(&|r| r.by_order[o].reach_free),
         reach_near_max: max(&|r| r.by_order[o].reach_near),
         near_l2_ratio: col(&|r| r.by_order[o].near_l2_ratio),
+        near: col(&|r| r.by_order[o].near),
     }
 }
 
@@ -544,6 +553,16 @@ fn headline(
                 .map(|r| improvement(r.by_order[o].dmp_traj_equal, r.by_order[o].dmp_equal))
                 .collect(),
         ),
+        near_vs_dmp_traj_pct: median(
+            demos
+                .iter()
+                .map(|r| improvement(r.by_order[o].near, r.by_order[o].dmp_traj_equal))
+                .collect(),
+        ),
+        near_wins_vs_dmp_traj: shapes
+            .iter()
+            .filter(|(_, m)| m[o].near < m[o].dmp_traj_equal)
+            .count(),
         within_reach_free: within(&|e| e.reach_free),
         within_reach_near: within(&|e| e.reach_near),
         demos: demos.len(),
@@ -1246,14 +1265,18 @@ fn excursion_table(s: &mut String, r: &Results) {
         s,
         "Per shape, the farthest VAP over its demonstrations, as a multiple of the path's extent \
          (its bounding-box diagonal), for the free fit and the near fit \
-         (`vap_core::near::encode_near_auto`), and the near fit's error cost: the median over the \
-         demonstrations of l2(near)/l2(free).\n"
+         (`vap_core::near::encode_near_auto`), the near fit's error cost — the median over the \
+         demonstrations of l2(near)/l2(free) — and its median rmse against the trajectory-fitted \
+         DMP's with K = n − 1 (mm).\n"
     );
     let mut header = String::from("| shape |");
     let mut rule = String::from("|---|");
     for &n in &ORDERS {
-        let _ = write!(header, " free n={n} | near n={n} | near/free n={n} |");
-        rule.push_str("---|---|---|");
+        let _ = write!(
+            header,
+            " free n={n} | near n={n} | near/free n={n} | near / DMP traj n={n} |"
+        );
+        rule.push_str("---|---|---|---|");
     }
     let _ = writeln!(s, "{header}\n{rule}");
     for (shape, m) in &r.shapes {
@@ -1261,10 +1284,12 @@ fn excursion_table(s: &mut String, r: &Results) {
         for mo in m {
             let _ = write!(
                 line,
-                " {} | {} | {:.3} |",
+                " {} | {} | {:.3} | {} / {} |",
                 num(mo.reach_free_max),
                 num(mo.reach_near_max),
-                mo.near_l2_ratio
+                mo.near_l2_ratio,
+                num(mo.near),
+                num(mo.dmp_traj_equal)
             );
         }
         let _ = writeln!(s, "{line}");
@@ -1273,13 +1298,34 @@ fn excursion_table(s: &mut String, r: &Results) {
     for h in &r.headline {
         let _ = write!(
             line,
-            " {} | {} | {:.3} |",
+            " {} | {} | {:.3} | {} / {} |",
             num(h.medians.reach_free_max),
             num(h.medians.reach_near_max),
-            h.medians.near_l2_ratio
+            h.medians.near_l2_ratio,
+            num(h.medians.near),
+            num(h.medians.dmp_traj_equal)
         );
     }
     let _ = writeln!(s, "{line}");
+    let against: Vec<String> = r
+        .headline
+        .iter()
+        .map(|h| {
+            format!(
+                "n = {}: {} (lower on {}/{} shapes)",
+                h.order,
+                pct(h.near_vs_dmp_traj_pct),
+                h.near_wins_vs_dmp_traj,
+                h.shapes
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nThe near fit against the trajectory-fitted DMP with K = n − 1, the median over the \
+         demonstrations of 100·(1 − e_near/e_DMP): {}.",
+        against.join("; ")
+    );
     let counts: Vec<String> = r
         .headline
         .iter()
@@ -1337,13 +1383,14 @@ fn baseline_verdicts(s: &mut String, r: &Results) {
         .iter()
         .map(|h| {
             format!(
-                "n = {}: {}/{} → {}/{}, ×{:.2}",
+                "n = {}: {}/{} → {}/{}, ×{:.2}, {} against the trajectory-fitted DMP",
                 h.order,
                 h.within_reach_free,
                 h.demos,
                 h.within_reach_near,
                 h.demos,
-                h.medians.near_l2_ratio
+                h.medians.near_l2_ratio,
+                pct(h.near_vs_dmp_traj_pct)
             )
         })
         .collect();
@@ -1351,7 +1398,8 @@ fn baseline_verdicts(s: &mut String, r: &Results) {
         s,
         "- **VAPs on the path**: the free fit's VAPs lie up to {} × the extent away (n = {}); \
          the near fit keeps every VAP within {REACH} × the extent (demonstrations within reach, \
-         free → near, and the median l2 near/free: {}).",
+         free → near, the median l2 near/free, and the near fit's median margin over the \
+         trajectory-fitted DMP with K = n − 1: {}).",
         r.headline
             .iter()
             .map(|h| num(h.medians.reach_free_max))
