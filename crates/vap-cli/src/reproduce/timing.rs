@@ -4,14 +4,22 @@
 //! more VAP (d numbers more: where else the warp's numbers could go), and the trajectory-fitted
 //! DMP with K = n weights (one weight per dim more than the VAPs' n − 1, for the warp's two
 //! numbers on 2-D data). All pinned, rmse over all samples and dims.
+//!
+//! Whether freer timings pay: a four-number timing — a second two-number warp fitted on top of
+//! the first, u = W₂(W₁(t)), by the same search on the warped times (never worse than W₁ alone)
+//! — against the places its two extra numbers could go instead: one more VAP with the
+//! two-number warp (warped n+1), or two more uniform VAPs (uniform n+2; four numbers on 2-D
+//! data).
 
 use std::fmt::Write as _;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use vap_core::attention::encode_warped;
+use vap_core::attention::{DEFAULT_EVALUATIONS, encode_warped, search_timing};
+use vap_core::basis::Basis;
 use vap_core::delta::encode_auto;
 use vap_core::dmp::{Dmp, DmpParams};
+use vap_core::encode::Encoder;
 use vap_core::timing::Timing;
 use vap_core::{Demonstration, Endpoints, Real};
 
@@ -31,6 +39,12 @@ pub struct TimingRow {
     pub ends: Real,
     /// Fits the timing search made.
     pub evaluations: usize,
+    /// Four timing numbers: a second warp on top of the first.
+    pub warped_twice: Real,
+    /// The two-number warp at order n + 1.
+    pub warped_next: Real,
+    /// The uniform timing at order n + 2.
+    pub uniform_next2: Real,
 }
 
 /// One order over every demonstration.
@@ -58,6 +72,16 @@ pub struct TimingOrder {
     pub median_evaluations: Real,
     pub median_abs_skew: Real,
     pub median_abs_ends: Real,
+    /// Freer timing: median rmse, and the four-number timing's median gains over the
+    /// two-number warp at n, at n + 1, and the uniform timing at n + 2 (with shapes won).
+    pub warped_twice: Real,
+    pub warped_next: Real,
+    pub uniform_next2: Real,
+    pub twice_vs_warped_pct: Real,
+    pub twice_vs_warped_next_pct: Real,
+    pub twice_vs_uniform_next2_pct: Real,
+    pub twice_wins_vs_warped_next: usize,
+    pub twice_wins_vs_uniform_next2: usize,
     pub demos: usize,
     pub shapes: usize,
 }
@@ -82,6 +106,30 @@ fn row(demo: &Demonstration, n: usize) -> vap_core::Result<TimingRow> {
         Timing::Warped { skew, ends } => (skew, ends),
         Timing::Uniform => (0.0, 0.0),
     };
+    // The second warp, searched on the first's times; its own fit at the δ found.
+    let mut encoder = Encoder::new();
+    let first = found.timing.warp_all(&demo.t_norm());
+    let f = demo.positions();
+    let second = search_timing(
+        &mut encoder,
+        n,
+        None,
+        Endpoints::Pinned,
+        &first,
+        f,
+        DEFAULT_EVALUATIONS,
+    )?;
+    let delta = second.delta.ok_or(vap_core::CoreError::Numerical(
+        "the timing search found no δ",
+    ))?;
+    let twice = encoder.encode(
+        &Basis::nbernstein(n, delta)?,
+        Endpoints::Pinned,
+        &second.timing.warp_all(&first),
+        f,
+    )?;
+    let (warped_next, _) = encode_warped(demo, n + 1, None, Endpoints::Pinned)?;
+    let (next2, _) = encode_auto(demo, n + 2, Endpoints::Pinned)?;
     Ok(TimingRow {
         uniform: uniform.error().rmse,
         warped: warped.error().rmse,
@@ -90,6 +138,9 @@ fn row(demo: &Demonstration, n: usize) -> vap_core::Result<TimingRow> {
         skew,
         ends,
         evaluations: found.evaluations,
+        warped_twice: twice.error().rmse,
+        warped_next: warped_next.error().rmse,
+        uniform_next2: next2.error().rmse,
     })
 }
 
@@ -130,6 +181,12 @@ pub fn timing(demos: &[(String, Demonstration)], orders: &[usize]) -> Result<Tim
                     .map(|s| (*s).to_owned())
                     .collect()
             };
+            let twice_wins = |f: &dyn Fn(&TimingRow) -> Real| {
+                shapes
+                    .iter()
+                    .filter(|s| shape_median(s, &|r| r.warped_twice) < shape_median(s, f))
+                    .count()
+            };
             let to_next = losing(&|r| r.uniform_next);
             let to_dmp = losing(&|r| r.dmp_traj);
             let to_uniform = losing(&|r| r.uniform);
@@ -154,6 +211,14 @@ pub fn timing(demos: &[(String, Demonstration)], orders: &[usize]) -> Result<Tim
                 median_evaluations: col(&|r| r.evaluations as Real),
                 median_abs_skew: col(&|r| r.skew.abs()),
                 median_abs_ends: col(&|r| r.ends.abs()),
+                warped_twice: col(&|r| r.warped_twice),
+                warped_next: col(&|r| r.warped_next),
+                uniform_next2: col(&|r| r.uniform_next2),
+                twice_vs_warped_pct: col(&|r| gain(r.warped_twice, r.warped)),
+                twice_vs_warped_next_pct: col(&|r| gain(r.warped_twice, r.warped_next)),
+                twice_vs_uniform_next2_pct: col(&|r| gain(r.warped_twice, r.uniform_next2)),
+                twice_wins_vs_warped_next: twice_wins(&|r| r.warped_next),
+                twice_wins_vs_uniform_next2: twice_wins(&|r| r.uniform_next2),
                 demos: rows.len(),
                 shapes: shapes.len(),
             }
@@ -208,6 +273,35 @@ pub fn report_timing(s: &mut String, t: &TimingEvidence) {
             num(o.median_evaluations),
         );
     }
+    let _ = writeln!(
+        s,
+        "\nFreer timing: *warped twice* is a second two-number warp fitted on top of the first \
+         (four timing numbers, u = W₂(W₁(t))); its two extra numbers could instead buy one more \
+         VAP with the two-number warp (*warped n+1*, d = 2 numbers) or, with the warp's own two, \
+         two more uniform VAPs (*uniform n+2*, 4 numbers).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| n | warped | warped twice | warped n+1 | uniform n+2 | twice vs warped | twice vs warped n+1 | twice vs uniform n+2 |\n|---|---|---|---|---|---|---|---|"
+    );
+    for o in &t.orders {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} ({}/{}) | {} ({}/{}) |",
+            o.order,
+            num(o.warped),
+            num(o.warped_twice),
+            num(o.warped_next),
+            num(o.uniform_next2),
+            pct(o.twice_vs_warped_pct),
+            pct(o.twice_vs_warped_next_pct),
+            o.twice_wins_vs_warped_next,
+            o.shapes,
+            pct(o.twice_vs_uniform_next2_pct),
+            o.twice_wins_vs_uniform_next2,
+            o.shapes,
+        );
+    }
     let _ = writeln!(s, "\nWhere warped timing loses:\n");
     for o in &t.orders {
         let _ = writeln!(
@@ -242,5 +336,15 @@ pub fn verdicts(s: &mut String, t: &TimingEvidence) {
         range(&|o| o.vs_uniform_pct),
         range(&|o| o.vs_uniform_next_pct),
         range(&|o| o.vs_dmp_traj_pct),
+    );
+    let _ = writeln!(
+        s,
+        "- **Freer timing**: a second warp on top (four timing numbers) lowers the median error \
+         by a further {} at equal n; spent instead on one more VAP with the two-number warp the \
+         same numbers give a margin of {} to the four-number timing (negative: the VAP is the \
+         better use), and against two more uniform VAPs its margin is {}.",
+        range(&|o| o.twice_vs_warped_pct),
+        range(&|o| o.twice_vs_warped_next_pct),
+        range(&|o| o.twice_vs_uniform_next2_pct),
     );
 }
