@@ -185,11 +185,7 @@ pub fn decode(
     derivatives: u8,
     what: &str,
 ) -> Result<Trajectory> {
-    if derivatives > 2 {
-        return Err(ApiError::Argument(format!(
-            "derivatives must be 0, 1 or 2, got {derivatives}"
-        )));
-    }
+    check_derivatives(derivatives)?;
     check_basis_size(times_secs.len(), encoding.basis().order())
         .map_err(|e| ApiError::other(what, e))?;
     let clock = vap_io::trajectory::Clock {
@@ -203,6 +199,16 @@ pub fn decode(
         times_secs,
         derivatives,
     )?)
+}
+
+/// Refuses a derivative count other than 0, 1 or 2.
+pub fn check_derivatives(derivatives: u8) -> Result<()> {
+    if derivatives > 2 {
+        return Err(ApiError::Argument(format!(
+            "derivatives must be 0, 1 or 2, got {derivatives}"
+        )));
+    }
+    Ok(())
 }
 
 /// The times from `start_secs` to the end of a movement of `duration_secs` at `rate_hz`

@@ -212,11 +212,7 @@ pub fn decode(
     derivatives: u8,
     what: &str,
 ) -> Result<Trajectory> {
-    if derivatives > 2 {
-        return Err(ApiError::Argument(format!(
-            "derivatives must be 0, 1 or 2, got {derivatives}"
-        )));
-    }
+    crate::fit::check_derivatives(derivatives)?;
     Ok(vap_io::trajectory::decode_periodic_trajectory(
         what,
         encoding,
