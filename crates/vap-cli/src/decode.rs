@@ -8,8 +8,9 @@
 //! start to the end at `--rate` Hz (the end included when the rate divides the duration), or
 //! read from `--times FILE`. A document with an orientation (docs/method.md §15) writes its
 //! orientation dims (quaternions or rotation vectors) as the rotation matrix's nine entries, the
-//! angular velocity and its derivative (`--orientation coordinates` keeps the stored dims). A periodic document
-//! (docs/method.md §17) decodes at any times — it repeats — and with `--rate` until `--until`.
+//! angular velocity and its derivative (`--orientation coordinates` keeps the stored dims). A
+//! periodic document (docs/method.md §17) decodes at any times — it repeats — and with `--rate`
+//! until `--until`.
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};

@@ -3,8 +3,9 @@
 //! A bundled example travels by name; any other demonstration by its samples (a drawn one, on
 //! its recording grid, in about one byte per number) and, for a pose, its orientation. The
 //! settings (the periodic family and its cycle, the attention timing included), the edited
-//! points and the clone travel exactly. Opening a link is one `LoadDocument` command: the document it shows
-//! becomes the current one (and is autosaved), and Undo brings back what was there before.
+//! points and the clone travel exactly. Opening a link is one `LoadDocument` command: the
+//! document it shows becomes the current one (and is autosaved), and Undo brings back what was
+//! there before.
 
 use vap_io::IoError;
 use vap_io::share::{self, SharedBasis, SharedClone, SharedDocument, SharedSource};

@@ -23,9 +23,10 @@
 //! `demonstration` optionally carries the source samples so the editor can re-open a document
 //! with its data. `orientation` marks dims as an orientation relative to a reference rotation
 //! (docs/method.md §15) — four quaternion dims, or three rotation vectors (`"chart":
-//! "vector"`, what a block without `chart` means) — so a decoder turns them back into rotations; `timing` is
-//! the attention timing (§16), uniform without it; `periodic` is the cycle of a periodic
-//! encoding (basis kind `"periodic"`, n points forming a closed polygon, §17).
+//! "vector"`, what a block without `chart` means) — so a decoder turns them back into
+//! rotations; `timing` is the attention timing (§16), uniform without it; `periodic` is the
+//! cycle of a periodic encoding (basis kind `"periodic"`, n points forming a closed polygon,
+//! §17).
 //!
 //! f64 values round-trip bit for bit (serde_json's `float_roundtrip`); NaN and infinities cannot
 //! be written (JSON has none): [`to_json`] refuses them.
