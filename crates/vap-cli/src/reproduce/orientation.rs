@@ -13,6 +13,7 @@ use vap_core::encode::Endpoints;
 use vap_core::rotation::{Chart, RotationTrack, angle_between, exp};
 use vap_core::{Demonstration, Real};
 
+use super::stats::table;
 use crate::error::{CliError, Result};
 
 /// The orders compared.
@@ -221,22 +222,29 @@ pub fn report_orientation(s: &mut String, o: &OrientationEvidence) {
          replacing each matrix by its nearest rotation). Off SO(3): the worst of ‖RᵀR − I‖_F and \
          \\|det R − 1\\| of the decoded matrices at the samples and on a grid 4× finer.\n"
     );
-    let _ = writeln!(
+    table(
         s,
-        "| motion | n | quaternions: angle | off SO(3) | vectors: angle | off SO(3) | nine dims: angle | off SO(3) |\n|---|---|---|---|---|---|---|---|"
+        &[
+            "motion",
+            "n",
+            "quaternions: angle",
+            "off SO(3)",
+            "vectors: angle",
+            "off SO(3)",
+            "nine dims: angle",
+            "off SO(3)",
+        ],
+        o.rows.iter().map(|r| {
+            [
+                r.motion.clone(),
+                r.order.to_string(),
+                sci(r.quaternion.angle),
+                sci(r.quaternion.rotation_error),
+                sci(r.vector.angle),
+                sci(r.vector.rotation_error),
+                sci(r.nine.angle),
+                sci(r.nine.rotation_error),
+            ]
+        }),
     );
-    for r in &o.rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.motion,
-            r.order,
-            sci(r.quaternion.angle),
-            sci(r.quaternion.rotation_error),
-            sci(r.vector.angle),
-            sci(r.vector.rotation_error),
-            sci(r.nine.angle),
-            sci(r.nine.rotation_error),
-        );
-    }
 }

@@ -14,7 +14,7 @@ use vap_core::periodic::{encode_periodic, estimate_period, phases_of};
 use vap_core::rhythm::{fourier_l2, rhythmic_dmp_l2};
 use vap_core::{Demonstration, Real};
 
-use super::stats::{num, pct};
+use super::stats::{num, pct, table};
 use crate::error::{CliError, Result};
 
 /// The orders compared: odd, so a Fourier series has exactly n numbers per dim.
@@ -128,43 +128,56 @@ pub fn report_periodic(s: &mut String, p: &PeriodicEvidence) {
          weights and the anchor, fitted to the positions (its steady state), width tuned. Gain: \
          100·(1 − e_periodic/e_other).\n"
     );
-    let _ = writeln!(
+    table(
         s,
-        "| loop | n | period (s) | periodic | open | Fourier | rhythmic DMP | vs open | vs Fourier | vs DMP |\n|---|---|---|---|---|---|---|---|---|---|"
+        &[
+            "loop",
+            "n",
+            "period (s)",
+            "periodic",
+            "open",
+            "Fourier",
+            "rhythmic DMP",
+            "vs open",
+            "vs Fourier",
+            "vs DMP",
+        ],
+        p.rows.iter().map(|r| {
+            [
+                r.shape.clone(),
+                r.order.to_string(),
+                format!(
+                    "{}{}",
+                    num(r.period_secs),
+                    if r.estimated { " (estimated)" } else { "" }
+                ),
+                num(r.periodic),
+                num(r.open),
+                num(r.fourier),
+                num(r.dmp),
+                pct(gain(r.periodic, r.open)),
+                pct(gain(r.periodic, r.fourier)),
+                pct(gain(r.periodic, r.dmp)),
+            ]
+        }),
     );
-    for r in &p.rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
-            r.shape,
-            r.order,
-            num(r.period_secs),
-            if r.estimated { " (estimated)" } else { "" },
-            num(r.periodic),
-            num(r.open),
-            num(r.fourier),
-            num(r.dmp),
-            pct(gain(r.periodic, r.open)),
-            pct(gain(r.periodic, r.fourier)),
-            pct(gain(r.periodic, r.dmp)),
-        );
-    }
     let _ = writeln!(
         s,
         "\nAcross the wrap (the largest jump over the curve's largest value, position / velocity \
          / acceleration; the periodic fit 100 periods on, the open fit its end against its start):\n"
     );
-    let _ = writeln!(s, "| loop | n | periodic | open |\n|---|---|---|---|");
-    for r in &p.rows {
-        let j = |v: [Real; 3]| format!("{} / {} / {}", sci(v[0]), sci(v[1]), sci(v[2]));
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} |",
-            r.shape,
-            r.order,
-            j(r.periodic_jumps),
-            r.open_jumps
-                .map_or_else(|| "(not a loop: 3 cycles)".to_owned(), j),
-        );
-    }
+    let j = |v: [Real; 3]| format!("{} / {} / {}", sci(v[0]), sci(v[1]), sci(v[2]));
+    table(
+        s,
+        &["loop", "n", "periodic", "open"],
+        p.rows.iter().map(|r| {
+            [
+                r.shape.clone(),
+                r.order.to_string(),
+                j(r.periodic_jumps),
+                r.open_jumps
+                    .map_or_else(|| "(not a loop: 3 cycles)".to_owned(), j),
+            ]
+        }),
+    );
 }

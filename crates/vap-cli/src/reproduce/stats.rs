@@ -1,5 +1,7 @@
-//! The report's numbers: medians that skip what is not finite, and numbers and percentages as
-//! the report writes them. A leaf: the report and its evidence both use it.
+//! The report's numbers: medians that skip what is not finite, numbers and percentages as the
+//! report writes them, and its Markdown tables. A leaf: the report and its evidence both use it.
+
+use std::fmt::Write as _;
 
 use vap_core::Real;
 
@@ -26,4 +28,17 @@ pub(super) fn pct(v: Real) -> String {
 /// A number as the CLI writes it (`output::fmt_num`).
 pub(super) fn num(v: Real) -> String {
     crate::output::fmt_num(v)
+}
+
+/// A Markdown table: the header row, its rule, then one row per item of `rows`.
+pub(super) fn table<R: AsRef<[String]>>(
+    s: &mut String,
+    header: &[&str],
+    rows: impl IntoIterator<Item = R>,
+) {
+    let _ = writeln!(s, "| {} |", header.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(header.len()));
+    for row in rows {
+        let _ = writeln!(s, "| {} |", row.as_ref().join(" | "));
+    }
 }

@@ -23,7 +23,7 @@ use vap_core::encode::Encoder;
 use vap_core::timing::Timing;
 use vap_core::{Demonstration, Endpoints, Real};
 
-use super::stats::{median, num, pct};
+use super::stats::{median, num, pct, table};
 use crate::error::{CliError, Result};
 
 /// One demonstration at one order.
@@ -248,31 +248,36 @@ pub fn report_timing(s: &mut String, t: &TimingEvidence) {
          the VAPs' n − 1. Gains are medians over demonstrations of 100·(1 − e_warped/e_other), \
          with the shapes whose median warped error is the lower.\n"
     );
-    let _ = writeln!(
+    let won = |pct_value: Real, wins: usize, shapes: usize| {
+        format!("{} ({wins}/{shapes})", pct(pct_value))
+    };
+    table(
         s,
-        "| n | uniform | warped | uniform n+1 | DMP traj K=n | warped vs uniform | warped vs uniform n+1 | warped vs DMP traj K=n | fits per search |\n|---|---|---|---|---|---|---|---|---|"
+        &[
+            "n",
+            "uniform",
+            "warped",
+            "uniform n+1",
+            "DMP traj K=n",
+            "warped vs uniform",
+            "warped vs uniform n+1",
+            "warped vs DMP traj K=n",
+            "fits per search",
+        ],
+        t.orders.iter().map(|o| {
+            [
+                o.order.to_string(),
+                num(o.uniform),
+                num(o.warped),
+                num(o.uniform_next),
+                num(o.dmp_traj),
+                won(o.vs_uniform_pct, o.wins_vs_uniform, o.shapes),
+                won(o.vs_uniform_next_pct, o.wins_vs_uniform_next, o.shapes),
+                won(o.vs_dmp_traj_pct, o.wins_vs_dmp_traj, o.shapes),
+                num(o.median_evaluations),
+            ]
+        }),
     );
-    for o in &t.orders {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} ({}/{}) | {} ({}/{}) | {} ({}/{}) | {} |",
-            o.order,
-            num(o.uniform),
-            num(o.warped),
-            num(o.uniform_next),
-            num(o.dmp_traj),
-            pct(o.vs_uniform_pct),
-            o.wins_vs_uniform,
-            o.shapes,
-            pct(o.vs_uniform_next_pct),
-            o.wins_vs_uniform_next,
-            o.shapes,
-            pct(o.vs_dmp_traj_pct),
-            o.wins_vs_dmp_traj,
-            o.shapes,
-            num(o.median_evaluations),
-        );
-    }
     let _ = writeln!(
         s,
         "\nFreer timing: *warped twice* is a second two-number warp fitted on top of the first \
@@ -280,28 +285,39 @@ pub fn report_timing(s: &mut String, t: &TimingEvidence) {
          VAP with the two-number warp (*warped n+1*, d = 2 numbers) or, with the warp's own two, \
          two more uniform VAPs (*uniform n+2*, 4 numbers).\n"
     );
-    let _ = writeln!(
+    table(
         s,
-        "| n | warped | warped twice | warped n+1 | uniform n+2 | twice vs warped | twice vs warped n+1 | twice vs uniform n+2 |\n|---|---|---|---|---|---|---|---|"
+        &[
+            "n",
+            "warped",
+            "warped twice",
+            "warped n+1",
+            "uniform n+2",
+            "twice vs warped",
+            "twice vs warped n+1",
+            "twice vs uniform n+2",
+        ],
+        t.orders.iter().map(|o| {
+            [
+                o.order.to_string(),
+                num(o.warped),
+                num(o.warped_twice),
+                num(o.warped_next),
+                num(o.uniform_next2),
+                pct(o.twice_vs_warped_pct),
+                won(
+                    o.twice_vs_warped_next_pct,
+                    o.twice_wins_vs_warped_next,
+                    o.shapes,
+                ),
+                won(
+                    o.twice_vs_uniform_next2_pct,
+                    o.twice_wins_vs_uniform_next2,
+                    o.shapes,
+                ),
+            ]
+        }),
     );
-    for o in &t.orders {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} ({}/{}) | {} ({}/{}) |",
-            o.order,
-            num(o.warped),
-            num(o.warped_twice),
-            num(o.warped_next),
-            num(o.uniform_next2),
-            pct(o.twice_vs_warped_pct),
-            pct(o.twice_vs_warped_next_pct),
-            o.twice_wins_vs_warped_next,
-            o.shapes,
-            pct(o.twice_vs_uniform_next2_pct),
-            o.twice_wins_vs_uniform_next2,
-            o.shapes,
-        );
-    }
     let _ = writeln!(s, "\nWhere warped timing loses:\n");
     for o in &t.orders {
         let _ = writeln!(
